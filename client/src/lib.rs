@@ -1,0 +1,1 @@
+//! The planner client (filled by the protocol issue).

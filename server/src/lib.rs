@@ -1,0 +1,1 @@
+//! The competition server (filled by the protocol issue).

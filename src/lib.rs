@@ -1,0 +1,11 @@
+//! relplan: relational probabilistic planning, and learning planning models
+//! with a teacher in the loop.
+//!
+//! The data flows one way through the modules: text → [`syntax`] (AST with
+//! spans, printer) → [`model`] (names resolved, types checked). Later stages
+//! (grounding, simulation, planning, the competition protocol, learning) build
+//! on the checked model. [`lint`] is the driver behind `rddl-check`.
+
+pub mod diag;
+pub mod source;
+pub mod syntax;
