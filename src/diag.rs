@@ -53,11 +53,13 @@ pub enum Code {
     MissingField,
     NestingTooDeep,
     // warnings
+    /// (W0006, below) The same value given twice to one ground fluent.
     UnusedNonFluent,
     UnusedAction,
     UnusedType,
     StateNeverRead,
     MaxNondefTooLarge,
+    RepeatedValue,
 }
 
 impl Code {
@@ -95,6 +97,7 @@ impl Code {
             UnusedType => "W0003",
             StateNeverRead => "W0004",
             MaxNondefTooLarge => "W0005",
+            RepeatedValue => "W0006",
         }
     }
 
@@ -139,6 +142,7 @@ impl Code {
         Code::UnusedType,
         Code::StateNeverRead,
         Code::MaxNondefTooLarge,
+        Code::RepeatedValue,
     ];
 
     pub fn from_str(s: &str) -> Option<Code> {

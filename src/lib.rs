@@ -9,3 +9,6 @@
 pub mod diag;
 pub mod source;
 pub mod syntax;
+pub mod model;
+pub mod bench;
+pub mod lint;

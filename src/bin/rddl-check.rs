@@ -1,1 +1,31 @@
-fn main(){}
+//! `rddl-check`: the RDDL linter. The same as `relplan check`.
+
+use clap::Parser;
+
+/// Check RDDL files: syntax, names, types, arities and instance values, with
+/// every problem reported rustc-style.
+///
+/// Exit status: 0 clean, 1 warnings with --deny-warnings, 2 errors, 3 usage or I/O error.
+#[derive(Parser, Debug)]
+#[command(name = "rddl-check", version, after_help = "Examples:\n  rddl-check domains/\n  rddl-check --format json domain.rddl instance1.rddl\n  rddl-check --deny-warnings ../shared/corpus/rddl")]
+struct Cli {
+    #[command(flatten)]
+    check: relplan::lint::CheckArgs,
+}
+
+fn main() {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { relplan::lint::EXIT_USAGE } else { 0 };
+            let _ = e.print();
+            std::process::exit(code);
+        }
+    };
+    let code = relplan::lint::with_big_stack(move || {
+        let stdout = std::io::stdout();
+        let mut out = stdout.lock();
+        relplan::lint::run_check(&cli.check, &mut out)
+    });
+    std::process::exit(code);
+}

@@ -1,0 +1,241 @@
+//! The driver behind `rddl-check` and `relplan check`: finds the files,
+//! forms the sets that are checked together, runs the front end and renders
+//! what it found.
+//!
+//! Sets: files named together on the command line form one set; a directory
+//! is searched recursively and the `.rddl` files of each folder form a set of
+//! their own (the corpus has domains of one name in different folders).
+
+use crate::diag::{self, Diagnostics, JsonDiagnostic};
+use crate::model::{self, CheckOptions, Model};
+use crate::source::SourceMap;
+use crate::syntax;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Exit codes (see `docs/exit-codes.md`).
+pub const EXIT_OK: i32 = 0;
+pub const EXIT_WARNINGS: i32 = 1;
+pub const EXIT_ERRORS: i32 = 2;
+pub const EXIT_USAGE: i32 = 3;
+
+/// Whether a path names an RDDL file.
+pub fn is_rddl(p: &Path) -> bool {
+    p.extension().is_some_and(|e| e == "rddl" || e == "rddl2")
+}
+
+/// Groups the paths into sets of files to check together.
+pub fn collect_sets(paths: &[PathBuf]) -> std::io::Result<Vec<Vec<PathBuf>>> {
+    let mut named: Vec<PathBuf> = Vec::new();
+    let mut sets: Vec<Vec<PathBuf>> = Vec::new();
+    for p in paths {
+        let meta = std::fs::metadata(p)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", p.display())))?;
+        if meta.is_dir() {
+            let mut by_dir: BTreeMap<PathBuf, Vec<PathBuf>> = BTreeMap::new();
+            for entry in walkdir::WalkDir::new(p).sort_by_file_name() {
+                let entry = entry.map_err(|e| {
+                    std::io::Error::other(format!("{}: {e}", p.display()))
+                })?;
+                if entry.file_type().is_file() && is_rddl(entry.path()) {
+                    let dir = entry.path().parent().unwrap_or(Path::new("")).to_path_buf();
+                    by_dir.entry(dir).or_default().push(entry.path().to_path_buf());
+                }
+            }
+            sets.extend(by_dir.into_values());
+        } else {
+            named.push(p.clone());
+        }
+    }
+    if !named.is_empty() {
+        sets.insert(0, named);
+    }
+    Ok(sets)
+}
+
+/// The result of checking one set.
+pub struct SetReport {
+    pub sources: SourceMap,
+    pub diags: Diagnostics,
+    pub model: Model,
+    pub files: Vec<syntax::ast::RddlFile>,
+}
+
+/// Loads, parses and checks one set of files.
+pub fn check_files(files: &[PathBuf], opts: &CheckOptions) -> std::io::Result<SetReport> {
+    let mut sources = SourceMap::new();
+    let mut ids = Vec::new();
+    for f in files {
+        let id = sources
+            .load(f)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", f.display())))?;
+        ids.push(id);
+    }
+    Ok(check_loaded(sources, &ids, opts))
+}
+
+/// Parses and checks texts given directly (tests, stdin).
+pub fn check_texts(texts: &[(&str, &str)], opts: &CheckOptions) -> SetReport {
+    let mut sources = SourceMap::new();
+    let ids: Vec<_> = texts.iter().map(|(n, t)| sources.add(*n, *t)).collect();
+    check_loaded(sources, &ids, opts)
+}
+
+fn check_loaded(sources: SourceMap, ids: &[crate::source::FileId], opts: &CheckOptions) -> SetReport {
+    let mut diags = Diagnostics::new();
+    let files: Vec<_> = ids
+        .iter()
+        .map(|&id| syntax::parse_file(id, &sources.get(id).text, &mut diags))
+        .collect();
+    let model = model::check(&files, &mut diags, opts);
+    diags.sort();
+    SetReport {
+        sources,
+        diags,
+        model,
+        files,
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// rustc-style reports with source excerpts
+    Human,
+    /// One JSON object with every diagnostic, for editors and CI
+    Json,
+    /// One line per diagnostic: `file:line:col: severity[code]: message`
+    Short,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Color {
+    Auto,
+    Always,
+    Never,
+}
+
+/// Options of `rddl-check` and `relplan check`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct CheckArgs {
+    /// RDDL files and directories. Files named together form one set;
+    /// each folder found under a directory forms a set of its own.
+    #[arg(required = true, value_name = "PATH")]
+    pub paths: Vec<PathBuf>,
+    /// How to print diagnostics.
+    #[arg(long, value_enum, default_value_t = Format::Human)]
+    pub format: Format,
+    /// Exit with status 1 when there are warnings (and no errors).
+    #[arg(long)]
+    pub deny_warnings: bool,
+    /// Do not report warnings at all.
+    #[arg(long, conflicts_with = "deny_warnings")]
+    pub no_warnings: bool,
+    /// When to colour human output.
+    #[arg(long, value_enum, default_value_t = Color::Auto)]
+    pub color: Color,
+}
+
+/// Runs a check and prints its report to `out`; returns the exit code.
+pub fn run_check(args: &CheckArgs, out: &mut dyn Write) -> i32 {
+    let sets = match collect_sets(&args.paths) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_USAGE;
+        }
+    };
+    let opts = CheckOptions {
+        warnings: !args.no_warnings,
+    };
+    let color = match args.color {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => std::io::IsTerminal::is_terminal(&std::io::stdout()) && std::env::var_os("NO_COLOR").is_none(),
+    };
+    let (mut errors, mut warnings, mut nfiles) = (0, 0, 0);
+    let mut json: Vec<JsonDiagnostic> = Vec::new();
+    for set in &sets {
+        let report = match check_files(set, &opts) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return EXIT_USAGE;
+            }
+        };
+        nfiles += set.len();
+        errors += report.diags.error_count();
+        warnings += report.diags.warning_count();
+        for d in &report.diags.items {
+            let r = match args.format {
+                Format::Human => writeln!(out, "{}", diag::render(d, &report.sources, color)),
+                Format::Short => writeln!(out, "{}", diag::short(d, &report.sources)),
+                Format::Json => {
+                    json.push(JsonDiagnostic::new(d, &report.sources));
+                    Ok(())
+                }
+            };
+            if r.is_err() {
+                // A closed pipe: stop quietly.
+                return exit_code(errors, warnings, args.deny_warnings);
+            }
+        }
+    }
+    let _ = match args.format {
+        Format::Json => {
+            let v = serde_json::json!({
+                "files": nfiles,
+                "sets": sets.len(),
+                "errors": errors,
+                "warnings": warnings,
+                "diagnostics": json,
+            });
+            writeln!(out, "{}", serde_json::to_string_pretty(&v).unwrap_or_default())
+        }
+        _ => {
+            let summary = if errors == 0 && warnings == 0 {
+                format!("checked {nfiles} file{} in {} set{}: no problems", s(nfiles), sets.len(), s(sets.len()))
+            } else {
+                format!(
+                    "checked {nfiles} file{} in {} set{}: {errors} error{}, {warnings} warning{}",
+                    s(nfiles),
+                    sets.len(),
+                    s(sets.len()),
+                    s(errors),
+                    s(warnings)
+                )
+            };
+            writeln!(out, "{summary}")
+        }
+    };
+    exit_code(errors, warnings, args.deny_warnings)
+}
+
+fn s(n: usize) -> &'static str {
+    if n == 1 {
+        ""
+    } else {
+        "s"
+    }
+}
+
+fn exit_code(errors: usize, warnings: usize, deny: bool) -> i32 {
+    if errors > 0 {
+        EXIT_ERRORS
+    } else if warnings > 0 && deny {
+        EXIT_WARNINGS
+    } else {
+        EXIT_OK
+    }
+}
+
+/// Runs `f` on a thread with a large stack: the front end recurses on
+/// nested expressions, and deep input must not overflow the default stack.
+pub fn with_big_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(f)
+        .expect("spawning the worker thread")
+        .join()
+        .unwrap_or_else(|e| std::panic::resume_unwind(e))
+}
