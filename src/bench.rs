@@ -29,7 +29,10 @@ pub fn frontend(corpus: &Path, repeat: usize) -> std::io::Result<String> {
         for f in set {
             sm.load(f)?;
             nfiles += 1;
-            if !f.file_name().is_some_and(|n| n.to_string_lossy().starts_with("domain")) {
+            if !f
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("domain"))
+            {
                 ninstances += 1;
             }
         }
@@ -69,7 +72,11 @@ pub fn frontend(corpus: &Path, repeat: usize) -> std::io::Result<String> {
         sets.len(),
         if repeat == 1 { "" } else { "es" }
     );
-    let _ = writeln!(out, "  whole corpus      {:>9.1} ms   (goal: under 500 ms)", median * 1000.0);
+    let _ = writeln!(
+        out,
+        "  whole corpus      {:>9.1} ms   (goal: under 500 ms)",
+        median * 1000.0
+    );
     let _ = writeln!(out, "  per file          {:>9.3} ms", per_file_ms);
     let _ = writeln!(out, "  per instance      {:>9.3} ms", per_inst_ms);
     let _ = writeln!(

@@ -60,6 +60,7 @@ pub enum Code {
     StateNeverRead,
     MaxNondefTooLarge,
     RepeatedValue,
+    AggregationExtent,
 }
 
 impl Code {
@@ -98,6 +99,7 @@ impl Code {
             StateNeverRead => "W0004",
             MaxNondefTooLarge => "W0005",
             RepeatedValue => "W0006",
+            AggregationExtent => "W0007",
         }
     }
 
@@ -143,6 +145,7 @@ impl Code {
         Code::StateNeverRead,
         Code::MaxNondefTooLarge,
         Code::RepeatedValue,
+        Code::AggregationExtent,
     ];
 
     pub fn from_str(s: &str) -> Option<Code> {
@@ -383,5 +386,8 @@ pub fn short(d: &Diagnostic, sources: &SourceMap) -> String {
         Severity::Error => "error",
         Severity::Warning => "warning",
     };
-    format!("{}:{}:{}: {}[{}]: {}", f.name, line, col, sev, d.code, d.message)
+    format!(
+        "{}:{}:{}: {}[{}]: {}",
+        f.name, line, col, sev, d.code, d.message
+    )
 }

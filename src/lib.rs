@@ -6,9 +6,9 @@
 //! (grounding, simulation, planning, the competition protocol, learning) build
 //! on the checked model. [`lint`] is the driver behind `rddl-check`.
 
+pub mod bench;
 pub mod diag;
+pub mod lint;
+pub mod model;
 pub mod source;
 pub mod syntax;
-pub mod model;
-pub mod bench;
-pub mod lint;

@@ -35,12 +35,14 @@ pub fn collect_sets(paths: &[PathBuf]) -> std::io::Result<Vec<Vec<PathBuf>>> {
         if meta.is_dir() {
             let mut by_dir: BTreeMap<PathBuf, Vec<PathBuf>> = BTreeMap::new();
             for entry in walkdir::WalkDir::new(p).sort_by_file_name() {
-                let entry = entry.map_err(|e| {
-                    std::io::Error::other(format!("{}: {e}", p.display()))
-                })?;
+                let entry =
+                    entry.map_err(|e| std::io::Error::other(format!("{}: {e}", p.display())))?;
                 if entry.file_type().is_file() && is_rddl(entry.path()) {
                     let dir = entry.path().parent().unwrap_or(Path::new("")).to_path_buf();
-                    by_dir.entry(dir).or_default().push(entry.path().to_path_buf());
+                    by_dir
+                        .entry(dir)
+                        .or_default()
+                        .push(entry.path().to_path_buf());
                 }
             }
             sets.extend(by_dir.into_values());
@@ -82,7 +84,11 @@ pub fn check_texts(texts: &[(&str, &str)], opts: &CheckOptions) -> SetReport {
     check_loaded(sources, &ids, opts)
 }
 
-fn check_loaded(sources: SourceMap, ids: &[crate::source::FileId], opts: &CheckOptions) -> SetReport {
+fn check_loaded(
+    sources: SourceMap,
+    ids: &[crate::source::FileId],
+    opts: &CheckOptions,
+) -> SetReport {
     let mut diags = Diagnostics::new();
     let files: Vec<_> = ids
         .iter()
@@ -151,7 +157,10 @@ pub fn run_check(args: &CheckArgs, out: &mut dyn Write) -> i32 {
     let color = match args.color {
         Color::Always => true,
         Color::Never => false,
-        Color::Auto => std::io::IsTerminal::is_terminal(&std::io::stdout()) && std::env::var_os("NO_COLOR").is_none(),
+        Color::Auto => {
+            std::io::IsTerminal::is_terminal(&std::io::stdout())
+                && std::env::var_os("NO_COLOR").is_none()
+        }
     };
     let (mut errors, mut warnings, mut nfiles) = (0, 0, 0);
     let mut json: Vec<JsonDiagnostic> = Vec::new();
@@ -190,11 +199,20 @@ pub fn run_check(args: &CheckArgs, out: &mut dyn Write) -> i32 {
                 "warnings": warnings,
                 "diagnostics": json,
             });
-            writeln!(out, "{}", serde_json::to_string_pretty(&v).unwrap_or_default())
+            writeln!(
+                out,
+                "{}",
+                serde_json::to_string_pretty(&v).unwrap_or_default()
+            )
         }
         _ => {
             let summary = if errors == 0 && warnings == 0 {
-                format!("checked {nfiles} file{} in {} set{}: no problems", s(nfiles), sets.len(), s(sets.len()))
+                format!(
+                    "checked {nfiles} file{} in {} set{}: no problems",
+                    s(nfiles),
+                    sets.len(),
+                    s(sets.len())
+                )
             } else {
                 format!(
                     "checked {nfiles} file{} in {} set{}: {errors} error{}, {warnings} warning{}",

@@ -7,7 +7,11 @@ use clap::Parser;
 ///
 /// Exit status: 0 clean, 1 warnings with --deny-warnings, 2 errors, 3 usage or I/O error.
 #[derive(Parser, Debug)]
-#[command(name = "rddl-check", version, after_help = "Examples:\n  rddl-check domains/\n  rddl-check --format json domain.rddl instance1.rddl\n  rddl-check --deny-warnings ../shared/corpus/rddl")]
+#[command(
+    name = "rddl-check",
+    version,
+    after_help = "Examples:\n  rddl-check domains/\n  rddl-check --format json domain.rddl instance1.rddl\n  rddl-check --deny-warnings ../shared/corpus/rddl"
+)]
 struct Cli {
     #[command(flatten)]
     check: relplan::lint::CheckArgs,
@@ -17,7 +21,11 @@ fn main() {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { relplan::lint::EXIT_USAGE } else { 0 };
+            let code = if e.use_stderr() {
+                relplan::lint::EXIT_USAGE
+            } else {
+                0
+            };
             let _ = e.print();
             std::process::exit(code);
         }

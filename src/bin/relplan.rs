@@ -20,13 +20,17 @@ enum Command {
     /// Check RDDL files (the same as `rddl-check`).
     ///
     /// Exit status: 0 clean, 1 warnings with --deny-warnings, 2 errors, 3 usage or I/O error.
-    #[command(after_help = "Examples:\n  relplan check domains/\n  relplan check --format json domains/triangle-tireworld")]
+    #[command(
+        after_help = "Examples:\n  relplan check domains/\n  relplan check --format json domains/triangle-tireworld"
+    )]
     Check(lint::CheckArgs),
     /// Print RDDL files in canonical form.
     ///
     /// Prints to standard output unless --write or --check is given. A file
     /// with syntax errors is never rewritten.
-    #[command(after_help = "Examples:\n  relplan fmt domains/triangle-tireworld/domain.rddl\n  relplan fmt --check domains/*/*.rddl")]
+    #[command(
+        after_help = "Examples:\n  relplan fmt domains/triangle-tireworld/domain.rddl\n  relplan fmt --check domains/*/*.rddl"
+    )]
     Fmt(FmtArgs),
     /// Measure the speed of relplan against the reference tools' figures.
     Bench(BenchArgs),
@@ -109,7 +113,9 @@ fn fmt(args: FmtArgs) -> Result<i32> {
     let mut status = 0;
     for f in &args.files {
         let mut sources = relplan::source::SourceMap::new();
-        let id = sources.load(f).with_context(|| format!("reading {}", f.display()))?;
+        let id = sources
+            .load(f)
+            .with_context(|| format!("reading {}", f.display()))?;
         match relplan::syntax::format_source(&sources, id) {
             Err(diags) => {
                 for d in &diags.items {
@@ -127,8 +133,10 @@ fn fmt(args: FmtArgs) -> Result<i32> {
                 } else if args.write {
                     if text != sources.get(id).text {
                         let tmp = f.with_extension("rddl.fmt-tmp");
-                        std::fs::write(&tmp, &text).with_context(|| format!("writing {}", tmp.display()))?;
-                        std::fs::rename(&tmp, f).with_context(|| format!("replacing {}", f.display()))?;
+                        std::fs::write(&tmp, &text)
+                            .with_context(|| format!("writing {}", tmp.display()))?;
+                        std::fs::rename(&tmp, f)
+                            .with_context(|| format!("replacing {}", f.display()))?;
                     }
                 } else if out.write_all(text.as_bytes()).is_err() {
                     return Ok(status);

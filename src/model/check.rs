@@ -209,15 +209,15 @@ fn value_ty(v: ValueType) -> Ty {
 
 fn describe(dm: &DomainModel, t: &Ty) -> String {
     match t {
-        Ty::Bool => "bool".into(),
-        Ty::Int => "int".into(),
-        Ty::Real => "real".into(),
-        Ty::Object(id) => format!("object of type `{}`", dm.ty(*id).name),
-        Ty::Enum(id) => format!("enum `{}`", dm.ty(*id).name),
-        Ty::EnumVal(v) => format!("enum value `@{v}`"),
+        Ty::Bool => "a bool".into(),
+        Ty::Int => "an int".into(),
+        Ty::Real => "a real".into(),
+        Ty::Object(id) => format!("an object of type `{}`", dm.ty(*id).name),
+        Ty::Enum(id) => format!("a value of enum `{}`", dm.ty(*id).name),
+        Ty::EnumVal(v) => format!("the enum value `@{v}`"),
         Ty::ObjConst => "an object".into(),
-        Ty::Vector => "a vector (Dirichlet or Multinomial sample)".into(),
-        Ty::Unknown => "unknown".into(),
+        Ty::Vector => "a vector (a Dirichlet or Multinomial sample)".into(),
+        Ty::Unknown => "an unknown type".into(),
     }
 }
 
@@ -292,7 +292,9 @@ impl<'a> DomainChecker<'a> {
                 c.diags.push(
                     Diagnostic::new(Code::ValueType, r.span, msg)
                         .with_label("not a number")
-                        .with_help("the reward is a real-valued expression; booleans count as 0 and 1"),
+                        .with_help(
+                            "the reward is a real-valued expression; booleans count as 0 and 1",
+                        ),
                 );
             }
         }
@@ -333,7 +335,10 @@ impl<'a> DomainChecker<'a> {
                 let d = Diagnostic::new(
                     Code::Duplicate,
                     t.name.span,
-                    format!("`{}` is a built-in type and cannot be redefined", t.name.name),
+                    format!(
+                        "`{}` is a built-in type and cannot be redefined",
+                        t.name.name
+                    ),
                 )
                 .with_label("built-in type name");
                 self.push(d);
@@ -349,7 +354,10 @@ impl<'a> DomainChecker<'a> {
                             let d = Diagnostic::new(
                                 Code::Duplicate,
                                 v.span,
-                                format!("enum value `@{}` appears twice in `{}`", v.name, t.name.name),
+                                format!(
+                                    "enum value `@{}` appears twice in `{}`",
+                                    v.name, t.name.name
+                                ),
                             )
                             .with_label("repeated value");
                             self.diags.push(d);
@@ -399,8 +407,11 @@ impl<'a> DomainChecker<'a> {
                     let d = Diagnostic::new(Code::UndefinedType, parent.span, msg)
                         .with_label("not an object type of this domain");
                     let names: Vec<String> = self.dm.types.iter().map(|t| t.name.clone()).collect();
-                    let d = with_suggestion(d, &parent.name, names.iter().map(|s| s.as_str()), "type")
-                        .unwrap_or_else(|d| d.with_help("declare it in `types { ... }`, e.g. `t : object;`"));
+                    let d =
+                        with_suggestion(d, &parent.name, names.iter().map(|s| s.as_str()), "type")
+                            .unwrap_or_else(|d| {
+                                d.with_help("declare it in `types { ... }`, e.g. `t : object;`")
+                            });
                     self.push(d);
                 }
             }
@@ -454,7 +465,10 @@ impl<'a> DomainChecker<'a> {
                 let d = Diagnostic::new(
                     Code::ValueType,
                     id.span,
-                    format!("`{}` is an enum type; its values are declared with the type", id.name),
+                    format!(
+                        "`{}` is an enum type; its values are declared with the type",
+                        id.name
+                    ),
                 )
                 .with_label("enum type")
                 .with_help("objects can only be given for object types");
@@ -531,7 +545,10 @@ impl<'a> DomainChecker<'a> {
                         let d = Diagnostic::new(
                             Code::ArgumentType,
                             p.span,
-                            format!("parameters range over objects or enum values, not `{}`", p.name),
+                            format!(
+                                "parameters range over objects or enum values, not `{}`",
+                                p.name
+                            ),
                         )
                         .with_label("not an object or enum type");
                         self.push(d);
@@ -567,7 +584,11 @@ impl<'a> DomainChecker<'a> {
                     let d = Diagnostic::new(
                         Code::BadDeclaration,
                         v.span,
-                        format!("{} `{}` has no default value", v.kind.keyword(), v.name.name),
+                        format!(
+                            "{} `{}` has no default value",
+                            v.kind.keyword(),
+                            v.name.name
+                        ),
                     )
                     .with_label("needs `default = ...`")
                     .with_help(format!(
@@ -585,7 +606,10 @@ impl<'a> DomainChecker<'a> {
                     let d = Diagnostic::new(
                         Code::BadDeclaration,
                         *span,
-                        format!("only interm-fluents have a level, not {}s", v.kind.keyword()),
+                        format!(
+                            "only interm-fluents have a level, not {}s",
+                            v.kind.keyword()
+                        ),
                     )
                     .with_label("remove this level");
                     self.push(d);
@@ -618,8 +642,13 @@ impl<'a> DomainChecker<'a> {
                 )
                 .with_label("not declared in `pvariables`");
                 let names: Vec<String> = self.dm.pvars.iter().map(|p| p.name.clone()).collect();
-                let d = with_suggestion(d, &head.name.name, names.iter().map(|s| s.as_str()), "fluent")
-                    .unwrap_or_else(|d| d.with_help("declare it in `pvariables { ... }`"));
+                let d = with_suggestion(
+                    d,
+                    &head.name.name,
+                    names.iter().map(|s| s.as_str()),
+                    "fluent",
+                )
+                .unwrap_or_else(|d| d.with_help("declare it in `pvariables { ... }`"));
                 self.push(d);
                 // Still check the body, with the head's variables untyped.
                 let mut scope: Scope = head
@@ -639,7 +668,11 @@ impl<'a> DomainChecker<'a> {
                 let d = Diagnostic::new(
                     Code::WrongFluentKind,
                     head.name.span,
-                    format!("`{}` is a {} and cannot have a cpf", sig.name, sig.kind.keyword()),
+                    format!(
+                        "`{}` is a {} and cannot have a cpf",
+                        sig.name,
+                        sig.kind.keyword()
+                    ),
                 )
                 .with_label("defined here")
                 .with_help(match sig.kind {
@@ -665,9 +698,16 @@ impl<'a> DomainChecker<'a> {
             let want_prime = sig.kind == FluentKind::State;
             if head.primed != want_prime {
                 let msg = if want_prime {
-                    format!("the cpf of state fluent `{}` must define its next value `{}'`", sig.name, sig.name)
+                    format!(
+                        "the cpf of state fluent `{}` must define its next value `{}'`",
+                        sig.name, sig.name
+                    )
                 } else {
-                    format!("{} `{}` is defined without a prime", sig.kind.keyword(), sig.name)
+                    format!(
+                        "{} `{}` is defined without a prime",
+                        sig.kind.keyword(),
+                        sig.name
+                    )
                 };
                 let d = Diagnostic::new(Code::Priming, head.span, msg).with_label(if want_prime {
                     "add `'` after the name"
@@ -760,7 +800,9 @@ impl<'a> DomainChecker<'a> {
                     format!("{} `{}` has no cpf", kind.keyword(), name),
                 )
                 .with_label("declared here")
-                .with_help(format!("add `{name}{prime}(...) = ...;` to the `cpfs` section"));
+                .with_help(format!(
+                    "add `{name}{prime}(...) = ...;` to the `cpfs` section"
+                ));
                 self.push(d);
             }
         }
@@ -780,7 +822,10 @@ impl<'a> DomainChecker<'a> {
             }
             let mut ids: Vec<PVarId> = scc.iter().map(|&x| g[x]).collect();
             ids.sort();
-            let names: Vec<String> = ids.iter().map(|&i| format!("`{}`", self.dm.pvar(i).name)).collect();
+            let names: Vec<String> = ids
+                .iter()
+                .map(|&i| format!("`{}`", self.dm.pvar(i).name))
+                .collect();
             // Point at the edges inside the cycle.
             let mut edges: Vec<Span> = g
                 .edge_indices()
@@ -794,10 +839,15 @@ impl<'a> DomainChecker<'a> {
             let mut d = Diagnostic::new(
                 Code::CyclicInterm,
                 edges[0],
-                format!("interm fluents depend on each other in a cycle: {}", names.join(" → ")),
+                format!(
+                    "interm fluents depend on each other in a cycle: {}",
+                    names.join(" → ")
+                ),
             )
             .with_label("this reference closes the cycle")
-            .with_help("an interm fluent may only read interm fluents computed before it (lower levels)");
+            .with_help(
+                "an interm fluent may only read interm fluents computed before it (lower levels)",
+            );
             for s in edges.iter().skip(1) {
                 d = d.with_secondary(*s, "part of the cycle");
             }
@@ -847,11 +897,10 @@ impl<'a> DomainChecker<'a> {
                 }
             },
             ExprKind::Enum(v) => {
-                let known = self
-                    .dm
-                    .types
-                    .iter()
-                    .any(|t| matches!(&t.kind, TypeKind::Enum { values } if values.contains(v)));
+                let known =
+                    self.dm.types.iter().any(
+                        |t| matches!(&t.kind, TypeKind::Enum { values } if values.contains(v)),
+                    );
                 if known {
                     Ty::EnumVal(v.clone())
                 } else {
@@ -867,7 +916,7 @@ impl<'a> DomainChecker<'a> {
             ExprKind::Unary(UnOp::Not, x) => {
                 let t = self.expr(x, scope);
                 if !t.is_bool() {
-                    self.operand_error(x, &t, "`~`", "bool");
+                    self.operand_error(x, &t, "`~`", "a bool");
                 }
                 Ty::Bool
             }
@@ -915,7 +964,7 @@ impl<'a> DomainChecker<'a> {
                 match op {
                     AggOp::Forall | AggOp::Exists => {
                         if !t.is_bool() {
-                            self.operand_error(body, &t, &format!("`{}_`", op.keyword()), "bool");
+                            self.operand_error(body, &t, &format!("`{}_`", op.keyword()), "a bool");
                         }
                         Ty::Bool
                     }
@@ -930,13 +979,23 @@ impl<'a> DomainChecker<'a> {
                         Ty::Real => Ty::Real,
                         Ty::Unknown => Ty::Unknown,
                         _ => {
-                            self.operand_error(body, &t, &format!("`{}_`", op.keyword()), "a number");
+                            self.operand_error(
+                                body,
+                                &t,
+                                &format!("`{}_`", op.keyword()),
+                                "a number",
+                            );
                             Ty::Unknown
                         }
                     },
                     AggOp::Argmin | AggOp::Argmax => {
                         if !t.is_numeric() {
-                            self.operand_error(body, &t, &format!("`{}_`", op.keyword()), "a number");
+                            self.operand_error(
+                                body,
+                                &t,
+                                &format!("`{}_`", op.keyword()),
+                                "a number",
+                            );
                         }
                         if vars.len() != 1 {
                             let d = Diagnostic::new(
@@ -963,11 +1022,17 @@ impl<'a> DomainChecker<'a> {
             } => {
                 let tc = self.expr(cond, scope);
                 if !tc.is_bool() {
-                    self.operand_error(cond, &tc, "`if`", "bool");
+                    self.operand_error(cond, &tc, "`if`", "a bool");
                 }
                 let tt = self.expr(then, scope);
                 let te = self.expr(otherwise, scope);
-                self.join(&tt, &te, then.span, otherwise.span, "the branches of this if-then-else")
+                self.join(
+                    &tt,
+                    &te,
+                    then.span,
+                    otherwise.span,
+                    "the branches of this if-then-else",
+                )
             }
             ExprKind::Switch { scrutinee, cases } => {
                 let ts = self.expr(scrutinee, scope);
@@ -1014,8 +1079,9 @@ impl<'a> DomainChecker<'a> {
             format!("undefined enum value `@{v}`"),
         )
         .with_label("not a value of any enum type");
-        let d = with_suggestion(d, v, all.iter().map(|s| s.as_str()), "enum value")
-            .unwrap_or_else(|d| d.with_help("enum values are declared with their type: `t : {@a, @b};`"));
+        let d = with_suggestion(d, v, all.iter().map(|s| s.as_str()), "enum value").unwrap_or_else(
+            |d| d.with_help("enum values are declared with their type: `t : {@a, @b};`"),
+        );
         self.push(d);
     }
 
@@ -1039,7 +1105,9 @@ impl<'a> DomainChecker<'a> {
             }
             return;
         }
-        self.facts.object_refs.push((name.to_string(), span, expected));
+        self.facts
+            .object_refs
+            .push((name.to_string(), span, expected));
     }
 
     fn operand_error(&mut self, x: &Expr, t: &Ty, op: &str, want: &str) {
@@ -1170,11 +1238,10 @@ impl<'a> DomainChecker<'a> {
                 }
             }
             (LitKind::Enum(v), _) => {
-                let known = self
-                    .dm
-                    .types
-                    .iter()
-                    .any(|t| matches!(&t.kind, TypeKind::Enum { values } if values.contains(v)));
+                let known =
+                    self.dm.types.iter().any(
+                        |t| matches!(&t.kind, TypeKind::Enum { values } if values.contains(v)),
+                    );
                 if !known {
                     self.undefined_enum(v, p.span);
                 }
@@ -1247,15 +1314,25 @@ impl<'a> DomainChecker<'a> {
                     if args.len() == 1 { "is" } else { "are" }
                 ),
             )
-            .with_label(format!("expected {} argument{}", sig.params.len(), plural(sig.params.len())))
-            .with_help(format!("`{}` is declared as `{}`", sig.name, self.signature(&sig)));
+            .with_label(format!(
+                "expected {} argument{}",
+                sig.params.len(),
+                plural(sig.params.len())
+            ))
+            .with_help(format!(
+                "`{}` is declared as `{}`",
+                sig.name,
+                self.signature(&sig)
+            ));
             self.push(d);
         }
         for (i, a) in args.iter().enumerate() {
             let want = sig.params.get(i).copied();
             // Bare names in argument position are objects or nullary fluents.
             let t = match (&a.kind, want) {
-                (ExprKind::PVar(q), Some(w)) if q.args.is_none() && !q.primed && self.dm.pvar_id(&q.name.name).is_none() => {
+                (ExprKind::PVar(q), Some(w))
+                    if q.args.is_none() && !q.primed && self.dm.pvar_id(&q.name.name).is_none() =>
+                {
                     self.arg_object(&q.name.name, a.span, w);
                     continue;
                 }
@@ -1283,7 +1360,11 @@ impl<'a> DomainChecker<'a> {
                     ),
                 )
                 .with_label(format!("this is {}", describe(&self.dm, &t)))
-                .with_help(format!("`{}` is declared as `{}`", sig.name, self.signature(&sig)));
+                .with_help(format!(
+                    "`{}` is declared as `{}`",
+                    sig.name,
+                    self.signature(&sig)
+                ));
                 self.push(d);
             }
         }
@@ -1297,7 +1378,10 @@ impl<'a> DomainChecker<'a> {
                     let d = Diagnostic::new(
                         Code::ArgumentType,
                         span,
-                        format!("`{name}` is not a value of enum `{}`", self.dm.ty(want).name),
+                        format!(
+                            "`{name}` is not a value of enum `{}`",
+                            self.dm.ty(want).name
+                        ),
                     )
                     .with_label("expected an enum value")
                     .with_help("enum values are written with `@`");
@@ -1309,7 +1393,11 @@ impl<'a> DomainChecker<'a> {
     }
 
     fn signature(&self, sig: &PVarSig) -> String {
-        let params: Vec<&str> = sig.params.iter().map(|t| self.dm.ty(*t).name.as_str()).collect();
+        let params: Vec<&str> = sig
+            .params
+            .iter()
+            .map(|t| self.dm.ty(*t).name.as_str())
+            .collect();
         let range = match sig.range {
             ValueType::Bool => "bool".to_string(),
             ValueType::Int => "int".to_string(),
@@ -1319,7 +1407,13 @@ impl<'a> DomainChecker<'a> {
         if params.is_empty() {
             format!("{} : {{ {}, {} }}", sig.name, sig.kind.keyword(), range)
         } else {
-            format!("{}({}) : {{ {}, {} }}", sig.name, params.join(", "), sig.kind.keyword(), range)
+            format!(
+                "{}({}) : {{ {}, {} }}",
+                sig.name,
+                params.join(", "),
+                sig.kind.keyword(),
+                range
+            )
         }
     }
 
@@ -1343,11 +1437,20 @@ impl<'a> DomainChecker<'a> {
             return Ty::Unknown;
         };
         if args.len() < min || args.len() > max {
-            let n = if min == max { min.to_string() } else { format!("{min} or {max}") };
+            let n = if min == max {
+                min.to_string()
+            } else {
+                format!("{min} or {max}")
+            };
             let d = Diagnostic::new(
                 Code::WrongArity,
                 e.span,
-                format!("`{}` takes {n} argument{}, but {} given", func.name, plural(max), args.len()),
+                format!(
+                    "`{}` takes {n} argument{}, but {} given",
+                    func.name,
+                    plural(max),
+                    args.len()
+                ),
             )
             .with_label("wrong number of arguments");
             self.push(d);
@@ -1456,7 +1559,10 @@ impl<'a> DomainChecker<'a> {
                                 let d = Diagnostic::new(
                                     Code::UndefinedEnumValue,
                                     c.value.span,
-                                    format!("`@{name}` is not a value of enum `{}`", self.dm.ty(t).name),
+                                    format!(
+                                        "`@{name}` is not a value of enum `{}`",
+                                        self.dm.ty(t).name
+                                    ),
                                 )
                                 .with_label("not in this enum");
                                 self.push(d);
@@ -1584,10 +1690,7 @@ const BUILTINS: &[(&str, usize, usize)] = &[
 ];
 
 fn builtin_arity(name: &str) -> Option<(usize, usize)> {
-    BUILTINS
-        .iter()
-        .find(|b| b.0 == name)
-        .map(|b| (b.1, b.2))
+    BUILTINS.iter().find(|b| b.0 == name).map(|b| (b.1, b.2))
 }
 
 fn plural(n: usize) -> &'static str {
@@ -1637,7 +1740,7 @@ fn literal_value(
     };
     let wrong = || {
         format!(
-            "expected {} but found {found} `{}`",
+            "expected {} but found {found}, `{}`",
             describe_vt(dm, want),
             printer::literal(lit)
         )
@@ -1667,7 +1770,10 @@ fn literal_value(
                 if objs.get(&t).is_some_and(|v| v.contains(o)) {
                     Ok(Value::Symbol(o.clone()))
                 } else {
-                    Err(format!("`{o}` is not an object of type `{}`", dm.ty(t).name))
+                    Err(format!(
+                        "`{o}` is not an object of type `{}`",
+                        dm.ty(t).name
+                    ))
                 }
             }
         },
@@ -1694,7 +1800,10 @@ fn collect_objects(
                         Diagnostic::new(
                             Code::ValueType,
                             od.ty.span,
-                            format!("`{}` is an enum type; its values are declared with the type", od.ty.name),
+                            format!(
+                                "`{}` is an enum type; its values are declared with the type",
+                                od.ty.name
+                            ),
                         )
                         .with_label("enum type")
                         .with_help("objects can only be given for object types"),
@@ -1709,16 +1818,23 @@ fn collect_objects(
                     )
                     .with_label("not a type of the domain");
                     let names: Vec<&str> = dm.types.iter().map(|t| t.name.as_str()).collect();
-                    diags.push(with_suggestion(d, &od.ty.name, names.into_iter(), "type").unwrap_or_else(|d| d));
+                    diags.push(
+                        with_suggestion(d, &od.ty.name, names.into_iter(), "type")
+                            .unwrap_or_else(|d| d),
+                    );
                     continue;
                 }
             };
             for o in &od.objects {
                 if let Some(first) = seen.get(&o.name) {
                     diags.push(
-                        Diagnostic::new(Code::Duplicate, o.span, format!("object `{}` is declared twice", o.name))
-                            .with_label("declared again here")
-                            .with_secondary(*first, "first declared here"),
+                        Diagnostic::new(
+                            Code::Duplicate,
+                            o.span,
+                            format!("object `{}` is declared twice", o.name),
+                        )
+                        .with_label("declared again here")
+                        .with_secondary(*first, "first declared here"),
                     );
                     continue;
                 }
@@ -1770,10 +1886,19 @@ fn check_object_refs(
     for (name, span, expected) in &facts.object_refs {
         match object_type_of(dm, objects, name) {
             None => diags.push(
-                Diagnostic::new(Code::UndefinedObject, *span, format!("undefined fluent or object `{name}`"))
-                    .with_label(format!("no fluent or object of this name in `{}`", block.name))
-                    .with_secondary(block.span, "in this block")
-                    .with_help("declare the object in `objects { ... }`, or the fluent in `pvariables`"),
+                Diagnostic::new(
+                    Code::UndefinedObject,
+                    *span,
+                    format!("undefined fluent or object `{name}`"),
+                )
+                .with_label(format!(
+                    "no fluent or object of this name in `{}`",
+                    block.name
+                ))
+                .with_secondary(block.span, "in this block")
+                .with_help(
+                    "declare the object in `objects { ... }`, or the fluent in `pvariables`",
+                ),
             ),
             Some(t) => {
                 if let Some(exp) = expected {
@@ -1809,7 +1934,11 @@ fn check_assignments(
 ) -> Vec<Assignment> {
     let mut out = Vec::new();
     let mut seen: HashMap<(PVarId, Vec<String>), (Span, Value)> = HashMap::new();
-    let section = if kind == FluentKind::NonFluent { "non-fluents" } else { "init-state" };
+    let section = if kind == FluentKind::NonFluent {
+        "non-fluents"
+    } else {
+        "init-state"
+    };
     for v in vals {
         let Some(id) = dm.pvar_id(&v.name.name) else {
             let d = Diagnostic::new(
@@ -1818,8 +1947,15 @@ fn check_assignments(
                 format!("undefined fluent `{}` in domain `{}`", v.name.name, dm.name),
             )
             .with_label("not declared in the domain");
-            let names: Vec<&str> = dm.pvars.iter().filter(|p| p.kind == kind).map(|p| p.name.as_str()).collect();
-            diags.push(with_suggestion(d, &v.name.name, names.into_iter(), "fluent").unwrap_or_else(|d| d));
+            let names: Vec<&str> = dm
+                .pvars
+                .iter()
+                .filter(|p| p.kind == kind)
+                .map(|p| p.name.as_str())
+                .collect();
+            diags.push(
+                with_suggestion(d, &v.name.name, names.into_iter(), "fluent").unwrap_or_else(|d| d),
+            );
             continue;
         };
         let sig = dm.pvar(id);
@@ -1829,7 +1965,11 @@ fn check_assignments(
                 Diagnostic::new(
                     Code::WrongFluentKind,
                     v.name.span,
-                    format!("`{}` is a {}, but `{section}` only sets {want}s", sig.name, sig.kind.keyword()),
+                    format!(
+                        "`{}` is a {}, but `{section}` only sets {want}s",
+                        sig.name,
+                        sig.kind.keyword()
+                    ),
                 )
                 .with_label(format!("not a {want}"))
                 .with_help(match kind {
@@ -1901,11 +2041,14 @@ fn check_assignments(
                                     format!("undefined object `{name}`"),
                                 )
                                 .with_label(format!("not an object of type `{}`", dm.ty(t).name));
-                                let cands: Vec<&str> =
-                                    objects.get(&t).map(|v| v.iter().map(|s| s.as_str()).collect()).unwrap_or_default();
-                                with_suggestion(d, &name, cands.into_iter(), "object").unwrap_or_else(|d| {
-                                    d.with_help("declare it in the `objects` section")
-                                })
+                                let cands: Vec<&str> = objects
+                                    .get(&t)
+                                    .map(|v| v.iter().map(|s| s.as_str()).collect())
+                                    .unwrap_or_default();
+                                with_suggestion(d, &name, cands.into_iter(), "object")
+                                    .unwrap_or_else(|d| {
+                                        d.with_help("declare it in the `objects` section")
+                                    })
                             }
                         };
                         diags.push(d);
@@ -1917,8 +2060,12 @@ fn check_assignments(
         let value = match (&v.value, v.negated) {
             (Some(l), true) => {
                 diags.push(
-                    Diagnostic::new(Code::InstanceValue, l.span, "a negated fluent cannot also be given a value")
-                        .with_label("remove either the `~` or the value"),
+                    Diagnostic::new(
+                        Code::InstanceValue,
+                        l.span,
+                        "a negated fluent cannot also be given a value",
+                    )
+                    .with_label("remove either the `~` or the value"),
                 );
                 continue;
             }
@@ -1945,8 +2092,12 @@ fn check_assignments(
                 Ok(val) => val,
                 Err(msg) => {
                     diags.push(
-                        Diagnostic::new(Code::InstanceValue, l.span, format!("wrong value for `{}`: {msg}", sig.name))
-                            .with_label(format!("expected {}", describe_vt(dm, sig.range))),
+                        Diagnostic::new(
+                            Code::InstanceValue,
+                            l.span,
+                            format!("wrong value for `{}`: {msg}", sig.name),
+                        )
+                        .with_label(format!("expected {}", describe_vt(dm, sig.range))),
                     );
                     continue;
                 }
@@ -1960,15 +2111,23 @@ fn check_assignments(
             // (the IPPC 2014 triangle-tireworld files do it), two different
             // values are a contradiction.
             let d = if *prev == value {
-                Diagnostic::new(Code::RepeatedValue, v.span, format!("`{}` is given the same value twice", printer_inst_head(v)))
-                    .with_label("repeated")
-                    .with_secondary(*first, "first given here")
-                    .with_help("remove one of the two lines")
+                Diagnostic::new(
+                    Code::RepeatedValue,
+                    v.span,
+                    format!("`{}` is given the same value twice", printer_inst_head(v)),
+                )
+                .with_label("repeated")
+                .with_secondary(*first, "first given here")
+                .with_help("remove one of the two lines")
             } else {
-                Diagnostic::new(Code::Duplicate, v.span, format!("`{}` is given two different values", printer_inst_head(v)))
-                    .with_label("second value")
-                    .with_secondary(*first, "first value")
-                    .with_help("keep only the value you mean")
+                Diagnostic::new(
+                    Code::Duplicate,
+                    v.span,
+                    format!("`{}` is given two different values", printer_inst_head(v)),
+                )
+                .with_label("second value")
+                .with_secondary(*first, "first value")
+                .with_help("keep only the value you mean")
             };
             diags.push(d);
             continue;
@@ -1989,7 +2148,10 @@ fn printer_inst_head(v: &PVarInst) -> String {
         Some(a) => format!(
             "{}({})",
             v.name.name,
-            a.iter().map(printer::literal).collect::<Vec<_>>().join(", ")
+            a.iter()
+                .map(printer::literal)
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
@@ -2033,9 +2195,14 @@ fn check_instance(
                 )
                 .with_label("no non-fluents block of this name in the files checked");
                 let names: Vec<&str> = nfs.iter().map(|n| n.name.name.as_str()).collect();
-                diags.push(with_suggestion(d, &nf.name, names.into_iter(), "non-fluents block").unwrap_or_else(
-                    |d| d.with_help("check the file with the non-fluents block together with this one"),
-                ));
+                diags.push(
+                    with_suggestion(d, &nf.name, names.into_iter(), "non-fluents block")
+                        .unwrap_or_else(|d| {
+                            d.with_help(
+                                "check the file with the non-fluents block together with this one",
+                            )
+                        }),
+                );
             }
             Some(i) => {
                 non_fluents = Some(i);
@@ -2073,23 +2240,33 @@ fn check_instance(
         Some((ast::Horizon::Int(h), span)) => {
             if *h < 0 {
                 diags.push(
-                    Diagnostic::new(Code::InstanceValue, *span, format!("the horizon is negative ({h})"))
-                        .with_label("must be 0 or more"),
+                    Diagnostic::new(
+                        Code::InstanceValue,
+                        *span,
+                        format!("the horizon is negative ({h})"),
+                    )
+                    .with_label("must be 0 or more"),
                 );
             }
             im.horizon = super::types::Horizon::Steps(*h);
         }
         Some((ast::Horizon::PosInf, _)) => im.horizon = super::types::Horizon::Infinite,
-        Some((ast::Horizon::TerminateWhen(_), _)) => im.horizon = super::types::Horizon::TerminateWhen,
+        Some((ast::Horizon::TerminateWhen(_), _)) => {
+            im.horizon = super::types::Horizon::TerminateWhen
+        }
         None => missing(diags, "horizon", "horizon = 40;"),
     }
     match &inst.discount {
         Some((d, span)) => {
             if !(0.0..=1.0).contains(d) {
                 diags.push(
-                    Diagnostic::new(Code::InstanceValue, *span, format!("the discount {d} is outside [0, 1]"))
-                        .with_label("not a discount factor")
-                        .with_help("use 1.0 for no discounting"),
+                    Diagnostic::new(
+                        Code::InstanceValue,
+                        *span,
+                        format!("the discount {d} is outside [0, 1]"),
+                    )
+                    .with_label("not a discount factor")
+                    .with_help("use 1.0 for no discounting"),
                 );
             }
             im.discount = *d;
@@ -2101,8 +2278,12 @@ fn check_instance(
             MaxNondef::Int(n) => {
                 if *n < 0 {
                     diags.push(
-                        Diagnostic::new(Code::InstanceValue, *span, "max-nondef-actions is negative")
-                            .with_label("must be 0 or more"),
+                        Diagnostic::new(
+                            Code::InstanceValue,
+                            *span,
+                            "max-nondef-actions is negative",
+                        )
+                        .with_label("must be 0 or more"),
                     );
                 }
                 Some(*n)
@@ -2114,7 +2295,9 @@ fn check_instance(
         return im;
     };
     let dm = &model.domains[di];
-    let nf_objects: Vec<ObjectsDef> = non_fluents.map(|i| nfs[i].objects.clone()).unwrap_or_default();
+    let nf_objects: Vec<ObjectsDef> = non_fluents
+        .map(|i| nfs[i].objects.clone())
+        .unwrap_or_default();
     let objects = collect_objects(dm, &[&dm.ast.objects, &nf_objects, &inst.objects], diags);
     // Object constants of the domain are checked once per non-fluents block
     // when there is one; otherwise here.
@@ -2204,7 +2387,11 @@ fn unused_warnings(dm: &DomainModel, facts: &DomainFacts, diags: &mut Diagnostic
             ),
             _ => continue,
         };
-        diags.push(Diagnostic::new(code, v.name.span, msg).with_label("declared here").with_help(help));
+        diags.push(
+            Diagnostic::new(code, v.name.span, msg)
+                .with_label("declared here")
+                .with_help(help),
+        );
     }
     for t in &dm.ast.types {
         let Some(id) = dm.type_id(&t.name.name) else {
@@ -2212,9 +2399,13 @@ fn unused_warnings(dm: &DomainModel, facts: &DomainFacts, diags: &mut Diagnostic
         };
         if !facts.used_types.contains(&id) {
             diags.push(
-                Diagnostic::new(Code::UnusedType, t.name.span, format!("type `{}` is never used", t.name.name))
-                    .with_label("declared here")
-                    .with_help("no pvariable, quantifier or subtype refers to it"),
+                Diagnostic::new(
+                    Code::UnusedType,
+                    t.name.span,
+                    format!("type `{}` is never used", t.name.name),
+                )
+                .with_label("declared here")
+                .with_help("no pvariable, quantifier or subtype refers to it"),
             );
         }
     }

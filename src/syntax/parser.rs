@@ -29,7 +29,11 @@ pub const MAX_CHAIN: usize = 20_000;
 pub fn parse_file(file: FileId, text: &str, diags: &mut Diagnostics) -> RddlFile {
     match RddlParser::parse(Rule::file, text) {
         Ok(pairs) => {
-            let mut b = Builder { file, base: 0, diags };
+            let mut b = Builder {
+                file,
+                base: 0,
+                diags,
+            };
             b.file(pairs)
         }
         Err(_) => {
@@ -231,8 +235,7 @@ fn syntax_error(
         .as_ref()
         .map(|_| abs + token_len(full, abs))
         .unwrap_or(abs);
-    let mut d =
-        Diagnostic::new(Code::Syntax, Span::new(file, abs, end), message).with_label(label);
+    let mut d = Diagnostic::new(Code::Syntax, Span::new(file, abs, end), message).with_label(label);
     if let Some(h) = hint(&rules, &tokens, full, abs) {
         d = d.with_help(h);
     }
@@ -415,7 +418,11 @@ fn describe_expected(rules: &[Rule], tokens: &[String]) -> Option<String> {
 fn hint(rules: &[Rule], tokens: &[String], text: &str, pos: usize) -> Option<String> {
     let rest = &text[pos.min(text.len())..];
     let wants = |t: &str| tokens.iter().any(|x| x == t);
-    if rest.starts_with('=') && !rest.starts_with("==") && !rest.starts_with("=>") && rules.contains(&Rule::op_eq) {
+    if rest.starts_with('=')
+        && !rest.starts_with("==")
+        && !rest.starts_with("=>")
+        && (rules.contains(&Rule::op_eq) || wants("=="))
+    {
         return Some("comparison is written `==`; a single `=` only defines a value".into());
     }
     if rest.starts_with("!=") {
@@ -462,9 +469,13 @@ impl Builder<'_> {
 
     fn dup_section(&mut self, span: Span, what: &str) {
         self.diags.push(
-            Diagnostic::new(Code::DuplicateSection, span, format!("`{what}` is given twice"))
-                .with_label("second definition")
-                .with_help(format!("a block may have only one `{what}`")),
+            Diagnostic::new(
+                Code::DuplicateSection,
+                span,
+                format!("`{what}` is given twice"),
+            )
+            .with_label("second definition")
+            .with_help(format!("a block may have only one `{what}`")),
         );
     }
 
@@ -920,9 +931,13 @@ impl Builder<'_> {
 
     fn too_deep(&mut self, span: Span) -> Expr {
         self.diags.push(
-            Diagnostic::new(Code::NestingTooDeep, span, "expression is nested too deeply")
-                .with_label(format!("more than {MAX_DEPTH} levels deep"))
-                .with_help("split the expression with interm-fluents"),
+            Diagnostic::new(
+                Code::NestingTooDeep,
+                span,
+                "expression is nested too deeply",
+            )
+            .with_label(format!("more than {MAX_DEPTH} levels deep"))
+            .with_help("split the expression with interm-fluents"),
         );
         Expr {
             kind: ExprKind::Bool(false),
@@ -1058,7 +1073,10 @@ impl Builder<'_> {
                             let ty = self.ident(ti.next().expect("grammar: var type"));
                             vars.push(TypedVar { var, ty });
                         }
-                        Rule::expr => body = Some(self.expr(x, depth + 1)),
+                        Rule::expr => {
+                            self.check_body_extent(&x, op_text, &vars);
+                            body = Some(self.expr(x, depth + 1));
+                        }
                         _ => {}
                     }
                 }
@@ -1126,7 +1144,9 @@ impl Builder<'_> {
                 let mut cases = Vec::new();
                 for x in it {
                     match x.as_rule() {
-                        Rule::ident if typed && type_arg.is_none() => type_arg = Some(self.ident(x)),
+                        Rule::ident if typed && type_arg.is_none() => {
+                            type_arg = Some(self.ident(x))
+                        }
                         Rule::expr => args.push(self.expr(x, depth + 1)),
                         Rule::dist_case => {
                             let mut ci = x.into_inner();
@@ -1165,6 +1185,53 @@ impl Builder<'_> {
             _ => ExprKind::Bool(false),
         };
         Expr { kind, span }
+    }
+
+    /// Warns about `sum_{?x : t} [a] + b`: the brackets look like they close
+    /// the body, but the body runs on to the end of the expression (rddlsim
+    /// and pyRDDLGym both read it as `sum_{?x : t} ([a] + b)`).
+    fn check_body_extent(&mut self, body: &P, op_text: &str, vars: &[TypedVar]) {
+        let mut items = body.clone().into_inner();
+        let Some(first) = items.next() else { return };
+        if !matches!(first.as_rule(), Rule::bracket | Rule::paren) {
+            return;
+        }
+        let Some(op) = items.next() else { return };
+        if binop(op.as_rule()).is_none() {
+            return;
+        }
+        // When what follows uses a bound variable, the long body is needed
+        // (IPPC traffic: `exists_{?c2 : cell} (...) ^ FLOWS-INTO-CELL(?c2, ?c)`).
+        let bound: Vec<&str> = vars.iter().map(|v| v.var.name.as_str()).collect();
+        let uses_bound = items
+            .clone()
+            .flat_map(|p| p.into_inner().flatten())
+            .chain(items.clone())
+            .any(|p| p.as_rule() == Rule::var && bound.contains(&&p.as_str()[1..]));
+        if uses_bound {
+            return;
+        }
+        let (open, close) = if first.as_rule() == Rule::bracket {
+            ("[", "]")
+        } else {
+            ("(", ")")
+        };
+        let op_span = self.span(&op);
+        let body_span = self.span(body);
+        let agg = op_text.trim_end_matches('_');
+        self.diags.push(
+            Diagnostic::new(
+                Code::AggregationExtent,
+                op_span,
+                format!("the body of this `{agg}_` does not end at the `{close}`: it takes in `{}` and what follows", op.as_str()),
+            )
+            .with_label("still inside the body")
+            .with_secondary(body_span, "the whole body")
+            .with_help(format!(
+                "quantifiers and aggregations bind loosest; to end the body at the `{close}`, bracket the whole aggregation: `{open}{agg}_{{...}} ...{close} {} ...`",
+                op.as_str()
+            )),
+        );
     }
 
     fn pvar(&mut self, p: P, depth: usize) -> PVarExpr {

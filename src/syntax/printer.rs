@@ -33,7 +33,10 @@ pub fn print_domain(out: &mut String, d: &Domain) {
     let mut sections: Vec<String> = Vec::new();
     if let Some(reqs) = &d.requirements {
         let names: Vec<&str> = reqs.iter().map(|r| r.name.as_str()).collect();
-        sections.push(format!("{INDENT}requirements = {{{}}};\n", names.join(", ")));
+        sections.push(format!(
+            "{INDENT}requirements = {{{}}};\n",
+            names.join(", ")
+        ));
     }
     if !d.types.is_empty() {
         let mut s = format!("{INDENT}types {{\n");
