@@ -41,9 +41,6 @@ struct FmtArgs {
     /// RDDL files to format.
     #[arg(required = true, value_name = "FILE")]
     files: Vec<PathBuf>,
-    /// Rewrite the files in place (through a temporary file, so a failure never truncates one).
-    #[arg(long, conflicts_with = "check")]
-    write: bool,
     /// Print nothing; exit 1 if any file is not in canonical form.
     #[arg(long)]
     check: bool,
@@ -129,14 +126,6 @@ fn fmt(args: FmtArgs) -> Result<i32> {
                     if text != sources.get(id).text {
                         println!("{}: not in canonical form", f.display());
                         status = status.max(1);
-                    }
-                } else if args.write {
-                    if text != sources.get(id).text {
-                        let tmp = f.with_extension("rddl.fmt-tmp");
-                        std::fs::write(&tmp, &text)
-                            .with_context(|| format!("writing {}", tmp.display()))?;
-                        std::fs::rename(&tmp, f)
-                            .with_context(|| format!("replacing {}", f.display()))?;
                     }
                 } else if out.write_all(text.as_bytes()).is_err() {
                     return Ok(status);

@@ -1259,12 +1259,8 @@ impl<'a> DomainChecker<'a> {
 
     fn pvar(&mut self, p: &PVarExpr, scope: &mut Scope) -> Ty {
         let Some(id) = self.dm.pvar_id(&p.name.name) else {
-            if p.args.is_none() && !p.primed {
-                // A bare name that is no fluent: an object constant (rddlsim
-                // writes objects without `$`), checked against each instance.
-                self.object_ref(&p.name.name, p.span, None);
-                return Ty::ObjConst;
-            }
+            // (Bare names in argument position, where rddlsim takes them for
+            // objects, never reach here: see the argument loop below.)
             let d = Diagnostic::new(
                 Code::UndefinedFluent,
                 p.name.span,
@@ -1272,8 +1268,15 @@ impl<'a> DomainChecker<'a> {
             )
             .with_label("not declared in `pvariables`");
             let names: Vec<String> = self.dm.pvars.iter().map(|p| p.name.clone()).collect();
+            let bare = p.args.is_none() && !p.primed;
             let d = with_suggestion(d, &p.name.name, names.iter().map(|s| s.as_str()), "fluent")
-                .unwrap_or_else(|d| d.with_help("declare it in `pvariables { ... }`"));
+                .unwrap_or_else(|d| {
+                    d.with_help(if bare {
+                        format!("declare it in `pvariables {{ ... }}`; an object is written `${}` outside argument lists", p.name.name)
+                    } else {
+                        "declare it in `pvariables { ... }`".to_string()
+                    })
+                });
             self.push(d);
             for a in p.args() {
                 self.expr(a, scope);

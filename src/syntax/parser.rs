@@ -62,6 +62,7 @@ pub fn parse_expr(file: FileId, text: &str, diags: &mut Diagnostics) -> Option<E
     // An expression followed by the end of the input.
     let wrapped = format!("domain d {{ reward = {text}; }}");
     let base_shift = "domain d { reward = ".len();
+    let first_new = diags.items.len();
     match RddlParser::parse(Rule::file, &wrapped) {
         Ok(pairs) => {
             let mut b = Builder {
@@ -70,6 +71,17 @@ pub fn parse_expr(file: FileId, text: &str, diags: &mut Diagnostics) -> Option<E
                 diags,
             };
             let f = b.file(pairs);
+            // Diagnostics of the builder are in the wrapped text's coordinates.
+            for d in &mut diags.items[first_new..] {
+                let shift = |s: &mut Span| {
+                    s.lo = s.lo.saturating_sub(base_shift as u32);
+                    s.hi = s.hi.saturating_sub(base_shift as u32);
+                };
+                shift(&mut d.span);
+                for l in &mut d.labels {
+                    shift(&mut l.span);
+                }
+            }
             let mut e = match f.blocks.into_iter().next() {
                 Some(Block::Domain(d)) => d.reward,
                 _ => None,

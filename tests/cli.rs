@@ -1,0 +1,138 @@
+//! The binaries as a user runs them: exit codes, output formats, sets.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(rel)
+}
+
+fn rddl_check(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rddl-check"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn relplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn exit_codes_are_as_documented() {
+    assert_eq!(rddl_check(&[p(&data("ok"))]).status.code(), Some(0));
+    let warn = data("err/W0001-unused-non-fluent.rddl");
+    assert_eq!(rddl_check(&[p(&warn)]).status.code(), Some(0));
+    assert_eq!(
+        rddl_check(&["--deny-warnings", p(&warn)]).status.code(),
+        Some(1)
+    );
+    assert_eq!(
+        rddl_check(&["--no-warnings", p(&warn)]).status.code(),
+        Some(0)
+    );
+    let err = data("err/E0101-undefined-type.rddl");
+    assert_eq!(rddl_check(&[p(&err)]).status.code(), Some(2));
+    assert_eq!(rddl_check(&["no/such/file.rddl"]).status.code(), Some(3));
+    assert_eq!(
+        rddl_check(&["--format", "yaml", p(&err)]).status.code(),
+        Some(3)
+    );
+    assert_eq!(rddl_check(&[]).status.code(), Some(3));
+    // `relplan check` is the same thing.
+    assert_eq!(relplan(&["check", p(&err)]).status.code(), Some(2));
+    assert_eq!(
+        relplan(&["check", "--deny-warnings", p(&warn)])
+            .status
+            .code(),
+        Some(1)
+    );
+}
+
+#[test]
+fn human_output_points_at_file_line_col() {
+    let err = data("err/E0102-undefined-fluent.rddl");
+    let o = rddl_check(&["--color", "never", p(&err)]);
+    let out = stdout(&o);
+    assert!(out.contains("E0102-undefined-fluent.rddl:7:40"), "{out}");
+    assert!(out.contains("undefined fluent `runing`"), "{out}");
+    assert!(out.contains("`running`"), "{out}");
+    assert!(out.contains("1 error, 0 warnings"), "{out}");
+    assert!(!out.contains('\u{1b}'), "no colour when asked for none");
+}
+
+#[test]
+fn json_output_is_one_object() {
+    let o = rddl_check(&["--format", "json", p(&data("err/E0107-wrong-arity.rddl"))]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["errors"], 1);
+    assert_eq!(v["warnings"], 0);
+    assert_eq!(v["diagnostics"][0]["code"], "E0107");
+    assert_eq!(v["diagnostics"][0]["line"], 8);
+}
+
+#[test]
+fn folders_form_sets_of_their_own_and_named_files_one_set() {
+    let tmp = std::env::temp_dir().join(format!("relplan-sets-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let dom = "domain d { pvariables { s : { state-fluent, bool, default = false }; a : { action-fluent, bool, default = false }; }; cpfs { s' = a; }; reward = s; }";
+    for sub in ["one", "two"] {
+        std::fs::create_dir_all(tmp.join(sub)).unwrap();
+        std::fs::write(tmp.join(sub).join("domain.rddl"), dom).unwrap();
+    }
+    // Two folders with a domain of the same name: fine.
+    let o = rddl_check(&["--format", "short", p(&tmp)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert!(stdout(&o).contains("2 files in 2 sets"));
+    // The same two files named together: one set, a duplicate domain.
+    let o = rddl_check(&[
+        "--format",
+        "short",
+        p(&tmp.join("one/domain.rddl")),
+        p(&tmp.join("two/domain.rddl")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stdout(&o).contains("E0100"), "{}", stdout(&o));
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
+fn fmt_prints_canonical_text_and_refuses_broken_files() {
+    let ok = data("ok/enums-switch-discrete.rddl");
+    let o = relplan(&["fmt", p(&ok)]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = stdout(&o);
+    assert!(text.starts_with("domain weather {\n"), "{text}");
+    // Canonical text is a fixed point of `fmt --check`.
+    let tmp = std::env::temp_dir().join(format!("relplan-fmt-{}.rddl", std::process::id()));
+    std::fs::write(&tmp, &text).unwrap();
+    assert_eq!(relplan(&["fmt", "--check", p(&tmp)]).status.code(), Some(0));
+    assert_eq!(relplan(&["fmt", "--check", p(&ok)]).status.code(), Some(1));
+    let _ = std::fs::remove_file(&tmp);
+    let broken = data("err/E0001-missing-semicolon.rddl");
+    let o = relplan(&["fmt", p(&broken)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("E0001-missing-semicolon.rddl:5:9"));
+}
+
+#[test]
+fn help_points_at_examples() {
+    let o = rddl_check(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stdout(&o).contains("Examples:"));
+    assert!(stdout(&o).contains("--deny-warnings"));
+}
