@@ -148,6 +148,46 @@ impl Code {
         Code::AggregationExtent,
     ];
 
+    /// A short explanation, for `rddl-check --explain CODE` and the docs.
+    pub fn explain(self) -> &'static str {
+        use Code::*;
+        match self {
+            Syntax => "The text does not follow RDDL's grammar. The message says what was expected at that point, in words; the help line names the usual cause (a missing `;`, `=` written for `==`, an unclosed bracket).",
+            LiteralRange => "A number does not fit: integers are 64-bit, reals must be finite (write `pos-inf` or `neg-inf` for infinities).",
+            DuplicateSection => "A section or field that a block may have only once (the reward, a horizon, a default) is given twice.",
+            NestingTooDeep => "An expression is nested more deeply than the checker accepts (500 levels, or 20 000 operators in one chain). Split it with interm-fluents.",
+            Duplicate => "Two definitions of one name: two domains, instances or non-fluents blocks, two types, pvariables, objects or enum values, two cpfs for one fluent, or two different values for one ground fluent.",
+            UndefinedType => "A type name that the domain does not declare (or a parent type that is not an object type).",
+            UndefinedFluent => "A fluent name that the domain does not declare. A bare name outside an argument list is always a fluent; objects there are written `$o`.",
+            UndefinedObject => "An object name that the instance (with its non-fluents block and domain) does not declare.",
+            UndefinedEnumValue => "An enum value `@v` that no enum type has, or that is not a value of the enum it is used with.",
+            UndefinedVariable => "A variable `?x` that no cpf head or quantifier binds.",
+            UndefinedFunction => "A function `f[...]` that is not one of RDDL's built-ins (div, mod, min, max, abs, sgn, round, floor, ceil, pow, log, exp, ln, sqrt and the trigonometric functions).",
+            WrongArity => "A fluent, function, distribution or aggregation applied to the wrong number of arguments.",
+            ArgumentType => "An argument of the wrong type: an object of another type, a value where a variable is needed, an object that is not an enum value.",
+            ValueType => "An expression of the wrong type: a real for a bool fluent, a Normal in a bool cpf, a number under `^`, a constraint that is not a bool, branches of different types.",
+            MissingCpf => "A state, interm, derived or observ fluent that no cpf defines.",
+            CpfForUndeclared => "A cpf for a fluent that the domain does not declare.",
+            UnknownDomain => "A non-fluents block or instance names a domain that is not in the files checked with it.",
+            UnknownNonFluents => "An instance names a non-fluents block that is not in the files checked with it, or one that belongs to another domain.",
+            InstanceValue => "A value in a non-fluents block or an init-state that does not fit its fluent, or a horizon, discount or max-nondef-actions out of range.",
+            CyclicInterm => "Interm fluents whose cpfs depend on each other in a cycle, so that no order computes them.",
+            ProbabilityRange => "A constant probability outside [0, 1] (Bernoulli, Geometric, Binomial, Discrete), or constant Discrete probabilities that do not add up to 1.",
+            CyclicType => "Object types whose parents form a cycle.",
+            WrongFluentKind => "A fluent of the wrong kind for its place: a cpf for an action or non-fluent, a non-fluent in an init-state, a state fluent in a non-fluents block.",
+            Priming => "A prime in the wrong place: a state fluent's cpf must define `s'`, other cpfs are unprimed, and only state fluents have a next value.",
+            BadDeclaration => "A pvariable declaration that is not well formed: no default for a state, action or non-fluent, a default for an interm or observ fluent, a level on a fluent that is not interm.",
+            MissingField => "A block lacks a field it needs: a domain for a non-fluents block or instance, a horizon or a discount for an instance.",
+            UnusedNonFluent => "A non-fluent that no expression reads.",
+            UnusedAction => "An action fluent that no expression reads: taking it changes nothing.",
+            UnusedType => "A type that no pvariable, quantifier, distribution or subtype refers to.",
+            StateNeverRead => "A state fluent that no cpf, reward or constraint reads.",
+            MaxNondefTooLarge => "max-nondef-actions is larger than the number of ground actions of the instance, so it constrains nothing.",
+            RepeatedValue => "The same value given twice to one ground fluent (rddlsim keeps the last; the IPPC 2014 triangle-tireworld files do this).",
+            AggregationExtent => "`sum_{?x : t} [a] + b` sums `[a] + b`: quantifiers and aggregations take the longest expression after them, brackets notwithstanding. Reported when what follows does not use the bound variables, so the long body is unlikely to be meant. Bracket the whole aggregation to end it: `[sum_{?x : t} a] + b`.",
+        }
+    }
+
     pub fn from_str(s: &str) -> Option<Code> {
         Code::ALL.iter().copied().find(|c| c.as_str() == s)
     }

@@ -126,8 +126,11 @@ pub enum Color {
 pub struct CheckArgs {
     /// RDDL files and directories. Files named together form one set;
     /// each folder found under a directory forms a set of its own.
-    #[arg(required = true, value_name = "PATH")]
+    #[arg(required_unless_present = "explain", value_name = "PATH")]
     pub paths: Vec<PathBuf>,
+    /// Explain a diagnostic code (such as E0109) and exit.
+    #[arg(long, value_name = "CODE")]
+    pub explain: Option<String>,
     /// How to print diagnostics.
     #[arg(long, value_enum, default_value_t = Format::Human)]
     pub format: Format,
@@ -144,6 +147,22 @@ pub struct CheckArgs {
 
 /// Runs a check and prints its report to `out`; returns the exit code.
 pub fn run_check(args: &CheckArgs, out: &mut dyn Write) -> i32 {
+    if let Some(code) = &args.explain {
+        return match crate::diag::Code::from_str(&code.to_uppercase()) {
+            Some(c) => {
+                let kind = match c.severity() {
+                    crate::diag::Severity::Error => "error",
+                    crate::diag::Severity::Warning => "warning",
+                };
+                let _ = writeln!(out, "{c} ({kind}): {}", c.explain());
+                EXIT_OK
+            }
+            None => {
+                eprintln!("error: no diagnostic code `{code}`; codes are listed in docs/diagnostics.md");
+                EXIT_USAGE
+            }
+        };
+    }
     let sets = match collect_sets(&args.paths) {
         Ok(s) => s,
         Err(e) => {
