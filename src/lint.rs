@@ -158,7 +158,9 @@ pub fn run_check(args: &CheckArgs, out: &mut dyn Write) -> i32 {
                 EXIT_OK
             }
             None => {
-                eprintln!("error: no diagnostic code `{code}`; codes are listed in docs/diagnostics.md");
+                eprintln!(
+                    "error: no diagnostic code `{code}`; codes are listed in docs/diagnostics.md"
+                );
                 EXIT_USAGE
             }
         };

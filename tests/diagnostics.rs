@@ -145,12 +145,18 @@ fn diagnostics_doc_is_up_to_date() {
             diag::Severity::Error => "error",
             diag::Severity::Warning => "warning",
         };
-        doc.push_str(&format!("| {c} | {sev} | {} |\n", c.explain().replace('|', "\\|")));
+        doc.push_str(&format!(
+            "| {c} | {sev} | {} |\n",
+            c.explain().replace('|', "\\|")
+        ));
     }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/diagnostics.md");
     if std::env::var_os("UPDATE_DOCS").is_some() {
         std::fs::write(&path, &doc).unwrap();
     }
     let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(on_disk == doc, "docs/diagnostics.md is stale: run UPDATE_DOCS=1 cargo test --test diagnostics");
+    assert!(
+        on_disk == doc,
+        "docs/diagnostics.md is stale: run UPDATE_DOCS=1 cargo test --test diagnostics"
+    );
 }
