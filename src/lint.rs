@@ -90,11 +90,22 @@ fn check_loaded(
     opts: &CheckOptions,
 ) -> SetReport {
     let mut diags = Diagnostics::new();
+    // Each pass is timed and logged, in the manner of PROST's parser
+    // (`RELPLAN_LOG=debug`).
+    let t = std::time::Instant::now();
     let files: Vec<_> = ids
         .iter()
         .map(|&id| syntax::parse_file(id, &sources.get(id).text, &mut diags))
         .collect();
+    tracing::debug!(files = ids.len(), elapsed = ?t.elapsed(), "parsing ...finished");
+    let t = std::time::Instant::now();
     let model = model::check(&files, &mut diags, opts);
+    tracing::debug!(
+        domains = model.domains.len(),
+        instances = model.instances.len(),
+        elapsed = ?t.elapsed(),
+        "checking ...finished"
+    );
     diags.sort();
     SetReport {
         sources,
@@ -266,6 +277,17 @@ fn exit_code(errors: usize, warnings: usize, deny: bool) -> i32 {
     } else {
         EXIT_OK
     }
+}
+
+/// Sends `tracing` output to standard error, filtered by `RELPLAN_LOG`
+/// (for example `RELPLAN_LOG=debug`); quiet by default.
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("RELPLAN_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
 }
 
 /// Runs `f` on a thread with a large stack: the front end recurses on

@@ -18,6 +18,7 @@ struct Cli {
 }
 
 fn main() {
+    relplan::lint::init_logging();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

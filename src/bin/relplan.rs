@@ -67,6 +67,7 @@ enum BenchWhat {
 }
 
 fn main() {
+    relplan::lint::init_logging();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
