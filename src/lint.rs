@@ -106,6 +106,10 @@ fn check_loaded(
         elapsed = ?t.elapsed(),
         "checking ...finished"
     );
+    if !opts.warnings {
+        // Some warnings come from the parser; drop them all here, in one place.
+        diags.items.retain(|d| d.is_error());
+    }
     diags.sort();
     SetReport {
         sources,
