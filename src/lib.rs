@@ -8,7 +8,10 @@
 
 pub mod bench;
 pub mod diag;
+pub mod ground;
 pub mod lint;
+pub mod load;
 pub mod model;
+pub mod sim;
 pub mod source;
 pub mod syntax;

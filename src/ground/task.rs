@@ -1,0 +1,350 @@
+//! The grounded task: the versioned, serializable boundary between the model
+//! compiler and everything that runs (simulator, planners, server). Its
+//! format is documented in `docs/ground-task.md`.
+
+use serde::{Deserialize, Serialize};
+
+/// Bumped whenever the serialized form changes incompatibly.
+pub const TASK_VERSION: u32 = 1;
+
+/// The type of a ground fluent's value. Every value is stored as an `f64`:
+/// bools as 0 and 1, ints exactly (up to 2^53), objects and enum values as
+/// indices into [`GroundTask::symbols`].
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Range {
+    Bool,
+    Int,
+    Real,
+    /// An object of the named type.
+    Object(String),
+    /// A value of the named enum type.
+    Enum(String),
+}
+
+/// One ground fluent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Fluent {
+    /// Display name: `running(c1)`.
+    pub name: String,
+    /// The pvariable's name, as rddlsim's protocol sends it: `running`.
+    pub fluent: String,
+    /// The arguments' names (objects, or enum values with their `@`).
+    pub args: Vec<String>,
+    pub range: Range,
+    /// The declared default (actions: the value when not set).
+    pub default: f64,
+}
+
+/// A stack-machine instruction. Programs are postfix: operands are pushed,
+/// operators pop their arguments and push their result.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Op {
+    Const(f64),
+    /// Current value of state fluent `i`.
+    State(u32),
+    /// Next value of state fluent `i` (already computed when read).
+    Next(u32),
+    Action(u32),
+    Interm(u32),
+    Not,
+    Neg,
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Eq,
+    Neq,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    And,
+    Or,
+    Imply,
+    Equiv,
+    /// Pops n values, pushes their sum (likewise product, min, max, and the
+    /// conjunction and disjunction of n truth values).
+    Sum(u32),
+    Prod(u32),
+    Min(u32),
+    Max(u32),
+    All(u32),
+    Any(u32),
+    /// Pops n (symbol, value) pairs; pushes the symbol of the least (greatest) value.
+    ArgMin(u32),
+    ArgMax(u32),
+    /// Pops a condition; jumps to the target when it is zero.
+    JumpIfZero(u32),
+    Jump(u32),
+    Func(Builtin),
+    Bernoulli,
+    /// Normal(mean, variance).
+    Normal,
+    Uniform,
+    /// Exponential with the given mean (scale), as rddlsim and pyRDDLGym read it.
+    Exponential,
+    Poisson,
+    /// Gamma(shape, scale).
+    Gamma,
+    /// Weibull(shape, scale).
+    Weibull,
+    /// Binomial(trials, probability).
+    Binomial,
+    /// Geometric(probability): the number of trials up to the first success (≥ 1).
+    Geometric,
+    Beta,
+    /// Pops n (value, probability) pairs; samples a value. `true` normalises
+    /// the weights (UnnormDiscrete).
+    Discrete(u32, bool),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Builtin {
+    Div,
+    Mod,
+    Min,
+    Max,
+    Abs,
+    Sgn,
+    Round,
+    Floor,
+    Ceil,
+    Pow,
+    Log,
+    Log2Args,
+    Exp,
+    Ln,
+    Sqrt,
+    Cos,
+    Sin,
+    Tan,
+    Acos,
+    Asin,
+    Atan,
+    Cosh,
+    Sinh,
+    Tanh,
+}
+
+impl Builtin {
+    pub fn from_name(name: &str, arity: usize) -> Option<Builtin> {
+        Some(match (name, arity) {
+            ("div", 2) => Builtin::Div,
+            ("mod", 2) => Builtin::Mod,
+            ("min", 2) => Builtin::Min,
+            ("max", 2) => Builtin::Max,
+            ("abs", 1) => Builtin::Abs,
+            ("sgn", 1) => Builtin::Sgn,
+            ("round", 1) => Builtin::Round,
+            ("floor", 1) => Builtin::Floor,
+            ("ceil", 1) => Builtin::Ceil,
+            ("pow", 2) => Builtin::Pow,
+            ("log", 1) => Builtin::Log,
+            ("log", 2) => Builtin::Log2Args,
+            ("exp", 1) => Builtin::Exp,
+            ("ln", 1) => Builtin::Ln,
+            ("sqrt", 1) => Builtin::Sqrt,
+            ("cos", 1) => Builtin::Cos,
+            ("sin", 1) => Builtin::Sin,
+            ("tan", 1) => Builtin::Tan,
+            ("acos", 1) => Builtin::Acos,
+            ("asin", 1) => Builtin::Asin,
+            ("atan", 1) => Builtin::Atan,
+            ("cosh", 1) => Builtin::Cosh,
+            ("sinh", 1) => Builtin::Sinh,
+            ("tanh", 1) => Builtin::Tanh,
+            _ => return None,
+        })
+    }
+
+    pub fn arity(self) -> usize {
+        match self {
+            Builtin::Div
+            | Builtin::Mod
+            | Builtin::Min
+            | Builtin::Max
+            | Builtin::Pow
+            | Builtin::Log2Args => 2,
+            _ => 1,
+        }
+    }
+
+    pub fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Builtin::Div => (a / b).trunc(),
+            Builtin::Mod => a % b,
+            Builtin::Min => a.min(b),
+            Builtin::Max => a.max(b),
+            Builtin::Abs => a.abs(),
+            Builtin::Sgn => {
+                if a > 0.0 {
+                    1.0
+                } else if a < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            }
+            Builtin::Round => a.round(),
+            Builtin::Floor => a.floor(),
+            Builtin::Ceil => a.ceil(),
+            Builtin::Pow => a.powf(b),
+            // rddlsim's log[x, b] is the logarithm of x in base b; log[x] is ln.
+            Builtin::Log => a.ln(),
+            Builtin::Log2Args => a.ln() / b.ln(),
+            Builtin::Exp => a.exp(),
+            Builtin::Ln => a.ln(),
+            Builtin::Sqrt => a.sqrt(),
+            Builtin::Cos => a.cos(),
+            Builtin::Sin => a.sin(),
+            Builtin::Tan => a.tan(),
+            Builtin::Acos => a.acos(),
+            Builtin::Asin => a.asin(),
+            Builtin::Atan => a.atan(),
+            Builtin::Cosh => a.cosh(),
+            Builtin::Sinh => a.sinh(),
+            Builtin::Tanh => a.tanh(),
+        }
+    }
+}
+
+/// A compiled expression.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Code {
+    pub ops: Vec<Op>,
+}
+
+impl Code {
+    /// The fluents this code reads, in order of first appearance.
+    pub fn refs(&self) -> Vec<Op> {
+        let mut out = Vec::new();
+        for op in &self.ops {
+            if matches!(
+                op,
+                Op::State(_) | Op::Next(_) | Op::Action(_) | Op::Interm(_)
+            ) && !out.contains(op)
+            {
+                out.push(*op);
+            }
+        }
+        out
+    }
+
+    /// Whether the code samples a random variable.
+    pub fn is_random(&self) -> bool {
+        self.ops.iter().any(|op| {
+            matches!(
+                op,
+                Op::Bernoulli
+                    | Op::Normal
+                    | Op::Uniform
+                    | Op::Exponential
+                    | Op::Poisson
+                    | Op::Gamma
+                    | Op::Weibull
+                    | Op::Binomial
+                    | Op::Geometric
+                    | Op::Beta
+                    | Op::Discrete(..)
+            )
+        })
+    }
+
+    pub fn as_const(&self) -> Option<f64> {
+        match self.ops.as_slice() {
+            [Op::Const(c)] => Some(*c),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ConstraintKind {
+    ActionPrecondition,
+    StateActionConstraint,
+    StateInvariant,
+}
+
+/// One ground constraint (one per constraint of the domain: quantifiers
+/// stay inside it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Constraint {
+    pub kind: ConstraintKind,
+    /// The constraint as written (canonical RDDL), for error messages.
+    pub text: String,
+    pub code: Code,
+}
+
+/// The grounded task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GroundTask {
+    pub version: u32,
+    pub domain: String,
+    pub instance: String,
+    /// Object names and enum values (with `@`), indexed by symbol id.
+    pub symbols: Vec<String>,
+    pub state: Vec<Fluent>,
+    pub actions: Vec<Fluent>,
+    /// Interm and derived fluents, in the order they are computed.
+    pub interms: Vec<Fluent>,
+    pub observs: Vec<Fluent>,
+    pub interm_cpfs: Vec<Code>,
+    /// `next_cpfs[i]` computes the next value of `state[i]`.
+    pub next_cpfs: Vec<Code>,
+    /// The order in which next values are computed (primed references
+    /// between state cpfs are respected).
+    pub next_order: Vec<u32>,
+    pub observ_cpfs: Vec<Code>,
+    /// Evaluated on the current state and actions, with interm and next
+    /// values available (as rddlsim does).
+    pub reward: Code,
+    pub preconditions: Vec<Constraint>,
+    pub invariants: Vec<Constraint>,
+    pub terminate_when: Option<Code>,
+    pub init: Vec<f64>,
+    /// `None` means no limit (`pos-inf`).
+    pub max_nondef_actions: Option<u32>,
+    /// `None`: no fixed horizon (`pos-inf` or `terminate-when`).
+    pub horizon: Option<u64>,
+    pub discount: f64,
+    /// Ground actions that the action preconditions forbid in every state;
+    /// they are not in `actions`.
+    pub pruned_actions: Vec<String>,
+    /// State fluents whose value can never change (their cpf is the identity).
+    pub constant_state: Vec<u32>,
+}
+
+impl GroundTask {
+    pub fn action_index(&self, name: &str) -> Option<usize> {
+        self.actions.iter().position(|a| a.name == name)
+    }
+
+    pub fn noop(&self) -> Vec<f64> {
+        self.actions.iter().map(|a| a.default).collect()
+    }
+
+    /// Whether every state and action fluent is boolean.
+    pub fn is_boolean(&self) -> bool {
+        self.state
+            .iter()
+            .chain(&self.actions)
+            .all(|f| f.range == Range::Bool)
+    }
+
+    /// The value of a fluent as rddlsim prints it (`true`, `3`, `0.5`, `c1`, `@low`).
+    pub fn format_value(&self, range: &Range, v: f64) -> String {
+        match range {
+            Range::Bool => (v != 0.0).to_string(),
+            Range::Int => format!("{}", v as i64),
+            Range::Real => format!("{v:?}"),
+            Range::Object(_) | Range::Enum(_) => self
+                .symbols
+                .get(v as usize)
+                .cloned()
+                .unwrap_or_else(|| format!("{v}")),
+        }
+    }
+}

@@ -1,0 +1,105 @@
+//! Seeded runs of a policy over many rounds.
+
+use super::policy::Policy;
+use super::{rng, SimError, Simulator};
+use crate::ground::GroundTask;
+use serde::Serialize;
+
+/// Steps of a round when the horizon is not fixed (`pos-inf` or
+/// `terminate-when`), so that a run always ends.
+pub const UNBOUNDED_ROUND_CAP: u64 = 10_000;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct RunStats {
+    pub instance: String,
+    pub policy: String,
+    pub rounds: usize,
+    pub seed: u64,
+    /// Discounted return of each round.
+    pub returns: Vec<f64>,
+    pub mean: f64,
+    pub sd: f64,
+    pub se: f64,
+    pub steps: u64,
+    pub seconds: f64,
+    pub steps_per_second: f64,
+}
+
+/// Mean, sample standard deviation and standard error.
+pub fn summary(xs: &[f64]) -> (f64, f64, f64) {
+    let n = xs.len() as f64;
+    if xs.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = if xs.len() > 1 {
+        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    let sd = var.sqrt();
+    (mean, sd, sd / n.sqrt())
+}
+
+/// Runs `rounds` rounds from the initial state. Round `r` samples from a
+/// generator seeded with `seed` and `r`, and the policy from another, so a
+/// round's outcome does not depend on how many rounds came before.
+pub fn run(
+    task: &GroundTask,
+    policy: &mut dyn Policy,
+    rounds: usize,
+    seed: u64,
+) -> Result<RunStats, SimError> {
+    let mut sim = Simulator::new(task);
+    let mut returns = Vec::with_capacity(rounds);
+    let mut steps = 0u64;
+    let start = std::time::Instant::now();
+    let horizon = task.horizon.unwrap_or(UNBOUNDED_ROUND_CAP);
+    let mut state = task.init.clone();
+    for r in 0..rounds {
+        let mut sim_rng = rng(seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(2 * r as u64));
+        let mut pol_rng = rng(seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(2 * r as u64 + 1));
+        state.copy_from_slice(&task.init);
+        let mut total = 0.0;
+        let mut discount = 1.0;
+        for _ in 0..horizon {
+            if let Some(t) = &task.terminate_when {
+                if sim.evaluate(&t.ops, &state) != 0.0 {
+                    break;
+                }
+            }
+            let actions = policy.act(&mut sim, &state, &mut pol_rng);
+            sim.check_actions(&state, &actions)
+                .map_err(SimError::Violation)?;
+            let reward = sim.step(&state, &actions, &mut sim_rng)?;
+            total += discount * reward;
+            discount *= task.discount;
+            std::mem::swap(&mut state, &mut sim.next);
+            steps += 1;
+        }
+        returns.push(total);
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let (mean, sd, se) = summary(&returns);
+    Ok(RunStats {
+        instance: task.instance.clone(),
+        policy: policy.name().to_string(),
+        rounds,
+        seed,
+        returns,
+        mean,
+        sd,
+        se,
+        steps,
+        seconds,
+        steps_per_second: if seconds > 0.0 {
+            steps as f64 / seconds
+        } else {
+            f64::INFINITY
+        },
+    })
+}
