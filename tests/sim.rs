@@ -1,0 +1,317 @@
+//! The simulator: agreement with rddlsim's figures, seeded
+//! reproducibility, the exact next-state distribution, distributions'
+//! moments, and legal-action checks.
+
+use relplan::ground::{self, GroundTask};
+use relplan::lint::{check_files, check_texts};
+use relplan::model::CheckOptions;
+use relplan::sim::policy::{Noop, Policy, RandomBool};
+use relplan::sim::run::{run, summary};
+use relplan::sim::{rng, Simulator, Violation};
+use std::path::{Path, PathBuf};
+
+fn shared() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared")
+}
+
+/// One row of the rddlsim table in `../shared/reference/anchors.md`:
+/// (instance, year, noop (mean, sd), random (mean, sd)).
+type Row = (String, String, (f64, f64), (f64, f64));
+
+/// Parses "159.60 ± 6.81 (37.32)" or "-40.00 ± 0" into (mean, sd).
+fn cell(s: &str) -> (f64, f64) {
+    let s = s.trim();
+    let mean: f64 = s.split('±').next().unwrap().trim().parse().unwrap();
+    let sd = match (s.find('('), s.find(')')) {
+        (Some(a), Some(b)) => s[a + 1..b].trim().parse().unwrap(),
+        _ => 0.0,
+    };
+    (mean, sd)
+}
+
+fn anchors() -> Vec<Row> {
+    let text = std::fs::read_to_string(shared().join("reference/anchors.md")).unwrap();
+    let mut rows = Vec::new();
+    let mut in_table = false;
+    for line in text.lines() {
+        if line.starts_with("| instance (IPPC)") {
+            in_table = true;
+            continue;
+        }
+        if in_table {
+            if !line.starts_with('|') {
+                break;
+            }
+            let cols: Vec<&str> = line.trim_matches('|').split('|').collect();
+            if cols.len() < 3 || cols[0].contains("---") {
+                continue;
+            }
+            let name_year = cols[0].trim();
+            let (name, year) = name_year.split_once(' ').unwrap();
+            let year = year.trim_matches(|c| c == '(' || c == ')').to_string();
+            rows.push((name.to_string(), year, cell(cols[1]), cell(cols[2])));
+        }
+    }
+    rows
+}
+
+/// Grounds instance 1 of the IPPC year's folder that holds `name`.
+fn corpus_task(name: &str, year: &str) -> GroundTask {
+    let root = shared().join(format!("corpus/rddl/ippc{year}"));
+    for d in std::fs::read_dir(&root).unwrap() {
+        let dir = d.unwrap().path().join("mdp");
+        let files = vec![dir.join("domain.rddl"), dir.join("instance1.rddl")];
+        let text = std::fs::read_to_string(&files[1]).unwrap_or_default();
+        if !text.contains(&format!("instance {name}")) {
+            continue;
+        }
+        let r = check_files(&files, &CheckOptions::default()).unwrap();
+        return ground::ground(&r.model, 0).unwrap();
+    }
+    panic!("no corpus instance {name}");
+}
+
+#[test]
+fn noop_and_random_agree_with_rddlsim() {
+    let rows = anchors();
+    assert_eq!(rows.len(), 12, "the anchors table lists twelve instances");
+    const N: usize = 2000;
+    let failures: Vec<String> = std::thread::scope(|s| {
+        let handles: Vec<_> = rows
+            .chunks(6)
+            .map(|chunk| {
+                s.spawn(move || {
+                    let mut out = Vec::new();
+                    for (name, year, noop, random) in chunk {
+                        let task = corpus_task(name, year);
+                        for (mut policy, (theirs, sd_theirs)) in
+                            [(Box::new(Noop) as Box<dyn Policy>, *noop), (Box::new(RandomBool), *random)]
+                        {
+                            let stats = run(&task, policy.as_mut(), N, 7).unwrap();
+                            // The table has 30 rounds and two decimals.
+                            let tol = 4.0 * (sd_theirs.powi(2) / 30.0 + stats.sd.powi(2) / N as f64).sqrt() + 0.005;
+                            let diff = (stats.mean - theirs).abs();
+                            if diff > tol {
+                                out.push(format!(
+                                    "{name} {}: ours {:.3} (sd {:.3}), rddlsim {theirs} (sd {sd_theirs}), |diff| {diff:.3} > {tol:.3}",
+                                    policy.name(),
+                                    stats.mean,
+                                    stats.sd
+                                ));
+                            }
+                        }
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn runs_are_reproducible_for_a_seed() {
+    let task = corpus_task("sysadmin_inst_mdp__1", "2011");
+    let a = run(&task, &mut RandomBool, 20, 3).unwrap();
+    let b = run(&task, &mut RandomBool, 20, 3).unwrap();
+    let c = run(&task, &mut RandomBool, 20, 4).unwrap();
+    assert_eq!(a.returns, b.returns);
+    assert_ne!(a.returns, c.returns);
+    // A round does not depend on the rounds before it.
+    let longer = run(&task, &mut RandomBool, 40, 3).unwrap();
+    assert_eq!(&longer.returns[..20], &a.returns[..]);
+}
+
+fn text_task(text: &str) -> GroundTask {
+    let r = check_texts(&[("t.rddl", text)], &CheckOptions::default());
+    assert!(!r.diags.has_errors(), "{:?}", r.diags.items);
+    ground::ground(&r.model, 0).unwrap()
+}
+
+const SMALL: &str = "
+domain small {
+    pvariables {
+        p : { state-fluent, bool, default = false };
+        q : { state-fluent, bool, default = false };
+        r : { state-fluent, bool, default = false };
+        a : { action-fluent, bool, default = false };
+    };
+    cpfs {
+        p' = if (a) then Bernoulli(0.3) else KronDelta(p);
+        q' = Bernoulli(0.25 + 0.5 * p);
+        r' = if (p ^ q) then true else if (a) then Bernoulli(0.9) else false;
+    };
+    reward = p + q + r;
+}
+instance small_1 { domain = small; init-state { p; }; max-nondef-actions = 1; horizon = 3; discount = 1.0; }
+";
+
+#[test]
+fn exact_next_state_probabilities() {
+    let task = text_task(SMALL);
+    let mut sim = Simulator::new(&task);
+    let idx = |n: &str| task.state.iter().position(|f| f.name == n).unwrap();
+    let (p, q, r) = (idx("p"), idx("q"), idx("r"));
+    let mut state = task.init.clone();
+    // From p = 1, q = 0, r = 0, without the action: p stays true, q is
+    // Bernoulli(0.75), and r is false (p ^ q is false, a is false).
+    let probs = sim.next_state_probabilities(&state, &task.noop()).unwrap();
+    assert_eq!((probs[p], probs[q], probs[r]), (1.0, 0.75, 0.0));
+    // With the action and q true: p' ~ Bernoulli(0.3), q' ~ Bernoulli(0.75), r' = true.
+    state[q] = 1.0;
+    let act = vec![1.0];
+    let probs = sim.next_state_probabilities(&state, &act).unwrap();
+    assert_eq!((probs[p], probs[q], probs[r]), (0.3, 0.75, 1.0));
+    // Sampled frequencies agree with them (p = 1, q = 0, a: r' ~ Bernoulli(0.9)).
+    state[q] = 0.0;
+    let probs = sim.next_state_probabilities(&state, &act).unwrap();
+    assert_eq!(probs[r], 0.9);
+    let n = 20_000;
+    let mut counts = vec![0usize; task.state.len()];
+    let mut g = rng(11);
+    for _ in 0..n {
+        sim.step(&state, &act, &mut g).unwrap();
+        for (c, v) in counts.iter_mut().zip(&sim.next) {
+            *c += (*v != 0.0) as usize;
+        }
+    }
+    for i in 0..task.state.len() {
+        let f = counts[i] as f64 / n as f64;
+        let tol = 5.0 * (probs[i] * (1.0 - probs[i]) / n as f64).sqrt() + 1e-12;
+        assert!(
+            (f - probs[i]).abs() <= tol,
+            "{}: {f} vs {}",
+            task.state[i].name,
+            probs[i]
+        );
+    }
+}
+
+#[test]
+fn no_exact_distribution_when_randomness_is_not_at_the_leaves() {
+    let task = text_task(&SMALL.replace(
+        "q' = Bernoulli(0.25 + 0.5 * p);",
+        "q' = Bernoulli(0.5) ^ p;",
+    ));
+    let mut sim = Simulator::new(&task);
+    assert!(sim
+        .next_state_probabilities(&task.init, &task.noop())
+        .is_none());
+}
+
+const DISTS: &str = "
+domain dists {
+    types { colour : {@red, @green, @blue}; };
+    pvariables {
+        n : { state-fluent, real, default = 0.0 };
+        u : { state-fluent, real, default = 0.0 };
+        e : { state-fluent, real, default = 0.0 };
+        g : { state-fluent, real, default = 0.0 };
+        w : { state-fluent, real, default = 0.0 };
+        be : { state-fluent, real, default = 0.0 };
+        po : { state-fluent, int, default = 0 };
+        bi : { state-fluent, int, default = 0 };
+        ge : { state-fluent, int, default = 0 };
+        c : { state-fluent, colour, default = @red };
+        a : { action-fluent, bool, default = false };
+    };
+    cpfs {
+        n' = Normal(2.0, 9.0);
+        u' = Uniform(-1.0, 3.0);
+        e' = Exponential(2.0);
+        g' = Gamma(3.0, 2.0);
+        w' = Weibull(1.0, 2.0);
+        be' = Beta(2.0, 6.0);
+        po' = Poisson(4.0);
+        bi' = Binomial(10, 0.3);
+        ge' = Geometric(0.25);
+        c' = Discrete(colour, @red : 0.2, @green : 0.5, @blue : 0.3);
+    };
+    reward = n + u + e + g + w + be + po + bi + ge + a + (c == @red);
+}
+instance dists_1 { domain = dists; init-state { n = 0.0; }; max-nondef-actions = 1; horizon = 1; discount = 1.0; }
+";
+
+#[test]
+fn every_distribution_has_its_textbook_mean_and_variance() {
+    let task = text_task(DISTS);
+    let mut sim = Simulator::new(&task);
+    let n = 40_000;
+    let mut samples = vec![Vec::with_capacity(n); task.state.len()];
+    let mut g = rng(5);
+    for _ in 0..n {
+        sim.step(&task.init, &task.noop(), &mut g).unwrap();
+        for (s, v) in samples.iter_mut().zip(&sim.next) {
+            s.push(*v);
+        }
+    }
+    let idx = |name: &str| task.state.iter().position(|f| f.name == name).unwrap();
+    // (fluent, mean, variance), from the distributions' definitions.
+    let expected = [
+        ("n", 2.0, 9.0),
+        ("u", 1.0, 16.0 / 12.0),
+        ("e", 2.0, 4.0),  // mean 2 (the parameter is the mean)
+        ("g", 6.0, 12.0), // shape 3, scale 2
+        ("w", 2.0, 4.0),  // shape 1: exponential with scale 2
+        ("be", 0.25, 12.0 / (64.0 * 9.0)),
+        ("po", 4.0, 4.0),
+        ("bi", 3.0, 2.1),
+        ("ge", 4.0, 12.0), // trials to the first success: 1/p, (1-p)/p²
+    ];
+    for (name, mean, var) in expected {
+        let (m, sd, _) = summary(&samples[idx(name)]);
+        let tol = 5.0 * (var / n as f64).sqrt();
+        assert!(
+            (m - mean).abs() <= tol,
+            "{name}: mean {m}, expected {mean} ± {tol}"
+        );
+        assert!(
+            (sd * sd - var).abs() <= 0.1 * var,
+            "{name}: variance {}, expected {var}",
+            sd * sd
+        );
+    }
+    let colours = &samples[idx("c")];
+    let red = task.symbols.iter().position(|s| s == "@red").unwrap() as f64;
+    let green = task.symbols.iter().position(|s| s == "@green").unwrap() as f64;
+    let f = |v: f64| colours.iter().filter(|x| **x == v).count() as f64 / n as f64;
+    assert!(
+        (f(red) - 0.2).abs() < 0.015 && (f(green) - 0.5).abs() < 0.015,
+        "{} {}",
+        f(red),
+        f(green)
+    );
+}
+
+#[test]
+fn illegal_actions_name_the_violated_constraint() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
+    let files = vec![dir.join("domain.rddl"), dir.join("instance1.rddl")];
+    let r = check_files(&files, &CheckOptions::default()).unwrap();
+    let task = ground::ground(&r.model, 0).unwrap();
+    let mut sim = Simulator::new(&task);
+    let mut acts = task.noop();
+    // The car is at a11: moving from a12 is illegal.
+    acts[task.action_index("move-car(a12, a13)").unwrap()] = 1.0;
+    match sim.check_actions(&task.init, &acts) {
+        Err(Violation::Constraint { text, .. }) => {
+            assert!(text.contains("move-car(?from, ?to) =>"), "{text}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // Two actions at once break max-nondef-actions = 1.
+    let mut acts = task.noop();
+    acts[task.action_index("move-car(a11, a12)").unwrap()] = 1.0;
+    acts[task.action_index("move-car(a11, a21)").unwrap()] = 1.0;
+    assert_eq!(
+        sim.check_actions(&task.init, &acts),
+        Err(Violation::TooManyActions { set: 2, max: 1 })
+    );
+    // Noop and the two moves out of a11 are the legal choices of the random policy.
+    let cands = RandomBool::candidates(&mut sim, &task.init);
+    assert_eq!(cands.len(), 3);
+}
