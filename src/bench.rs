@@ -97,3 +97,214 @@ pub fn frontend(corpus: &Path, repeat: usize) -> std::io::Result<String> {
     }
     Ok(out)
 }
+
+/// A speed figure from anchors.md: steps per second, `None` where the table
+/// has none. Ranges (`4.4k–4.6k`) give their upper end, so ratios are
+/// against the reference tool's best.
+fn parse_rate(s: &str) -> Option<f64> {
+    let s = s.trim();
+    let last = s.split('–').next_back()?.trim();
+    if last.is_empty() || last == "-" || last == "–" {
+        return None;
+    }
+    let (num, mult) = match last.strip_suffix('k') {
+        Some(n) => (n, 1000.0),
+        None => (last, 1.0),
+    };
+    num.trim().parse::<f64>().ok().map(|v| v * mult)
+}
+
+/// rddlsim noop, rddlsim random and pyRDDLGym random steps/s by instance name,
+/// from the speed table of `anchors.md`.
+pub fn speed_anchors(anchors: &Path) -> std::io::Result<Vec<(String, [Option<f64>; 3])>> {
+    let text = std::fs::read_to_string(anchors)?;
+    let mut out = Vec::new();
+    let mut in_table = false;
+    for line in text.lines() {
+        if line.starts_with("| instance | rddlsim steps/s") {
+            in_table = true;
+            continue;
+        }
+        if !in_table {
+            continue;
+        }
+        if !line.starts_with('|') {
+            break;
+        }
+        let cols: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        if cols.len() < 4 || cols[0].starts_with("---") {
+            continue;
+        }
+        out.push((
+            cols[0].to_string(),
+            [
+                parse_rate(cols[1]),
+                parse_rate(cols[2]),
+                parse_rate(cols[3]),
+            ],
+        ));
+    }
+    Ok(out)
+}
+
+/// Steps per second of the simulator with the noop and random policies, on
+/// instance 1 and the largest instance of six IPPC 2011 domains (and any
+/// other instance the anchors name), against rddlsim and pyRDDLGym.
+pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
+    use crate::sim::policy::{Noop, Policy, RandomBool};
+    let anchors = speed_anchors(&shared.join("reference/anchors.md")).unwrap_or_default();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "simulator steps/s on one core, about {seconds} s per line (ratio = ours / theirs; anchors: ../shared/reference/anchors.md)"
+    );
+    let _ = writeln!(
+        out,
+        "{:<34} {:>7} {:>12} {:>14} {:>16}",
+        "instance", "policy", "steps/s", "vs rddlsim", "vs pyRDDLGym"
+    );
+    let mut worst: Option<(f64, String)> = None;
+    for domain in [
+        "sysadmin",
+        "gameoflife",
+        "traffic",
+        "navigation",
+        "crossingtraffic",
+        "elevators",
+    ] {
+        let dir = shared.join("corpus/rddl/ippc2011").join(domain).join("mdp");
+        let mut instances = vec![1, 10];
+        for (name, _) in &anchors {
+            if let Some(n) = name.rsplit("__").next().and_then(|n| n.parse::<u32>().ok()) {
+                let prefix = name.split("_inst_").next().unwrap_or("").replace('_', "");
+                if prefix == domain && !instances.contains(&n) {
+                    instances.push(n);
+                }
+            }
+        }
+        for n in instances {
+            let files = vec![
+                dir.join("domain.rddl"),
+                dir.join(format!("instance{n}.rddl")),
+            ];
+            let report = lint::check_files(&files, &CheckOptions { warnings: false })?;
+            let Ok(task) = crate::ground::ground(&report.model, 0) else {
+                continue;
+            };
+            let anchor = anchors
+                .iter()
+                .find(|(a, _)| *a == task.instance)
+                .map(|(_, r)| *r);
+            for (pi, mut policy) in [
+                Box::new(Noop) as Box<dyn Policy>,
+                Box::new(RandomBool::new()),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                // Grow the run until it takes long enough to time.
+                let mut rounds = 10;
+                let stats = loop {
+                    let s = crate::sim::run::run(&task, policy.as_mut(), rounds, 1)
+                        .map_err(|e| std::io::Error::other(e.to_string()))?;
+                    if s.seconds >= seconds || rounds >= 1 << 22 {
+                        break s;
+                    }
+                    rounds *= 4;
+                };
+                let rate = stats.steps_per_second;
+                let theirs = anchor.and_then(|a| if pi == 0 { a[0] } else { a[1] });
+                let py = anchor.and_then(|a| if pi == 1 { a[2] } else { None });
+                let fmt_ratio = |t: Option<f64>| match t {
+                    Some(t) => format!("{:.0}x", rate / t),
+                    None => "–".to_string(),
+                };
+                if let Some(t) = theirs {
+                    let r = rate / t;
+                    if worst.as_ref().is_none_or(|(w, _)| r < *w) {
+                        worst = Some((r, format!("{} {}", task.instance, policy.name())));
+                    }
+                }
+                let _ = writeln!(
+                    out,
+                    "{:<34} {:>7} {:>12.0} {:>14} {:>16}",
+                    task.instance,
+                    policy.name(),
+                    rate,
+                    fmt_ratio(theirs),
+                    fmt_ratio(py)
+                );
+            }
+        }
+    }
+    if let Some((r, what)) = worst {
+        let _ = writeln!(
+            out,
+            "smallest ratio to rddlsim: {r:.0}x ({what}); goal: at least 100x"
+        );
+    }
+    Ok(out)
+}
+
+/// Peak resident memory of this process so far, in bytes (Linux; `None`
+/// elsewhere).
+pub fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Grounding time of every instance of the corpus (median of `repeat`
+/// runs each), and the process's peak memory.
+pub fn ground(corpus: &Path, repeat: usize) -> std::io::Result<String> {
+    let sets = lint::collect_sets(&[corpus.to_path_buf()])?;
+    let mut times: Vec<(f64, String)> = Vec::new();
+    for set in &sets {
+        let report = lint::check_files(set, &CheckOptions { warnings: false })?;
+        for i in 0..report.model.instances.len() {
+            let mut ts = Vec::new();
+            let mut name = String::new();
+            for _ in 0..repeat {
+                let t = Instant::now();
+                let task = crate::ground::ground(&report.model, i)
+                    .map_err(|_| std::io::Error::other("grounding failed"))?;
+                ts.push(t.elapsed().as_secs_f64());
+                name = task.instance.clone();
+                std::hint::black_box(task);
+            }
+            ts.sort_by(f64::total_cmp);
+            times.push((ts[ts.len() / 2], name));
+        }
+    }
+    times.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = String::new();
+    let n = times.len();
+    let mean = times.iter().map(|t| t.0).sum::<f64>() / n.max(1) as f64;
+    let _ = writeln!(
+        out,
+        "grounding: {n} corpus instances, median of {repeat} runs each"
+    );
+    let _ = writeln!(out, "  mean {:>8.3} ms", mean * 1000.0);
+    if let Some((t, name)) = times.last() {
+        let _ = writeln!(
+            out,
+            "  max  {:>8.3} ms   ({name}; goal: under 2 ms)",
+            t * 1000.0
+        );
+        let _ = writeln!(
+            out,
+            "  vs rddlsim's State.init 4–72 ms: {:.0}x–{:.0}x faster on the slowest instance",
+            0.004 / t,
+            0.072 / t
+        );
+    }
+    if let Some(p) = peak_rss() {
+        let _ = writeln!(
+            out,
+            "  peak memory of the whole run {:.1} MB (an upper bound for any one instance; goal: under 50 MB)",
+            p as f64 / 1e6
+        );
+    }
+    Ok(out)
+}

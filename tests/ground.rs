@@ -85,7 +85,7 @@ fn non_fluents_fold_and_impossible_actions_are_pruned() {
     // `spare` never changes: a constant, folded into the reward.
     let spare = t.state.iter().position(|f| f.name == "spare").unwrap() as u32;
     assert_eq!(t.constant_state, vec![spare]);
-    assert!(!t.reward.ops.contains(&Op::State(spare)));
+    assert!(!t.reward.iter().any(|c| c.ops.contains(&Op::State(spare))));
     // The non-fluent P = 0.7 is a constant in the code.
     let at_b = t.state.iter().position(|f| f.name == "at(b)").unwrap();
     assert!(

@@ -85,7 +85,7 @@ fn noop_and_random_agree_with_rddlsim() {
                     for (name, year, noop, random) in chunk {
                         let task = corpus_task(name, year);
                         for (mut policy, (theirs, sd_theirs)) in
-                            [(Box::new(Noop) as Box<dyn Policy>, *noop), (Box::new(RandomBool), *random)]
+                            [(Box::new(Noop) as Box<dyn Policy>, *noop), (Box::new(RandomBool::new()), *random)]
                         {
                             let stats = run(&task, policy.as_mut(), N, 7).unwrap();
                             // The table has 30 rounds and two decimals.
@@ -116,13 +116,13 @@ fn noop_and_random_agree_with_rddlsim() {
 #[test]
 fn runs_are_reproducible_for_a_seed() {
     let task = corpus_task("sysadmin_inst_mdp__1", "2011");
-    let a = run(&task, &mut RandomBool, 20, 3).unwrap();
-    let b = run(&task, &mut RandomBool, 20, 3).unwrap();
-    let c = run(&task, &mut RandomBool, 20, 4).unwrap();
+    let a = run(&task, &mut RandomBool::new(), 20, 3).unwrap();
+    let b = run(&task, &mut RandomBool::new(), 20, 3).unwrap();
+    let c = run(&task, &mut RandomBool::new(), 20, 4).unwrap();
     assert_eq!(a.returns, b.returns);
     assert_ne!(a.returns, c.returns);
     // A round does not depend on the rounds before it.
-    let longer = run(&task, &mut RandomBool, 40, 3).unwrap();
+    let longer = run(&task, &mut RandomBool::new(), 40, 3).unwrap();
     assert_eq!(&longer.returns[..20], &a.returns[..]);
 }
 

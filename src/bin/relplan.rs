@@ -131,6 +131,23 @@ enum BenchWhat {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// Simulator steps per second (noop and random) on six IPPC 2011 domains,
+    /// with the ratio to rddlsim's and pyRDDLGym's figures.
+    Sim {
+        /// The shared folder (corpus and reference figures).
+        #[arg(long, default_value = "../shared")]
+        shared: PathBuf,
+        /// Roughly how long to time each line, in seconds.
+        #[arg(long, default_value_t = 0.5)]
+        seconds: f64,
+    },
+    /// Grounding time of every corpus instance, and peak memory.
+    Ground {
+        #[arg(long, default_value = "../shared/corpus/rddl")]
+        corpus: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
 }
 
 fn main() {
@@ -191,7 +208,7 @@ fn run(cli: Cli) -> Result<i32> {
                     .chain(&task.interm_cpfs)
                     .map(|c| c.ops.len())
                     .sum::<usize>()
-                    + task.reward.ops.len();
+                    + task.reward.iter().map(|c| c.ops.len()).sum::<usize>();
                 println!("code               {ops} instructions");
                 return Ok(0);
             }
@@ -215,6 +232,22 @@ fn run(cli: Cli) -> Result<i32> {
         }) => {
             let report = relplan::bench::frontend(&corpus, repeat.max(1))
                 .with_context(|| format!("benchmarking the corpus at {}", corpus.display()))?;
+            print!("{report}");
+            Ok(0)
+        }
+        Command::Bench(BenchArgs {
+            what: BenchWhat::Sim { shared, seconds },
+        }) => {
+            let report = relplan::bench::sim(&shared, seconds)
+                .with_context(|| format!("benchmarking the simulator on {}", shared.display()))?;
+            print!("{report}");
+            Ok(0)
+        }
+        Command::Bench(BenchArgs {
+            what: BenchWhat::Ground { corpus, repeat },
+        }) => {
+            let report = relplan::bench::ground(&corpus, repeat.max(1))
+                .with_context(|| format!("benchmarking grounding on {}", corpus.display()))?;
             print!("{report}");
             Ok(0)
         }

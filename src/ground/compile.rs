@@ -834,23 +834,40 @@ impl<'a> Grounder<'a> {
             .collect();
         let interm_cpfs: Vec<Code> = interm_order.iter().map(|&i| code(&interm[i])).collect();
 
+        // A constraint that is a conjunction becomes one constraint per
+        // conjunct (with the text of the whole): each reads few fluents, so
+        // the simulator can tabulate it.
         let mut preconditions = Vec::new();
         let mut invariants = Vec::new();
         for (kind, text, g) in &constraints {
-            if *g == G::Const(1.0) {
-                continue; // always satisfied
-            }
-            let c = Constraint {
-                kind: *kind,
-                text: text.clone(),
-                code: code(g),
+            let parts: Vec<&G> = match g {
+                G::Nary(Nary::All, items) if !g.is_random() => items.iter().collect(),
+                other => vec![other],
             };
-            if *kind == ConstraintKind::StateInvariant {
-                invariants.push(c);
-            } else {
-                preconditions.push(c);
+            for part in parts {
+                if *part == G::Const(1.0) {
+                    continue; // always satisfied
+                }
+                let c = Constraint {
+                    kind: *kind,
+                    text: text.clone(),
+                    code: code(part),
+                };
+                if *kind == ConstraintKind::StateInvariant {
+                    invariants.push(c);
+                } else {
+                    preconditions.push(c);
+                }
             }
         }
+        // The reward as a sum of terms, for the same reason.
+        let mut terms = Vec::new();
+        reward_terms(reward, false, &mut terms);
+        let reward: Vec<Code> = if terms.is_empty() {
+            vec![code(&G::Const(0.0))]
+        } else {
+            terms.iter().map(code).collect()
+        };
         GroundTask {
             version: TASK_VERSION,
             domain: dm.name.clone(),
@@ -864,7 +881,7 @@ impl<'a> Grounder<'a> {
             next_cpfs: next.iter().map(code).collect(),
             next_order: next_order.into_iter().map(|i| i as u32).collect(),
             observ_cpfs: observ.iter().map(code).collect(),
-            reward: code(&reward),
+            reward,
             preconditions,
             invariants,
             terminate_when: terminate.as_ref().map(code),
@@ -1179,6 +1196,28 @@ impl<'a> Grounder<'a> {
                 G::Const(0.0)
             }
         }
+    }
+}
+
+/// Splits a sum (and differences) into terms; `neg` negates them.
+fn reward_terms(g: G, neg: bool, out: &mut Vec<G>) {
+    match g {
+        G::Nary(Nary::Sum, items) => items.into_iter().for_each(|x| reward_terms(x, neg, out)),
+        G::Bin(BinOp::Add, a, c) => {
+            reward_terms(*a, neg, out);
+            reward_terms(*c, neg, out);
+        }
+        G::Bin(BinOp::Sub, a, c) => {
+            reward_terms(*a, neg, out);
+            reward_terms(*c, !neg, out);
+        }
+        G::Neg(x) => reward_terms(*x, !neg, out),
+        G::Const(c) if c == 0.0 => {}
+        other => out.push(if neg {
+            simplify(G::Neg(Box::new(other)))
+        } else {
+            other
+        }),
     }
 }
 

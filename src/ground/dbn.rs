@@ -59,7 +59,9 @@ impl Dbn {
         for (i, c) in task.observ_cpfs.iter().enumerate() {
             link(&mut g, observ[i], c);
         }
-        link(&mut g, reward, &task.reward);
+        for term in &task.reward {
+            link(&mut g, reward, term);
+        }
         Dbn { graph: g }
     }
 

@@ -298,9 +298,9 @@ pub struct GroundTask {
     /// between state cpfs are respected).
     pub next_order: Vec<u32>,
     pub observ_cpfs: Vec<Code>,
-    /// Evaluated on the current state and actions, with interm and next
-    /// values available (as rddlsim does).
-    pub reward: Code,
+    /// The reward is the sum of these terms, evaluated on the current state
+    /// and actions with interm and next values available (as rddlsim does).
+    pub reward: Vec<Code>,
     pub preconditions: Vec<Constraint>,
     pub invariants: Vec<Constraint>,
     pub terminate_when: Option<Code>,

@@ -9,7 +9,7 @@
 pub mod policy;
 pub mod run;
 
-use crate::ground::{Code, Constraint, GroundTask, Op, Range};
+use crate::ground::{Code, GroundTask, Op, Range};
 use rand::{Rng, RngExt};
 use rand_distr::Distribution;
 
@@ -79,7 +79,37 @@ impl std::fmt::Display for Violation {
     }
 }
 
-/// Reusable buffers for stepping one task.
+/// Largest number of boolean parents for which a cpf is tabulated
+/// (2^16 entries).
+pub const MAX_TABLE_BITS: usize = 16;
+/// Reward terms are merged into tables of at most this many parents.
+const REWARD_GROUP_BITS: usize = 12;
+/// Table entries a simulator may hold in all (32 MB of f64).
+pub const TABLE_BUDGET: usize = 4 << 20;
+
+/// How one cpf, group of reward terms or constraint is computed. This is
+/// the "Precomputing" pass of PROST: code whose parents are all boolean and
+/// few, and which samples only at its leaves, becomes a table from its
+/// parents' values to its value (or to its probability of being true).
+enum Kernel<'t> {
+    Table {
+        /// Indices into the simulator's value buffer.
+        parents: Box<[u32]>,
+        table: Box<[f64]>,
+        bernoulli: bool,
+    },
+    Code(&'t Code),
+}
+
+/// Where each kind of value sits in the simulator's one value buffer.
+#[derive(Clone, Copy)]
+struct Layout {
+    actions: usize,
+    interm: usize,
+    next: usize,
+}
+
+/// Reusable buffers and precomputed tables for stepping one task.
 pub struct Simulator<'t> {
     pub task: &'t GroundTask,
     stack: Vec<f64>,
@@ -89,6 +119,18 @@ pub struct Simulator<'t> {
     pub next: Vec<f64>,
     /// Observations of the last step.
     pub observ: Vec<f64>,
+    noop: Vec<f64>,
+    /// `[state | actions | interm | next]`: tables read their parents here.
+    vals: Vec<f64>,
+    lay: Layout,
+    kernels: Vec<Kernel<'t>>,
+    interm_k: std::ops::Range<usize>,
+    next_k: std::ops::Range<usize>,
+    observ_k: std::ops::Range<usize>,
+    reward_k: std::ops::Range<usize>,
+    precond_k: std::ops::Range<usize>,
+    invariant_k: std::ops::Range<usize>,
+    table_entries: usize,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -105,14 +147,229 @@ struct Ctx<'a> {
     next: &'a [f64],
 }
 
+impl<'a> Ctx<'a> {
+    fn of(vals: &'a [f64], lay: Layout) -> Ctx<'a> {
+        Ctx {
+            state: &vals[..lay.actions],
+            actions: &vals[lay.actions..lay.interm],
+            interm: &vals[lay.interm..lay.next],
+            next: &vals[lay.next..],
+        }
+    }
+}
+
+/// A table lookup: the hot path of every step, kept free of `Result`s.
+#[inline(always)]
+fn table_value<R: Rng + ?Sized>(
+    parents: &[u32],
+    table: &[f64],
+    bernoulli: bool,
+    vals: &[f64],
+    rng: &mut R,
+    mode: Mode,
+) -> f64 {
+    let mut idx = 0usize;
+    for (bit, &p) in parents.iter().enumerate() {
+        idx |= ((vals[p as usize] != 0.0) as usize) << bit;
+    }
+    let v = table[idx];
+    if !bernoulli || mode == Mode::Probability {
+        v
+    } else if v <= 0.0 {
+        0.0
+    } else if v >= 1.0 {
+        1.0
+    } else {
+        b(rng.random::<f64>() < v)
+    }
+}
+
+#[inline(always)]
+fn kernel_value<R: Rng + ?Sized>(
+    k: &Kernel,
+    vals: &[f64],
+    lay: Layout,
+    stack: &mut Vec<f64>,
+    rng: &mut R,
+    mode: Mode,
+) -> Result<f64, SimError> {
+    match k {
+        Kernel::Table {
+            parents,
+            table,
+            bernoulli,
+        } => Ok(table_value(parents, table, *bernoulli, vals, rng, mode)),
+        Kernel::Code(code) => eval_boxed(&code.ops, &Ctx::of(vals, lay), stack, rng, mode),
+    }
+}
+
+/// The interpreter, out of line so that the table path stays small.
+#[inline(never)]
+fn eval_boxed<R: Rng + ?Sized>(
+    ops: &[Op],
+    ctx: &Ctx,
+    stack: &mut Vec<f64>,
+    rng: &mut R,
+    mode: Mode,
+) -> Result<f64, SimError> {
+    eval(ops, ctx, stack, rng, mode)
+}
+
 impl<'t> Simulator<'t> {
     pub fn new(task: &'t GroundTask) -> Simulator<'t> {
-        Simulator {
+        let (ns, na, ni) = (task.state.len(), task.actions.len(), task.interms.len());
+        let lay = Layout {
+            actions: ns,
+            interm: ns + na,
+            next: ns + na + ni,
+        };
+        let mut sim = Simulator {
             task,
             stack: Vec::with_capacity(256),
-            interm: vec![0.0; task.interms.len()],
+            interm: vec![0.0; ni],
             next: task.init.clone(),
             observ: vec![0.0; task.observs.len()],
+            noop: task.noop(),
+            vals: vec![0.0; 2 * ns + na + ni],
+            lay,
+            kernels: Vec::new(),
+            interm_k: 0..0,
+            next_k: 0..0,
+            observ_k: 0..0,
+            reward_k: 0..0,
+            precond_k: 0..0,
+            invariant_k: 0..0,
+            table_entries: 0,
+        };
+        let add = |sim: &mut Simulator<'t>, codes: Vec<&'t Code>| -> std::ops::Range<usize> {
+            let start = sim.kernels.len();
+            for c in codes {
+                let k = sim.kernel(&[c]);
+                sim.kernels.push(k);
+            }
+            start..sim.kernels.len()
+        };
+        sim.interm_k = add(&mut sim, task.interm_cpfs.iter().collect());
+        sim.next_k = add(&mut sim, task.next_cpfs.iter().collect());
+        sim.observ_k = add(&mut sim, task.observ_cpfs.iter().collect());
+        // Reward terms: deterministic ones with boolean parents are summed
+        // into shared tables; the others stay on their own.
+        let start = sim.kernels.len();
+        let mut group: Vec<&'t Code> = Vec::new();
+        let mut group_parents: Vec<Op> = Vec::new();
+        for term in &task.reward {
+            let refs = term.refs();
+            let mergeable =
+                !term.is_random() && refs.len() <= REWARD_GROUP_BITS && sim.boolean_refs(&refs);
+            if !mergeable {
+                let k = sim.kernel(&[term]);
+                sim.kernels.push(k);
+                continue;
+            }
+            let mut union = group_parents.clone();
+            for r in refs {
+                if !union.contains(&r) {
+                    union.push(r);
+                }
+            }
+            if union.len() > REWARD_GROUP_BITS && !group.is_empty() {
+                let k = sim.kernel(&group);
+                sim.kernels.push(k);
+                group.clear();
+                group_parents = term.refs();
+            } else {
+                group_parents = union;
+            }
+            group.push(term);
+        }
+        if !group.is_empty() {
+            let k = sim.kernel(&group);
+            sim.kernels.push(k);
+        }
+        sim.reward_k = start..sim.kernels.len();
+        sim.precond_k = add(
+            &mut sim,
+            task.preconditions.iter().map(|c| &c.code).collect(),
+        );
+        sim.invariant_k = add(&mut sim, task.invariants.iter().map(|c| &c.code).collect());
+        sim
+    }
+
+    fn boolean_refs(&self, refs: &[Op]) -> bool {
+        let task = self.task;
+        refs.iter().all(|r| {
+            let range = match *r {
+                Op::State(i) | Op::Next(i) => &task.state[i as usize].range,
+                Op::Action(i) => &task.actions[i as usize].range,
+                Op::Interm(i) => &task.interms[i as usize].range,
+                _ => return false,
+            };
+            *range == Range::Bool
+        })
+    }
+
+    /// A table for the sum of `codes` when they have few boolean parents
+    /// (one code may sample at its leaves), else the code itself.
+    fn kernel(&mut self, codes: &[&'t Code]) -> Kernel<'t> {
+        let mut refs: Vec<Op> = Vec::new();
+        for c in codes {
+            for r in c.refs() {
+                if !refs.contains(&r) {
+                    refs.push(r);
+                }
+            }
+        }
+        let fallback = |codes: &[&'t Code]| {
+            debug_assert_eq!(codes.len(), 1);
+            Kernel::Code(codes[0])
+        };
+        let bernoulli = codes.iter().any(|c| c.is_random());
+        if refs.len() > MAX_TABLE_BITS
+            || self.table_entries + (1 << refs.len()) > TABLE_BUDGET
+            || !self.boolean_refs(&refs)
+            || (bernoulli && (codes.len() > 1 || !leaf_random_only(&codes[0].ops)))
+        {
+            return fallback(codes);
+        }
+        let lay = self.lay;
+        let parents: Vec<u32> = refs
+            .iter()
+            .map(|r| match *r {
+                Op::State(i) => i,
+                Op::Action(i) => (lay.actions + i as usize) as u32,
+                Op::Interm(i) => (lay.interm + i as usize) as u32,
+                Op::Next(i) => (lay.next + i as usize) as u32,
+                _ => 0,
+            })
+            .collect();
+        // Evaluate on every assignment of the parents.
+        let mut vals = vec![0.0; self.vals.len()];
+        let mut table = Vec::with_capacity(1 << parents.len());
+        let mut r = rng(0);
+        for idx in 0..(1usize << parents.len()) {
+            for (bit, &p) in parents.iter().enumerate() {
+                vals[p as usize] = ((idx >> bit) & 1) as f64;
+            }
+            let ctx = Ctx::of(&vals, lay);
+            let mut sum = 0.0;
+            for c in codes {
+                match eval(&c.ops, &ctx, &mut self.stack, &mut r, Mode::Probability) {
+                    Ok(v) => sum += v,
+                    // A bad parameter under some assignment: keep the code, so
+                    // the error is reported if that assignment ever happens.
+                    Err(_) if codes.len() == 1 => return fallback(codes),
+                    // Groups hold deterministic terms only, whose evaluation
+                    // cannot fail (only sampling can).
+                    Err(_) => sum = f64::NAN,
+                }
+            }
+            table.push(sum);
+        }
+        self.table_entries += table.len();
+        Kernel::Table {
+            parents: parents.into_boxed_slice(),
+            table: table.into_boxed_slice(),
+            bernoulli,
         }
     }
 
@@ -125,84 +382,115 @@ impl<'t> Simulator<'t> {
         actions: &[f64],
         rng: &mut R,
     ) -> Result<f64, SimError> {
-        let task = self.task;
-        let mut interm = std::mem::take(&mut self.interm);
-        let mut next = std::mem::take(&mut self.next);
-        next.copy_from_slice(state);
-        let result = (|| {
-            for i in 0..task.interm_cpfs.len() {
-                let ctx = Ctx {
-                    state,
-                    actions,
-                    interm: &interm,
-                    next: &next,
-                };
-                interm[i] = eval(
-                    &task.interm_cpfs[i].ops,
-                    &ctx,
-                    &mut self.stack,
-                    rng,
-                    Mode::Sample,
-                )?;
+        let lay = self.lay;
+        self.vals[..lay.actions].copy_from_slice(state);
+        self.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        self.step_loaded(rng)
+    }
+
+    /// Checks the actions (as [`Self::check_actions`]) and then steps, with
+    /// the state and actions loaded once.
+    pub fn step_checked<R: Rng + ?Sized>(
+        &mut self,
+        state: &[f64],
+        actions: &[f64],
+        rng: &mut R,
+    ) -> Result<f64, SimError> {
+        if let Some(max) = self.task.max_nondef_actions {
+            let set = actions
+                .iter()
+                .zip(&self.noop)
+                .filter(|(v, d)| *v != *d)
+                .count();
+            if set > max as usize {
+                return Err(SimError::Violation(Violation::TooManyActions { set, max }));
             }
-            // Next values are written in place; a cpf reads the *current*
-            // state through `state` and already computed next values through `next`.
-            for &i in &task.next_order {
-                let ctx = Ctx {
-                    state,
-                    actions,
-                    interm: &interm,
-                    next: &next,
-                };
-                let v = eval(
-                    &task.next_cpfs[i as usize].ops,
-                    &ctx,
-                    &mut self.stack,
-                    rng,
-                    Mode::Sample,
-                )?;
-                next[i as usize] = v;
-            }
-            for i in 0..task.observ_cpfs.len() {
-                let ctx = Ctx {
-                    state,
-                    actions,
-                    interm: &interm,
-                    next: &next,
-                };
-                self.observ[i] = eval(
-                    &task.observ_cpfs[i].ops,
-                    &ctx,
-                    &mut self.stack,
-                    rng,
-                    Mode::Sample,
-                )?;
-            }
-            let ctx = Ctx {
-                state,
-                actions,
-                interm: &interm,
-                next: &next,
-            };
-            eval(&task.reward.ops, &ctx, &mut self.stack, rng, Mode::Sample)
-        })();
-        self.interm = interm;
-        self.next = next;
-        result
+        }
+        let lay = self.lay;
+        self.vals[..lay.actions].copy_from_slice(state);
+        self.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        if !self.precond_k.is_empty() {
+            self.vals[lay.interm..lay.next].fill(0.0);
+            self.vals[lay.next..].copy_from_slice(state);
+            self.check(self.precond_k.clone(), &self.task.preconditions)
+                .map_err(SimError::Violation)?;
+        }
+        self.step_loaded(rng)
+    }
+
+    fn step_loaded<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<f64, SimError> {
+        let lay = self.lay;
+        for (j, k) in self.interm_k.clone().enumerate() {
+            let v = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                lay,
+                &mut self.stack,
+                rng,
+                Mode::Sample,
+            )?;
+            self.vals[lay.interm + j] = v;
+        }
+        // Next values are computed in order; a cpf reads the current state
+        // and the next values computed before it.
+        for &i in &self.task.next_order {
+            let k = self.next_k.start + i as usize;
+            let v = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                lay,
+                &mut self.stack,
+                rng,
+                Mode::Sample,
+            )?;
+            self.vals[lay.next + i as usize] = v;
+        }
+        for (j, k) in self.observ_k.clone().enumerate() {
+            self.observ[j] = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                lay,
+                &mut self.stack,
+                rng,
+                Mode::Sample,
+            )?;
+        }
+        let mut reward = 0.0;
+        for k in self.reward_k.clone() {
+            reward += kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                lay,
+                &mut self.stack,
+                rng,
+                Mode::Sample,
+            )?;
+        }
+        self.next.copy_from_slice(&self.vals[lay.next..]);
+        self.interm
+            .copy_from_slice(&self.vals[lay.interm..lay.next]);
+        Ok(reward)
     }
 
     /// Evaluates code on a state with every action at its default and no
     /// randomness (for conditions such as terminate-when).
     pub fn evaluate(&mut self, ops: &[Op], state: &[f64]) -> f64 {
-        let noop = self.task.noop();
-        let interm = vec![0.0; self.task.interms.len()];
-        let ctx = Ctx {
-            state,
-            actions: &noop,
-            interm: &interm,
-            next: state,
-        };
+        self.load(state, None);
+        let ctx = Ctx::of(&self.vals, self.lay);
         eval(ops, &ctx, &mut self.stack, &mut rng(0), Mode::Sample).unwrap_or(0.0)
+    }
+
+    /// Puts a state and actions (noop when `None`) in the value buffer, with
+    /// interm values zero and next values equal to the state.
+    fn load(&mut self, state: &[f64], actions: Option<&[f64]>) {
+        let lay = self.lay;
+        self.vals[..lay.actions].copy_from_slice(state);
+        match actions {
+            Some(a) => self.vals[lay.actions..lay.interm].copy_from_slice(a),
+            None => self.vals[lay.actions..lay.interm].copy_from_slice(&self.noop),
+        }
+        self.vals[lay.interm..lay.next].fill(0.0);
+        self.vals[lay.next..].copy_from_slice(state);
     }
 
     /// Checks max-nondef-actions, the action preconditions and the
@@ -211,42 +499,82 @@ impl<'t> Simulator<'t> {
         if let Some(max) = self.task.max_nondef_actions {
             let set = actions
                 .iter()
-                .zip(&self.task.actions)
-                .filter(|(v, a)| **v != a.default)
+                .zip(&self.noop)
+                .filter(|(v, d)| *v != *d)
                 .count();
             if set > max as usize {
                 return Err(Violation::TooManyActions { set, max });
             }
         }
-        let task = self.task;
-        self.check(&task.preconditions, state, actions)
+        if self.precond_k.is_empty() {
+            return Ok(());
+        }
+        self.load(state, Some(actions));
+        self.check(self.precond_k.clone(), &self.task.preconditions)
+    }
+
+    /// Starts a series of legality checks of action sets in one state: the
+    /// state and noop are loaded once, then actions are toggled with
+    /// [`Self::set_action`] and checked with [`Self::preconditions_hold`]
+    /// (which does not count max-nondef-actions: the caller does).
+    pub fn begin_action_checks(&mut self, state: &[f64]) {
+        self.load(state, None);
+    }
+
+    pub fn set_action(&mut self, i: usize, v: f64) {
+        self.vals[self.lay.actions + i] = v;
+    }
+
+    /// Whether the action preconditions and state-action constraints hold
+    /// for the loaded state and actions.
+    pub fn preconditions_hold(&mut self) -> bool {
+        let mut r = rng(0);
+        for k in self.precond_k.clone() {
+            let v = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                self.lay,
+                &mut self.stack,
+                &mut r,
+                Mode::Sample,
+            )
+            .unwrap_or(0.0);
+            if v == 0.0 {
+                return false;
+            }
+        }
+        true
     }
 
     /// Checks the state invariants.
     pub fn check_invariants(&mut self, state: &[f64]) -> Result<(), Violation> {
-        let noop = self.task.noop();
-        let task = self.task;
-        self.check(&task.invariants, state, &noop)
+        if self.invariant_k.is_empty() {
+            return Ok(());
+        }
+        self.load(state, None);
+        self.check(self.invariant_k.clone(), &self.task.invariants)
     }
 
+    /// Constraints are checked before the step (as rddlsim does), so they
+    /// see no interm values.
     fn check(
         &mut self,
-        cs: &[Constraint],
-        state: &[f64],
-        actions: &[f64],
+        ks: std::ops::Range<usize>,
+        cs: &[crate::ground::Constraint],
     ) -> Result<(), Violation> {
-        // Constraints read no interm values (rddlsim checks them before the step).
-        let empty: Vec<f64> = vec![0.0; self.task.interms.len()];
-        let mut rng = rng(0);
-        for c in cs {
-            let ctx = Ctx {
-                state,
-                actions,
-                interm: &empty,
-                next: state,
-            };
-            let v = eval(&c.code.ops, &ctx, &mut self.stack, &mut rng, Mode::Sample).unwrap_or(0.0);
+        let mut r = rng(0);
+        for (j, k) in ks.enumerate() {
+            let v = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                self.lay,
+                &mut self.stack,
+                &mut r,
+                Mode::Sample,
+            )
+            .unwrap_or(0.0);
             if v == 0.0 {
+                let c = &cs[j];
                 return Err(Violation::Constraint {
                     kind: c.kind,
                     text: c.text.clone(),
@@ -265,36 +593,45 @@ impl<'t> Simulator<'t> {
         if !self.task.is_boolean() || !exact_form(self.task) {
             return None;
         }
-        let task = self.task;
-        let mut rng = rng(0);
-        let mut interm = vec![0.0; task.interms.len()];
-        for i in 0..task.interm_cpfs.len() {
-            let ctx = Ctx {
-                state,
-                actions,
-                interm: &interm,
-                next: state,
-            };
-            interm[i] = eval(
-                &task.interm_cpfs[i].ops,
-                &ctx,
+        self.load(state, Some(actions));
+        let lay = self.lay;
+        let mut r = rng(0);
+        for (j, k) in self.interm_k.clone().enumerate() {
+            let v = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                lay,
                 &mut self.stack,
-                &mut rng,
+                &mut r,
                 Mode::Sample,
             )
             .ok()?;
+            self.vals[lay.interm + j] = v;
         }
-        let mut probs = vec![0.0; task.state.len()];
-        for (i, c) in task.next_cpfs.iter().enumerate() {
-            let ctx = Ctx {
-                state,
-                actions,
-                interm: &interm,
-                next: state,
-            };
-            probs[i] = eval(&c.ops, &ctx, &mut self.stack, &mut rng, Mode::Probability).ok()?;
+        let mut probs = vec![0.0; self.task.state.len()];
+        for (i, k) in self.next_k.clone().enumerate() {
+            probs[i] = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                lay,
+                &mut self.stack,
+                &mut r,
+                Mode::Probability,
+            )
+            .ok()?;
         }
         Some(probs)
+    }
+
+    /// How many kernels (cpfs, reward groups, constraints) run from
+    /// tables, and how many there are.
+    pub fn tabulated(&self) -> (usize, usize) {
+        let tables = self
+            .kernels
+            .iter()
+            .filter(|k| matches!(k, Kernel::Table { .. }))
+            .count();
+        (tables, self.kernels.len())
     }
 }
 

@@ -6,7 +6,9 @@ use rand::RngExt;
 /// Chooses the actions of one step.
 pub trait Policy {
     fn name(&self) -> &str;
-    fn act(&mut self, sim: &mut Simulator, state: &[f64], rng: &mut SimRng) -> Vec<f64>;
+    /// Writes the actions for `state` into `out` (as long as the task's
+    /// action list).
+    fn act(&mut self, sim: &mut Simulator, state: &[f64], rng: &mut SimRng, out: &mut [f64]);
 }
 
 /// Every action at its default (rddlsim's NoopPolicy sends `<actions/>`).
@@ -16,8 +18,10 @@ impl Policy for Noop {
     fn name(&self) -> &str {
         "noop"
     }
-    fn act(&mut self, sim: &mut Simulator, _state: &[f64], _rng: &mut SimRng) -> Vec<f64> {
-        sim.task.noop()
+    fn act(&mut self, sim: &mut Simulator, _state: &[f64], _rng: &mut SimRng, out: &mut [f64]) {
+        for (o, a) in out.iter_mut().zip(&sim.task.actions) {
+            *o = a.default;
+        }
     }
 }
 
@@ -26,13 +30,21 @@ impl Policy for Noop {
 /// it can be built one action at a time through legal sets, as rddlsim's
 /// ActionGenerator builds it). With max-nondef-actions = 1 this is noop and
 /// every legal single action.
-pub struct RandomBool;
+#[derive(Default)]
+pub struct RandomBool {
+    switchable: Vec<usize>,
+    chosen: Vec<usize>,
+}
 
 /// Enumerations larger than this fall back to single actions, so a step
 /// stays bounded on instances with many concurrent actions.
 pub const MAX_ACTION_SETS: u64 = 1_000_000;
 
 impl RandomBool {
+    pub fn new() -> RandomBool {
+        RandomBool::default()
+    }
+
     /// The boolean actions whose default is false, by index.
     fn switchable(sim: &Simulator) -> Vec<usize> {
         sim.task
@@ -44,16 +56,16 @@ impl RandomBool {
             .collect()
     }
 
-    /// Visits the legal non-empty action sets in a fixed order, each once;
-    /// stops early when `visit` returns false. Returns how many it visited.
+    /// Visits the legal non-empty action sets (as the indices set, in
+    /// increasing order), each once; stops when `visit` returns false or
+    /// after [`MAX_ACTION_SETS`]. Returns whether it finished.
     fn walk(
         sim: &mut Simulator,
-        state: &[f64],
-        acts: &mut Vec<f64>,
         cands: &[usize],
         from: usize,
         left: usize,
-        visit: &mut dyn FnMut(&[f64]) -> bool,
+        set: &mut Vec<usize>,
+        visit: &mut dyn FnMut(&[usize]) -> bool,
         count: &mut u64,
     ) -> bool {
         if left == 0 {
@@ -61,47 +73,56 @@ impl RandomBool {
         }
         for k in from..cands.len() {
             let i = cands[k];
-            acts[i] = 1.0;
-            if sim.check_actions(state, acts).is_ok() {
+            sim.set_action(i, 1.0);
+            set.push(i);
+            let ok = sim.preconditions_hold();
+            let go_on = !ok || {
                 *count += 1;
-                if *count > MAX_ACTION_SETS || !visit(acts) {
-                    acts[i] = 0.0;
-                    return false;
-                }
-                if !Self::walk(sim, state, acts, cands, k + 1, left - 1, visit, count) {
-                    acts[i] = 0.0;
-                    return false;
-                }
+                *count <= MAX_ACTION_SETS
+                    && visit(set)
+                    && Self::walk(sim, cands, k + 1, left - 1, set, visit, count)
+            };
+            set.pop();
+            sim.set_action(i, 0.0);
+            if !go_on {
+                return false;
             }
-            acts[i] = 0.0;
         }
         true
     }
 
-    /// Noop (index 0) and the legal action sets, as action vectors. For tests
+    fn limit(sim: &Simulator, cands: usize) -> usize {
+        sim.task
+            .max_nondef_actions
+            .map(|m| m as usize)
+            .unwrap_or(cands)
+            .min(cands)
+    }
+
+    /// Noop (first) and the legal action sets, as action vectors. For tests
     /// and small instances; `act` does not build this list.
     pub fn candidates(sim: &mut Simulator, state: &[f64]) -> Vec<Vec<f64>> {
         let cands = Self::switchable(sim);
-        let limit = sim
-            .task
-            .max_nondef_actions
-            .map(|m| m as usize)
-            .unwrap_or(cands.len());
-        let mut acts = sim.task.noop();
-        let mut out = vec![acts.clone()];
-        let mut count = 0;
+        let limit = Self::limit(sim, cands.len());
+        let noop = sim.task.noop();
+        let mut out = vec![noop.clone()];
+        sim.begin_action_checks(state);
+        let mut set = Vec::new();
         Self::walk(
             sim,
-            state,
-            &mut acts,
             &cands,
             0,
             limit,
-            &mut |a| {
-                out.push(a.to_vec());
+            &mut set,
+            &mut |s| {
+                let mut a = noop.clone();
+                for &i in s {
+                    a[i] = 1.0;
+                }
+                out.push(a);
                 true
             },
-            &mut count,
+            &mut 0,
         );
         out
     }
@@ -111,74 +132,59 @@ impl Policy for RandomBool {
     fn name(&self) -> &str {
         "random"
     }
-    fn act(&mut self, sim: &mut Simulator, state: &[f64], rng: &mut SimRng) -> Vec<f64> {
-        let cands = Self::switchable(sim);
-        let mut limit = sim
-            .task
-            .max_nondef_actions
-            .map(|m| m as usize)
-            .unwrap_or(cands.len());
-        let mut acts = sim.task.noop();
+    fn act(&mut self, sim: &mut Simulator, state: &[f64], rng: &mut SimRng, out: &mut [f64]) {
+        Noop.act(sim, state, rng, out);
+        if self.switchable.is_empty() {
+            self.switchable = Self::switchable(sim);
+        }
+        let cands = std::mem::take(&mut self.switchable);
+        let mut limit = Self::limit(sim, cands.len());
+        sim.begin_action_checks(state);
+        let mut set = Vec::new();
         // Count, then walk again to the chosen set.
         let mut count = 0;
-        let complete = Self::walk(
-            sim,
-            state,
-            &mut acts,
-            &cands,
-            0,
-            limit,
-            &mut |_| true,
-            &mut count,
-        );
-        if !complete {
+        if !Self::walk(sim, &cands, 0, limit, &mut set, &mut |_| true, &mut count) {
             tracing::warn!(
                 "more than {MAX_ACTION_SETS} legal action sets; choosing among single actions"
             );
             limit = 1;
             count = 0;
+            Self::walk(sim, &cands, 0, limit, &mut set, &mut |_| true, &mut count);
+        }
+        let pick = rng.random_range(0..=count);
+        if pick > 0 {
+            let mut seen = 0;
+            let chosen = &mut self.chosen;
+            chosen.clear();
             Self::walk(
                 sim,
-                state,
-                &mut acts,
                 &cands,
                 0,
                 limit,
-                &mut |_| true,
-                &mut count,
+                &mut set,
+                &mut |s| {
+                    seen += 1;
+                    if seen == pick {
+                        chosen.extend_from_slice(s);
+                        return false;
+                    }
+                    true
+                },
+                &mut 0,
             );
+            for &i in chosen.iter() {
+                out[i] = 1.0;
+            }
         }
-        let pick = rng.random_range(0..=count);
-        if pick == 0 {
-            return sim.task.noop();
-        }
-        let mut chosen = None;
-        let mut seen = 0;
-        Self::walk(
-            sim,
-            state,
-            &mut acts,
-            &cands,
-            0,
-            limit,
-            &mut |a| {
-                if seen + 1 == pick {
-                    chosen = Some(a.to_vec());
-                    return false;
-                }
-                seen += 1;
-                true
-            },
-            &mut 0,
-        );
-        chosen.unwrap_or_else(|| sim.task.noop())
+        self.switchable = cands;
     }
 }
+
 /// A policy by name, for the command line.
 pub fn by_name(name: &str) -> Option<Box<dyn Policy>> {
     match name {
         "noop" => Some(Box::new(Noop)),
-        "random" => Some(Box::new(RandomBool)),
+        "random" => Some(Box::new(RandomBool::new())),
         _ => None,
     }
 }

@@ -50,12 +50,14 @@ pub fn run(
     rounds: usize,
     seed: u64,
 ) -> Result<RunStats, SimError> {
+    // Precomputing the tables is not part of the timed run.
     let mut sim = Simulator::new(task);
     let mut returns = Vec::with_capacity(rounds);
     let mut steps = 0u64;
     let start = std::time::Instant::now();
     let horizon = task.horizon.unwrap_or(UNBOUNDED_ROUND_CAP);
     let mut state = task.init.clone();
+    let mut actions = task.noop();
     for r in 0..rounds {
         let mut sim_rng = rng(seed
             .wrapping_mul(0x9E37_79B9_7F4A_7C15)
@@ -72,10 +74,8 @@ pub fn run(
                     break;
                 }
             }
-            let actions = policy.act(&mut sim, &state, &mut pol_rng);
-            sim.check_actions(&state, &actions)
-                .map_err(SimError::Violation)?;
-            let reward = sim.step(&state, &actions, &mut sim_rng)?;
+            policy.act(&mut sim, &state, &mut pol_rng, &mut actions);
+            let reward = sim.step_checked(&state, &actions, &mut sim_rng)?;
             total += discount * reward;
             discount *= task.discount;
             std::mem::swap(&mut state, &mut sim.next);
