@@ -286,18 +286,20 @@ pub fn ground(corpus: &Path, repeat: usize) -> std::io::Result<String> {
         "grounding: {n} corpus instances, median of {repeat} runs each"
     );
     let _ = writeln!(out, "  mean {:>8.3} ms", mean * 1000.0);
+    let under = times.iter().filter(|t| t.0 < 0.002).count();
+    let _ = writeln!(out, "  under 2 ms: {under} of {n} (the goal: all)");
     if let Some((t, name)) = times.last() {
+        let _ = writeln!(out, "  max  {:>8.3} ms   ({name})", t * 1000.0);
         let _ = writeln!(
             out,
-            "  max  {:>8.3} ms   ({name}; goal: under 2 ms)",
-            t * 1000.0
-        );
-        let _ = writeln!(
-            out,
-            "  vs rddlsim's State.init 4–72 ms: {:.0}x–{:.0}x faster on the slowest instance",
+            "  vs rddlsim's State.init (4–72 ms per instance): {:.1}x–{:.1}x on the slowest instance",
             0.004 / t,
             0.072 / t
         );
+    }
+    let _ = writeln!(out, "  slowest:");
+    for (t, name) in times.iter().rev().take(5) {
+        let _ = writeln!(out, "    {:>8.3} ms  {name}", t * 1000.0);
     }
     if let Some(p) = peak_rss() {
         let _ = writeln!(

@@ -120,22 +120,50 @@ impl G {
     }
 }
 
-/// Constant folding and the logical identities. Never drops a random
+/// Simplifies a whole tree, children first.
+pub(crate) fn simplify(g: G) -> G {
+    let g = match g {
+        G::Not(x) => G::Not(Box::new(simplify(*x))),
+        G::Neg(x) => G::Neg(Box::new(simplify(*x))),
+        G::Bin(op, x, y) => G::Bin(op, Box::new(simplify(*x)), Box::new(simplify(*y))),
+        G::Nary(op, items) => G::Nary(op, items.into_iter().map(simplify).collect()),
+        G::Arg(m, items) => G::Arg(
+            m,
+            items.into_iter().map(|(s, g)| (s, simplify(g))).collect(),
+        ),
+        G::If(c, t, e) => G::If(
+            Box::new(simplify(*c)),
+            Box::new(simplify(*t)),
+            Box::new(simplify(*e)),
+        ),
+        G::Func(f, args) => G::Func(f, args.into_iter().map(simplify).collect()),
+        G::Dist(op, args) => G::Dist(op, args.into_iter().map(simplify).collect()),
+        G::Discrete(n, cases) => G::Discrete(
+            n,
+            cases.into_iter().map(|(v, g)| (v, simplify(g))).collect(),
+        ),
+        other => other,
+    };
+    shallow(g)
+}
+
+/// Constant folding and the logical identities at the top node of a tree
+/// whose children are already simplified. Never drops a random
 /// sub-expression that could still be sampled, except where its value
 /// cannot matter (an untaken branch).
-pub(crate) fn simplify(g: G) -> G {
+pub(crate) fn shallow(g: G) -> G {
     match g {
-        G::Not(x) => match simplify(*x) {
+        G::Not(x) => match *x {
             G::Const(c) => G::Const(b(!truth(c))),
             G::Not(y) => *y,
             y => G::Not(Box::new(y)),
         },
-        G::Neg(x) => match simplify(*x) {
+        G::Neg(x) => match *x {
             G::Const(c) => G::Const(-c),
             y => G::Neg(Box::new(y)),
         },
         G::Bin(op, x, y) => {
-            let (x, y) = (simplify(*x), simplify(*y));
+            let (x, y) = (*x, *y);
             match (op, &x, &y) {
                 (_, G::Const(a), G::Const(c)) => G::Const(binop(op, *a, *c)),
                 (BinOp::Imply, G::Const(a), _) => {
@@ -149,7 +177,7 @@ pub(crate) fn simplify(g: G) -> G {
                     if truth(*c) {
                         G::Const(1.0)
                     } else {
-                        simplify(G::Not(Box::new(x)))
+                        shallow(G::Not(Box::new(x)))
                     }
                 }
                 (BinOp::Add, G::Const(z), _) if *z == 0.0 => y,
@@ -163,7 +191,7 @@ pub(crate) fn simplify(g: G) -> G {
             let mut out = Vec::new();
             let mut acc: Option<f64> = None;
             for it in items {
-                match simplify(it) {
+                match it {
                     // Flatten nested sums, conjunctions, ...
                     G::Nary(op2, inner) if op2 == op => out.extend(inner),
                     G::Const(c) => {
@@ -211,7 +239,6 @@ pub(crate) fn simplify(g: G) -> G {
             }
         }
         G::Arg(max, items) => {
-            let items: Vec<(f64, G)> = items.into_iter().map(|(s, g)| (s, simplify(g))).collect();
             if !items.is_empty() && items.iter().all(|(_, g)| matches!(g, G::Const(_))) {
                 let vals: Vec<(f64, f64)> = items
                     .iter()
@@ -221,16 +248,16 @@ pub(crate) fn simplify(g: G) -> G {
             }
             G::Arg(max, items)
         }
-        G::If(c, t, e) => match simplify(*c) {
+        G::If(c, t, e) => match *c {
             G::Const(x) => {
                 if truth(x) {
-                    simplify(*t)
+                    *t
                 } else {
-                    simplify(*e)
+                    *e
                 }
             }
             c => {
-                let (t, e) = (simplify(*t), simplify(*e));
+                let (t, e) = (*t, *e);
                 if t == e && !c.is_random() && !t.is_random() {
                     t
                 } else {
@@ -239,7 +266,6 @@ pub(crate) fn simplify(g: G) -> G {
             }
         },
         G::Func(f, args) => {
-            let args: Vec<G> = args.into_iter().map(simplify).collect();
             if let [G::Const(a)] = args.as_slice() {
                 return G::Const(f.apply(*a, 0.0));
             }
@@ -249,7 +275,6 @@ pub(crate) fn simplify(g: G) -> G {
             G::Func(f, args)
         }
         G::Dist(op, args) => {
-            let args: Vec<G> = args.into_iter().map(simplify).collect();
             if op == Op::Bernoulli {
                 if let [G::Const(p)] = args.as_slice() {
                     if *p <= 0.0 {
@@ -262,10 +287,6 @@ pub(crate) fn simplify(g: G) -> G {
             }
             G::Dist(op, args)
         }
-        G::Discrete(norm, cases) => G::Discrete(
-            norm,
-            cases.into_iter().map(|(v, g)| (v, simplify(g))).collect(),
-        ),
         other => other,
     }
 }
@@ -438,11 +459,20 @@ struct Grounder<'a> {
     sym_index: HashMap<String, u32>,
     /// Symbols of each type's members, by type id.
     members: Vec<Vec<u32>>,
-    nonfluents: HashMap<(PVarId, Vec<u32>), f64>,
-    state_ix: HashMap<(PVarId, Vec<u32>), u32>,
-    action_ix: HashMap<(PVarId, Vec<u32>), u32>,
-    interm_ix: HashMap<(PVarId, Vec<u32>), u32>,
-    observ_ix: HashMap<(PVarId, Vec<u32>), u32>,
+    /// `member_pos[type][symbol]`: 1 + the symbol's position among the
+    /// type's members, or 0.
+    member_pos: Vec<Vec<u32>>,
+    /// Every ground pvariable has a dense index: `pvar_base[p]` plus the
+    /// mixed-radix index of its arguments' positions.
+    pvar_base: Vec<usize>,
+    /// By dense index: the ground fluent's index among its kind (state,
+    /// action, interm, observ), or `u32::MAX`.
+    slot: Vec<u32>,
+    /// By dense index: non-fluent values.
+    nfval: Vec<f64>,
+    /// Resolved pvariable of each fluent reference in the AST, keyed by the
+    /// reference's address: grounding visits the same references many times.
+    pvar_cache: rustc_hash::FxHashMap<usize, Option<PVarId>>,
     state: Vec<Fluent>,
     actions: Vec<Fluent>,
     interms: Vec<Fluent>,
@@ -464,11 +494,11 @@ impl<'a> Grounder<'a> {
             symbols: Vec::new(),
             sym_index: HashMap::new(),
             members: Vec::new(),
-            nonfluents: HashMap::new(),
-            state_ix: HashMap::new(),
-            action_ix: HashMap::new(),
-            interm_ix: HashMap::new(),
-            observ_ix: HashMap::new(),
+            member_pos: Vec::new(),
+            pvar_base: Vec::new(),
+            slot: Vec::new(),
+            nfval: Vec::new(),
+            pvar_cache: Default::default(),
             state: Vec::new(),
             actions: Vec::new(),
             interms: Vec::new(),
@@ -488,27 +518,64 @@ impl<'a> Grounder<'a> {
             let ids = names.into_iter().map(|n| g.sym(&n)).collect();
             g.members.push(ids);
         }
+        let nsym = g.symbols.len();
+        for ms in &g.members {
+            let mut pos = vec![0u32; nsym];
+            for (k, &m) in ms.iter().enumerate() {
+                pos[m as usize] = k as u32 + 1;
+            }
+            g.member_pos.push(pos);
+        }
+        let mut total = 0usize;
+        for p in &dm.pvars {
+            g.pvar_base.push(total);
+            let size = p
+                .params
+                .iter()
+                .map(|t| g.members[t.0 as usize].len())
+                .product::<usize>();
+            total += size;
+        }
+        g.slot = vec![u32::MAX; total];
+        g.nfval = vec![0.0; total];
         // Non-fluents: defaults, then the block's values.
         for (pi, p) in dm.pvars.iter().enumerate() {
             if p.kind != FluentKind::NonFluent {
                 continue;
             }
-            let id = PVarId(pi as u32);
             let default = p
                 .default
                 .as_ref()
                 .map(|v| g.value(v, p.range))
                 .unwrap_or(0.0);
-            for args in g.combos(&p.params) {
-                g.nonfluents.insert((id, args), default);
-            }
+            let base = g.pvar_base[pi];
+            let end = g.pvar_base.get(pi + 1).copied().unwrap_or(total);
+            g.nfval[base..end].fill(default);
         }
         for a in nf_values {
             let args = g.arg_syms(a.pvar, &a.args);
             let v = g.value(&a.value, dm.pvar(a.pvar).range);
-            g.nonfluents.insert((a.pvar, args), v);
+            if let Some(d) = g.dense(a.pvar, &args) {
+                g.nfval[d] = v;
+            }
         }
         g
+    }
+
+    /// The dense index of a ground pvariable, if every argument is a member
+    /// of its parameter's type.
+    fn dense(&self, pvar: PVarId, args: &[u32]) -> Option<usize> {
+        let params = &self.dm.pvar(pvar).params;
+        let mut idx = 0usize;
+        for (t, &a) in params.iter().zip(args) {
+            let t = t.0 as usize;
+            let pos = *self.member_pos[t].get(a as usize)?;
+            if pos == 0 {
+                return None;
+            }
+            idx = idx * self.members[t].len() + (pos as usize - 1);
+        }
+        Some(self.pvar_base[pvar.0 as usize] + idx)
     }
 
     fn sym(&mut self, name: &str) -> u32 {
@@ -609,23 +676,23 @@ impl<'a> Grounder<'a> {
                     .map(|v| self.value(v, p.range))
                     .unwrap_or(0.0);
                 let f = self.fluent(id, &args, d);
+                let d = self.dense(id, &args).expect("members of their own types");
                 match p.kind {
                     FluentKind::State => {
-                        self.state_ix.insert((id, args), self.state.len() as u32);
+                        self.slot[d] = self.state.len() as u32;
                         self.state.push(f);
                     }
                     FluentKind::Action => {
-                        self.action_ix.insert((id, args), self.actions.len() as u32);
+                        self.slot[d] = self.actions.len() as u32;
                         self.actions.push(f);
                     }
                     FluentKind::Interm | FluentKind::Derived => {
-                        self.interm_ix
-                            .insert((id, args.clone()), self.interms.len() as u32);
+                        self.slot[d] = self.interms.len() as u32;
                         interm_pvars.push((id, args));
                         self.interms.push(f);
                     }
                     FluentKind::Observ => {
-                        self.observ_ix.insert((id, args), self.observs.len() as u32);
+                        self.slot[d] = self.observs.len() as u32;
                         self.observs.push(f);
                     }
                     FluentKind::NonFluent => {}
@@ -637,8 +704,8 @@ impl<'a> Grounder<'a> {
         for a in &self.im.init_state {
             let args = self.arg_syms(a.pvar, &a.args);
             let v = self.value(&a.value, dm.pvar(a.pvar).range);
-            if let Some(&i) = self.state_ix.get(&(a.pvar, args)) {
-                init[i as usize] = v;
+            if let Some(d) = self.dense(a.pvar, &args) {
+                init[self.slot[d] as usize] = v;
             }
         }
         // Instantiate the cpfs.
@@ -649,18 +716,18 @@ impl<'a> Grounder<'a> {
             let id = PVarId(pi as u32);
             let Some(ci) = p.cpf else { continue };
             let cpf = &dm.ast.cpfs[ci];
-            let vars: Vec<String> = cpf
+            let vars: Vec<&'a str> = cpf
                 .head
                 .args()
                 .iter()
                 .map(|a| match &a.kind {
-                    ExprKind::Var(v) => v.clone(),
-                    _ => String::new(),
+                    ExprKind::Var(v) => v.as_str(),
+                    _ => "",
                 })
                 .collect();
             for args in self.combos(&p.params) {
-                let mut env: Vec<(String, u32)> =
-                    vars.iter().cloned().zip(args.iter().copied()).collect();
+                let mut env: Vec<(&'a str, u32)> =
+                    vars.iter().copied().zip(args.iter().copied()).collect();
                 let key = (id, args);
                 let label = match p.kind {
                     FluentKind::State => format!("`{}'`", self.name_of(&key)),
@@ -668,12 +735,11 @@ impl<'a> Grounder<'a> {
                 };
                 self.context = label;
                 let gexpr = self.expr(&cpf.expr, &mut env);
+                let slot = self.slot[self.dense(key.0, &key.1).expect("ground fluent")] as usize;
                 match p.kind {
-                    FluentKind::State => next[self.state_ix[&key] as usize] = gexpr,
-                    FluentKind::Interm | FluentKind::Derived => {
-                        interm[self.interm_ix[&key] as usize] = gexpr
-                    }
-                    FluentKind::Observ => observ[self.observ_ix[&key] as usize] = gexpr,
+                    FluentKind::State => next[slot] = gexpr,
+                    FluentKind::Interm | FluentKind::Derived => interm[slot] = gexpr,
+                    FluentKind::Observ => observ[slot] = gexpr,
                     _ => {}
                 }
             }
@@ -916,24 +982,72 @@ impl<'a> Grounder<'a> {
 
     // ------------------------------------------------------------ expressions
 
-    fn expr(&mut self, e: &Expr, env: &mut Vec<(String, u32)>) -> G {
-        match &e.kind {
-            ExprKind::Bool(x) => G::Const(b(*x)),
-            ExprKind::Int(n) => G::Const(*n as f64),
-            ExprKind::Real(x) => G::Const(*x),
-            ExprKind::PosInf => G::Const(f64::INFINITY),
-            ExprKind::NegInf => G::Const(f64::NEG_INFINITY),
-            ExprKind::Var(v) => match env.iter().rev().find(|(n, _)| n == v) {
-                Some((_, s)) => G::Const(*s as f64),
-                None => G::Const(0.0),
-            },
-            ExprKind::Enum(v) => G::Const(self.sym(&format!("@{v}")) as f64),
-            ExprKind::Object(o) => G::Const(self.sym(o) as f64),
-            ExprKind::PVar(p) => self.pvar(e, p, env),
+    /// Grounds an expression under a variable binding. Every node is
+    /// simplified as it is built, and conjunctions, disjunctions,
+    /// quantifiers and if-then-else stop grounding as soon as their value
+    /// is known, so large quantifiers over mostly false non-fluents cost
+    /// little.
+    fn expr(&mut self, e: &'a Expr, env: &mut Vec<(&'a str, u32)>) -> G {
+        let g = match &e.kind {
+            ExprKind::Bool(x) => return G::Const(b(*x)),
+            ExprKind::Int(n) => return G::Const(*n as f64),
+            ExprKind::Real(x) => return G::Const(*x),
+            ExprKind::PosInf => return G::Const(f64::INFINITY),
+            ExprKind::NegInf => return G::Const(f64::NEG_INFINITY),
+            ExprKind::Var(v) => {
+                return match env.iter().rev().find(|(n, _)| *n == v.as_str()) {
+                    Some((_, s)) => G::Const(*s as f64),
+                    None => G::Const(0.0),
+                }
+            }
+            ExprKind::Enum(v) => return G::Const(self.sym(&format!("@{v}")) as f64),
+            ExprKind::Object(o) => return G::Const(self.sym(o) as f64),
+            ExprKind::PVar(p) => {
+                // Fast path: every argument a bound variable (no allocation).
+                let a = p.args();
+                if a.len() <= 8 {
+                    let mut fixed = [0u32; 8];
+                    let mut all = true;
+                    for (k, x) in a.iter().enumerate() {
+                        match &x.kind {
+                            ExprKind::Var(v) => {
+                                match env.iter().rev().find(|(n, _)| *n == v.as_str()) {
+                                    Some((_, s)) => fixed[k] = *s,
+                                    None => all = false,
+                                }
+                            }
+                            _ => all = false,
+                        }
+                    }
+                    if all {
+                        let key = p as *const ast::PVarExpr as usize;
+                        let dm = self.dm;
+                        let id = *self
+                            .pvar_cache
+                            .entry(key)
+                            .or_insert_with(|| dm.pvar_id(&p.name.name));
+                        if let Some(id) = id {
+                            return self.ground_ref(e, id, p.primed, &fixed[..a.len()]);
+                        }
+                    }
+                }
+                let args = self.args(p, env);
+                return self.pvar(e, p, args);
+            }
             ExprKind::Unary(UnOp::Not, x) => G::Not(Box::new(self.expr(x, env))),
             ExprKind::Unary(UnOp::Neg, x) => G::Neg(Box::new(self.expr(x, env))),
             ExprKind::Binary(op, x, y) => {
-                let (gx, gy) = (self.expr(x, env), self.expr(y, env));
+                let gx = self.expr(x, env);
+                // Short circuits: the right side cannot change the value.
+                if let G::Const(c) = gx {
+                    match op {
+                        BinOp::And if !truth(c) => return G::Const(0.0),
+                        BinOp::Or if truth(c) => return G::Const(1.0),
+                        BinOp::Imply if !truth(c) => return G::Const(1.0),
+                        _ => {}
+                    }
+                }
+                let gy = self.expr(y, env);
                 match op {
                     BinOp::And => G::Nary(Nary::All, vec![gx, gy]),
                     BinOp::Or => G::Nary(Nary::Any, vec![gx, gy]),
@@ -945,22 +1059,12 @@ impl<'a> Grounder<'a> {
                     .iter()
                     .filter_map(|v| self.dm.type_id(&v.ty.name))
                     .collect();
-                let combos = self.combos(&types);
-                let n = env.len();
-                let mut items = Vec::with_capacity(combos.len());
-                let mut arg_items = Vec::new();
-                for c in combos {
-                    for (v, s) in vars.iter().zip(&c) {
-                        env.push((v.var.name.clone(), *s));
-                    }
-                    let g = self.expr(body, env);
-                    env.truncate(n);
-                    if matches!(op, AggOp::Argmin | AggOp::Argmax) {
-                        arg_items.push((c[0] as f64, g));
-                    } else {
-                        items.push(g);
-                    }
+                if types.len() != vars.len() {
+                    return G::Const(0.0);
                 }
+                let mut items = Vec::new();
+                let mut arg_items = Vec::new();
+                self.aggregate(*op, vars, &types, 0, body, env, &mut items, &mut arg_items);
                 match op {
                     AggOp::Sum => G::Nary(Nary::Sum, items),
                     AggOp::Prod => G::Nary(Nary::Prod, items),
@@ -985,11 +1089,22 @@ impl<'a> Grounder<'a> {
                 cond,
                 then,
                 otherwise,
-            } => G::If(
-                Box::new(self.expr(cond, env)),
-                Box::new(self.expr(then, env)),
-                Box::new(self.expr(otherwise, env)),
-            ),
+            } => {
+                let gc = self.expr(cond, env);
+                if let G::Const(c) = gc {
+                    // Only the branch taken is grounded.
+                    return if truth(c) {
+                        self.expr(then, env)
+                    } else {
+                        self.expr(otherwise, env)
+                    };
+                }
+                G::If(
+                    Box::new(gc),
+                    Box::new(self.expr(then, env)),
+                    Box::new(self.expr(otherwise, env)),
+                )
+            }
             ExprKind::Switch { scrutinee, cases } => {
                 let s = self.expr(scrutinee, env);
                 let mut arms: Vec<(f64, G)> = Vec::new();
@@ -1013,15 +1128,15 @@ impl<'a> Grounder<'a> {
                     },
                 };
                 for (v, body) in arms.into_iter().rev() {
-                    acc = G::If(
-                        Box::new(G::Bin(
+                    acc = shallow(G::If(
+                        Box::new(shallow(G::Bin(
                             BinOp::Eq,
                             Box::new(s.clone()),
                             Box::new(G::Const(v)),
-                        )),
+                        ))),
                         Box::new(body),
                         Box::new(acc),
-                    );
+                    ));
                 }
                 acc
             }
@@ -1035,7 +1150,7 @@ impl<'a> Grounder<'a> {
                             format!("unknown function `{}`", func.name),
                             "see docs/diagnostics.md",
                         );
-                        G::Const(0.0)
+                        return G::Const(0.0);
                     }
                 }
             }
@@ -1061,17 +1176,15 @@ impl<'a> Grounder<'a> {
                     DistKind::Geometric => Op::Geometric,
                     DistKind::Beta => Op::Beta,
                     DistKind::Discrete | DistKind::UnnormDiscrete => {
-                        let cs: Vec<(f64, G)> = cases
-                            .iter()
-                            .map(|c| {
-                                let v = match &c.value.kind {
-                                    LitKind::Enum(v) => self.sym(&format!("@{v}")) as f64,
-                                    LitKind::Object(o) | LitKind::Name(o) => self.sym(o) as f64,
-                                    _ => 0.0,
-                                };
-                                (v, self.expr(&c.prob, env))
-                            })
-                            .collect();
+                        let mut cs: Vec<(f64, G)> = Vec::with_capacity(cases.len());
+                        for c in cases {
+                            let v = match &c.value.kind {
+                                LitKind::Enum(v) => self.sym(&format!("@{v}")) as f64,
+                                LitKind::Object(o) | LitKind::Name(o) => self.sym(o) as f64,
+                                _ => 0.0,
+                            };
+                            cs.push((v, self.expr(&c.prob, env)));
+                        }
                         return G::Discrete(*kind == DistKind::UnnormDiscrete, cs);
                     }
                     DistKind::Dirichlet | DistKind::Multinomial => {
@@ -1085,7 +1198,60 @@ impl<'a> Grounder<'a> {
                 };
                 G::Dist(op, gs)
             }
+        };
+        shallow(g)
+    }
+
+    /// Binds the variables of an aggregation one at a time and collects the
+    /// ground bodies. Returns true when the value is already decided (a
+    /// false conjunct, a true disjunct) and the rest need not be grounded.
+    #[allow(clippy::too_many_arguments)]
+    fn aggregate(
+        &mut self,
+        op: AggOp,
+        vars: &'a [ast::TypedVar],
+        types: &[crate::model::TypeId],
+        k: usize,
+        body: &'a Expr,
+        env: &mut Vec<(&'a str, u32)>,
+        items: &mut Vec<G>,
+        arg_items: &mut Vec<(f64, G)>,
+    ) -> bool {
+        if k == vars.len() {
+            let g = self.expr(body, env);
+            match (op, &g) {
+                (AggOp::Forall, G::Const(c)) if !truth(*c) => {
+                    items.clear();
+                    items.push(G::Const(0.0));
+                    return true;
+                }
+                (AggOp::Exists, G::Const(c)) if truth(*c) => {
+                    items.clear();
+                    items.push(G::Const(1.0));
+                    return true;
+                }
+                (AggOp::Forall, G::Const(_)) | (AggOp::Exists, G::Const(_)) => {}
+                (AggOp::Sum, G::Const(c)) if *c == 0.0 => {}
+                (AggOp::Prod, G::Const(c)) if *c == 1.0 => {}
+                (AggOp::Argmin | AggOp::Argmax, _) => {
+                    let first = env[env.len() - vars.len()].1;
+                    arg_items.push((first as f64, g));
+                }
+                _ => items.push(g),
+            }
+            return false;
         }
+        let t = types[k].0 as usize;
+        for j in 0..self.members[t].len() {
+            let m = self.members[t][j];
+            env.push((vars[k].var.name.as_str(), m));
+            let done = self.aggregate(op, vars, types, k + 1, body, env, items, arg_items);
+            env.pop();
+            if done {
+                return true;
+            }
+        }
+        false
     }
 
     fn literal(&mut self, l: &ast::Literal) -> f64 {
@@ -1100,19 +1266,17 @@ impl<'a> Grounder<'a> {
         }
     }
 
-    /// A fluent reference. Arguments that are themselves fluents (RDDL 2's
-    /// nested references) become a chain of ifs over their possible values.
-    fn pvar(&mut self, e: &Expr, p: &ast::PVarExpr, env: &mut Vec<(String, u32)>) -> G {
-        let Some(id) = self.dm.pvar_id(&p.name.name) else {
-            // A bare object name (checked by the model).
-            return G::Const(self.sym(&p.name.name) as f64);
-        };
-        let sig = self.dm.pvar(id).clone();
-        let mut fixed: Vec<Option<u32>> = Vec::new();
-        let mut dynamic: Vec<(usize, G)> = Vec::new();
-        for (i, a) in p.args().iter().enumerate() {
+    /// The arguments of a fluent reference: symbols where known now, ground
+    /// trees where an argument is itself a fluent (RDDL 2's nested references).
+    fn args(&mut self, p: &'a ast::PVarExpr, env: &mut Vec<(&'a str, u32)>) -> Vec<Arg> {
+        let mut out = Vec::with_capacity(p.args().len());
+        for a in p.args() {
             let v = match &a.kind {
-                ExprKind::Var(v) => env.iter().rev().find(|(n, _)| n == v).map(|(_, s)| *s),
+                ExprKind::Var(v) => env
+                    .iter()
+                    .rev()
+                    .find(|(n, _)| *n == v.as_str())
+                    .map(|(_, s)| *s),
                 ExprKind::Object(o) => Some(self.sym(o)),
                 ExprKind::Enum(v) => Some(self.sym(&format!("@{v}"))),
                 ExprKind::PVar(q)
@@ -1122,72 +1286,65 @@ impl<'a> Grounder<'a> {
                 }
                 _ => None,
             };
-            if v.is_none() {
-                dynamic.push((i, self.expr(a, env)));
-            }
-            fixed.push(v);
+            out.push(match v {
+                Some(s) => Arg::Fixed(s),
+                None => Arg::Dynamic(self.expr(a, env)),
+            });
         }
-        if dynamic.is_empty() {
-            let args: Vec<u32> = fixed.into_iter().map(|x| x.unwrap_or(0)).collect();
-            return self.ground_ref(e, id, &sig, p.primed, args);
-        }
-        // Expand the first dynamic argument over its type's members.
-        let (i, dg) = dynamic.remove(0);
-        let members = self.members[sig.params[i].0 as usize].clone();
+        out
+    }
+
+    /// A fluent reference; dynamic arguments become a chain of ifs over
+    /// the values they can take.
+    fn pvar(&mut self, e: &Expr, p: &ast::PVarExpr, args: Vec<Arg>) -> G {
+        let Some(id) = self.dm.pvar_id(&p.name.name) else {
+            // A bare object name (checked by the model).
+            return G::Const(self.sym(&p.name.name) as f64);
+        };
+        let Some(i) = args.iter().position(|a| matches!(a, Arg::Dynamic(_))) else {
+            let fixed: Vec<u32> = args
+                .into_iter()
+                .map(|a| if let Arg::Fixed(s) = a { s } else { 0 })
+                .collect();
+            return self.ground_ref(e, id, p.primed, &fixed);
+        };
+        let Arg::Dynamic(dg) = args[i].clone() else {
+            return G::Const(0.0);
+        };
+        let t = self.dm.pvar(id).params[i].0 as usize;
         let mut acc = G::Const(0.0);
-        for &m in members.iter().rev() {
-            let mut q = p.clone();
-            if let Some(args) = &mut q.args {
-                args[i] = Expr {
-                    kind: ExprKind::Object(self.symbols[m as usize].clone()),
-                    span: args[i].span,
-                };
-                if self.symbols[m as usize].starts_with('@') {
-                    args[i].kind = ExprKind::Enum(self.symbols[m as usize][1..].to_string());
-                }
-            }
-            let branch = self.pvar(e, &q, env);
-            acc = G::If(
-                Box::new(G::Bin(
+        for j in (0..self.members[t].len()).rev() {
+            let m = self.members[t][j];
+            let mut a2 = args.clone();
+            a2[i] = Arg::Fixed(m);
+            let branch = self.pvar(e, p, a2);
+            acc = shallow(G::If(
+                Box::new(shallow(G::Bin(
                     BinOp::Eq,
                     Box::new(dg.clone()),
                     Box::new(G::Const(m as f64)),
-                )),
+                ))),
                 Box::new(branch),
                 Box::new(acc),
-            );
+            ));
         }
         acc
     }
 
-    fn ground_ref(
-        &mut self,
-        e: &Expr,
-        id: PVarId,
-        sig: &crate::model::PVarSig,
-        primed: bool,
-        args: Vec<u32>,
-    ) -> G {
-        let key = (id, args);
-        match sig.kind {
-            FluentKind::NonFluent => G::Const(self.nonfluents.get(&key).copied().unwrap_or(0.0)),
-            FluentKind::State => match self.state_ix.get(&key) {
-                Some(&i) if primed => G::Next(i),
-                Some(&i) => G::State(i),
-                None => G::Const(0.0),
-            },
-            FluentKind::Action => self
-                .action_ix
-                .get(&key)
-                .map(|&i| G::Action(i))
-                .unwrap_or(G::Const(0.0)),
-            FluentKind::Interm | FluentKind::Derived => self
-                .interm_ix
-                .get(&key)
-                .map(|&i| G::Interm(i))
-                .unwrap_or(G::Const(0.0)),
+    fn ground_ref(&mut self, e: &Expr, id: PVarId, primed: bool, args: &[u32]) -> G {
+        let kind = self.dm.pvar(id).kind;
+        let Some(d) = self.dense(id, args) else {
+            return G::Const(0.0);
+        };
+        let slot = self.slot[d];
+        match kind {
+            FluentKind::NonFluent => G::Const(self.nfval[d]),
+            FluentKind::State if primed => G::Next(slot),
+            FluentKind::State => G::State(slot),
+            FluentKind::Action => G::Action(slot),
+            FluentKind::Interm | FluentKind::Derived => G::Interm(slot),
             FluentKind::Observ => {
-                let name = self.name_of(&key);
+                let name = self.name_of(&(id, args.to_vec()));
                 self.error(
                     e.span,
                     format!("observation `{name}` is read in an expression"),
@@ -1197,6 +1354,13 @@ impl<'a> Grounder<'a> {
             }
         }
     }
+}
+
+/// An argument of a fluent reference during grounding.
+#[derive(Clone, Debug)]
+enum Arg {
+    Fixed(u32),
+    Dynamic(G),
 }
 
 /// Splits a sum (and differences) into terms; `neg` negates them.
