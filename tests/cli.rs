@@ -142,8 +142,14 @@ fn ground_writes_a_task_file_and_dbn_draws_dot() {
     let dom = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
     let out = std::env::temp_dir().join(format!("relplan-task-{}.json", std::process::id()));
     let o = relplan(&["ground", p(&dom), "-o", p(&out)]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(v["version"], 1);
     assert_eq!(v["instance"], "triangle_tireworld_1");
     assert_eq!(v["horizon"], 40);
@@ -158,25 +164,75 @@ fn ground_writes_a_task_file_and_dbn_draws_dot() {
 #[test]
 fn simulate_prints_json_with_the_documented_fields() {
     let dom = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
-    let o = relplan(&["simulate", p(&dom), "--policy", "random", "--rounds", "50", "--seed", "3", "--json"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = relplan(&[
+        "simulate",
+        p(&dom),
+        "--policy",
+        "random",
+        "--rounds",
+        "50",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    for k in ["instance", "policy", "rounds", "mean", "sd", "se", "steps_per_second"] {
+    for k in [
+        "instance",
+        "policy",
+        "rounds",
+        "mean",
+        "sd",
+        "se",
+        "steps_per_second",
+    ] {
         assert!(!v[k].is_null(), "missing {k}");
     }
     assert_eq!(v["policy"], "random");
     assert_eq!(v["rounds"], 50);
     // The same seed gives the same run.
-    let again = relplan(&["simulate", p(&dom), "--policy", "random", "--rounds", "50", "--seed", "3", "--json"]);
+    let again = relplan(&[
+        "simulate",
+        p(&dom),
+        "--policy",
+        "random",
+        "--rounds",
+        "50",
+        "--seed",
+        "3",
+        "--json",
+    ]);
     let w: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(v["returns"], w["returns"]);
     // Errors: an unknown policy, files with errors, an ambiguous instance.
-    assert_eq!(relplan(&["simulate", p(&dom), "--policy", "smart"]).status.code(), Some(3));
+    assert_eq!(
+        relplan(&["simulate", p(&dom), "--policy", "smart"])
+            .status
+            .code(),
+        Some(3)
+    );
     let bad = data("err/E0102-undefined-fluent.rddl");
     assert_eq!(relplan(&["simulate", p(&bad)]).status.code(), Some(2));
     let two = data("ok");
     let o = relplan(&["simulate", p(&two)]);
     assert_eq!(o.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--instance"));
-    assert_eq!(relplan(&["simulate", p(&two), "--instance", "weather_1", "--rounds", "5"]).status.code(), Some(0));
+    assert_eq!(
+        relplan(&[
+            "simulate",
+            p(&two),
+            "--instance",
+            "weather_1",
+            "--rounds",
+            "5"
+        ])
+        .status
+        .code(),
+        Some(0)
+    );
 }
