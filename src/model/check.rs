@@ -114,6 +114,17 @@ pub fn check(files: &[ast::RddlFile], diags: &mut Diagnostics, opts: &CheckOptio
     model
 }
 
+/// "`what` `name` is defined twice", pointing at both definitions.
+fn duplicate(what: &str, verb: &str, span: Span, name: &str, first: Span) -> Diagnostic {
+    Diagnostic::new(
+        Code::Duplicate,
+        span,
+        format!("{what} `{name}` is {verb} twice"),
+    )
+    .with_label(format!("{verb} again here"))
+    .with_secondary(first, format!("first {verb} here"))
+}
+
 fn report_duplicates<'a>(
     diags: &mut Diagnostics,
     what: &str,
@@ -123,14 +134,8 @@ fn report_duplicates<'a>(
     for n in names {
         if let Some(first) = seen.get(n.name.as_str()) {
             diags.push(
-                Diagnostic::new(
-                    Code::Duplicate,
-                    n.span,
-                    format!("{what} `{}` is defined twice", n.name),
-                )
-                .with_label("defined again here")
-                .with_secondary(*first, "first defined here")
-                .with_help(format!("rename one of them: {what} names must be unique")),
+                duplicate(what, "defined", n.span, &n.name, *first)
+                    .with_help(format!("rename one of them: {what} names must be unique")),
             );
         } else {
             seen.insert(&n.name, n.span);
@@ -321,13 +326,7 @@ impl<'a> DomainChecker<'a> {
         let mut seen: HashMap<String, Span> = HashMap::new();
         for t in &self.ast.types {
             if let Some(first) = seen.get(&t.name.name) {
-                let d = Diagnostic::new(
-                    Code::Duplicate,
-                    t.name.span,
-                    format!("type `{}` is defined twice", t.name.name),
-                )
-                .with_label("defined again here")
-                .with_secondary(*first, "first defined here");
+                let d = duplicate("type", "defined", t.name.span, &t.name.name, *first);
                 self.push(d);
                 continue;
             }
@@ -523,13 +522,7 @@ impl<'a> DomainChecker<'a> {
         let mut spans: HashMap<String, Span> = HashMap::new();
         for v in &self.ast.pvariables {
             if let Some(first) = spans.get(&v.name.name) {
-                let d = Diagnostic::new(
-                    Code::Duplicate,
-                    v.name.span,
-                    format!("pvariable `{}` is declared twice", v.name.name),
-                )
-                .with_label("declared again here")
-                .with_secondary(*first, "first declared here");
+                let d = duplicate("pvariable", "declared", v.name.span, &v.name.name, *first);
                 self.push(d);
                 continue;
             }
@@ -1830,15 +1823,7 @@ fn collect_objects(
             };
             for o in &od.objects {
                 if let Some(first) = seen.get(&o.name) {
-                    diags.push(
-                        Diagnostic::new(
-                            Code::Duplicate,
-                            o.span,
-                            format!("object `{}` is declared twice", o.name),
-                        )
-                        .with_label("declared again here")
-                        .with_secondary(*first, "first declared here"),
-                    );
+                    diags.push(duplicate("object", "declared", o.span, &o.name, *first));
                     continue;
                 }
                 seen.insert(o.name.clone(), o.span);
