@@ -923,8 +923,3 @@ fn eval<R: Rng + ?Sized>(
     }
     Ok(stack.pop().unwrap_or(0.0))
 }
-
-/// The value of a fluent for display.
-pub fn format_value(task: &GroundTask, range: &Range, v: f64) -> String {
-    task.format_value(range, v)
-}
