@@ -159,7 +159,16 @@ fn with_suggestion<'a>(
         }
     }
     match best {
-        Some((_, c)) => Ok(d.with_help(format!("a {what} with a similar name exists: `{c}`"))),
+        Some((_, c)) => {
+            let article = if what.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                "an"
+            } else {
+                "a"
+            };
+            Ok(d.with_help(format!(
+                "{article} {what} with a similar name exists: `{c}`"
+            )))
+        }
         None => Err(d),
     }
 }
