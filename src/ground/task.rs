@@ -99,6 +99,26 @@ pub enum Op {
     Discrete(u32, bool),
 }
 
+impl Op {
+    /// Whether the op draws a random value.
+    pub fn samples(&self) -> bool {
+        matches!(
+            self,
+            Op::Bernoulli
+                | Op::Normal
+                | Op::Uniform
+                | Op::Exponential
+                | Op::Poisson
+                | Op::Gamma
+                | Op::Weibull
+                | Op::Binomial
+                | Op::Geometric
+                | Op::Beta
+                | Op::Discrete(..)
+        )
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Builtin {
@@ -234,22 +254,7 @@ impl Code {
 
     /// Whether the code samples a random variable.
     pub fn is_random(&self) -> bool {
-        self.ops.iter().any(|op| {
-            matches!(
-                op,
-                Op::Bernoulli
-                    | Op::Normal
-                    | Op::Uniform
-                    | Op::Exponential
-                    | Op::Poisson
-                    | Op::Gamma
-                    | Op::Weibull
-                    | Op::Binomial
-                    | Op::Geometric
-                    | Op::Beta
-                    | Op::Discrete(..)
-            )
-        })
+        self.ops.iter().any(Op::samples)
     }
 
     pub fn as_const(&self) -> Option<f64> {

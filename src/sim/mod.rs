@@ -653,16 +653,6 @@ pub fn exact_form(task: &GroundTask) -> bool {
 fn leaf_random_only(ops: &[Op]) -> bool {
     for (i, op) in ops.iter().enumerate() {
         match op {
-            Op::Normal
-            | Op::Uniform
-            | Op::Exponential
-            | Op::Poisson
-            | Op::Gamma
-            | Op::Weibull
-            | Op::Binomial
-            | Op::Geometric
-            | Op::Beta
-            | Op::Discrete(..) => return false,
             Op::Bernoulli => {
                 let mut j = i + 1;
                 let mut hops = 0;
@@ -676,6 +666,7 @@ fn leaf_random_only(ops: &[Op]) -> bool {
                     }
                 }
             }
+            other if other.samples() => return false,
             _ => {}
         }
     }
