@@ -61,16 +61,55 @@ fn b(x: bool) -> f64 {
 }
 
 impl G {
-    fn is_random(&self) -> bool {
+    fn is_ref(&self) -> bool {
+        matches!(self, G::State(_) | G::Next(_) | G::Action(_) | G::Interm(_))
+    }
+
+    /// Calls `f` on each direct child.
+    fn for_each_child(&self, f: &mut dyn FnMut(&G)) {
         match self {
-            G::Dist(..) | G::Discrete(..) => true,
-            G::Const(_) | G::State(_) | G::Next(_) | G::Action(_) | G::Interm(_) => false,
-            G::Not(x) | G::Neg(x) => x.is_random(),
-            G::Bin(_, a, c) => a.is_random() || c.is_random(),
-            G::Nary(_, v) | G::Func(_, v) => v.iter().any(G::is_random),
-            G::Arg(_, v) => v.iter().any(|(_, g)| g.is_random()),
-            G::If(c, t, e) => c.is_random() || t.is_random() || e.is_random(),
+            G::Const(_) | G::State(_) | G::Next(_) | G::Action(_) | G::Interm(_) => {}
+            G::Not(x) | G::Neg(x) => f(x),
+            G::Bin(_, a, c) => {
+                f(a);
+                f(c);
+            }
+            G::Nary(_, v) | G::Func(_, v) | G::Dist(_, v) => v.iter().for_each(f),
+            G::Arg(_, v) | G::Discrete(_, v) => v.iter().for_each(|(_, g)| f(g)),
+            G::If(c, t, e) => {
+                f(c);
+                f(t);
+                f(e);
+            }
         }
+    }
+
+    /// Calls `f` on each direct child, mutably.
+    fn for_each_child_mut(&mut self, f: &mut dyn FnMut(&mut G)) {
+        match self {
+            G::Const(_) | G::State(_) | G::Next(_) | G::Action(_) | G::Interm(_) => {}
+            G::Not(x) | G::Neg(x) => f(x),
+            G::Bin(_, a, c) => {
+                f(a);
+                f(c);
+            }
+            G::Nary(_, v) | G::Func(_, v) | G::Dist(_, v) => v.iter_mut().for_each(f),
+            G::Arg(_, v) | G::Discrete(_, v) => v.iter_mut().for_each(|(_, g)| f(g)),
+            G::If(c, t, e) => {
+                f(c);
+                f(t);
+                f(e);
+            }
+        }
+    }
+
+    fn is_random(&self) -> bool {
+        if matches!(self, G::Dist(..) | G::Discrete(..)) {
+            return true;
+        }
+        let mut random = false;
+        self.for_each_child(&mut |c| random = random || c.is_random());
+        random
     }
 
     /// Replaces references for which `f` gives a value.
@@ -79,43 +118,14 @@ impl G {
             *self = G::Const(v);
             return;
         }
-        match self {
-            G::Not(x) | G::Neg(x) => x.substitute(f),
-            G::Bin(_, a, c) => {
-                a.substitute(f);
-                c.substitute(f);
-            }
-            G::Nary(_, v) | G::Func(_, v) | G::Dist(_, v) => {
-                v.iter_mut().for_each(|g| g.substitute(f))
-            }
-            G::Arg(_, v) | G::Discrete(_, v) => v.iter_mut().for_each(|(_, g)| g.substitute(f)),
-            G::If(c, t, e) => {
-                c.substitute(f);
-                t.substitute(f);
-                e.substitute(f);
-            }
-            _ => {}
-        }
+        self.for_each_child_mut(&mut |c| c.substitute(f));
     }
 
     fn visit_refs(&self, out: &mut Vec<G>) {
-        match self {
-            G::State(_) | G::Next(_) | G::Action(_) | G::Interm(_) => out.push(self.clone()),
-            G::Const(_) => {}
-            G::Not(x) | G::Neg(x) => x.visit_refs(out),
-            G::Bin(_, a, c) => {
-                a.visit_refs(out);
-                c.visit_refs(out);
-            }
-            G::Nary(_, v) | G::Func(_, v) | G::Dist(_, v) => {
-                v.iter().for_each(|g| g.visit_refs(out))
-            }
-            G::Arg(_, v) | G::Discrete(_, v) => v.iter().for_each(|(_, g)| g.visit_refs(out)),
-            G::If(c, t, e) => {
-                c.visit_refs(out);
-                t.visit_refs(out);
-                e.visit_refs(out);
-            }
+        if self.is_ref() {
+            out.push(self.clone());
+        } else {
+            self.for_each_child(&mut |c| c.visit_refs(out));
         }
     }
 }
@@ -1407,22 +1417,11 @@ fn renumber_interms(g: &mut G, pos: &[u32]) {
     });
 }
 
-fn map_refs(g: &mut G, f: &mut impl FnMut(&mut G)) {
-    match g {
-        G::State(_) | G::Next(_) | G::Action(_) | G::Interm(_) => f(g),
-        G::Const(_) => {}
-        G::Not(x) | G::Neg(x) => map_refs(x, f),
-        G::Bin(_, a, c) => {
-            map_refs(a, f);
-            map_refs(c, f);
-        }
-        G::Nary(_, v) | G::Func(_, v) | G::Dist(_, v) => v.iter_mut().for_each(|x| map_refs(x, f)),
-        G::Arg(_, v) | G::Discrete(_, v) => v.iter_mut().for_each(|(_, x)| map_refs(x, f)),
-        G::If(c, t, e) => {
-            map_refs(c, f);
-            map_refs(t, f);
-            map_refs(e, f);
-        }
+fn map_refs(g: &mut G, f: &mut dyn FnMut(&mut G)) {
+    if g.is_ref() {
+        f(g);
+    } else {
+        g.for_each_child_mut(&mut |c| map_refs(c, f));
     }
 }
 

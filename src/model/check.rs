@@ -1310,14 +1310,7 @@ impl<'a> DomainChecker<'a> {
             let d = Diagnostic::new(
                 Code::WrongArity,
                 p.span,
-                format!(
-                    "`{}` takes {} argument{}, but {} {} given",
-                    sig.name,
-                    sig.params.len(),
-                    plural(sig.params.len()),
-                    args.len(),
-                    if args.len() == 1 { "is" } else { "are" }
-                ),
+                arity_message(&sig.name, sig.params.len(), args.len()),
             )
             .with_label(format!(
                 "expected {} argument{}",
@@ -1698,6 +1691,15 @@ fn builtin_arity(name: &str) -> Option<(usize, usize)> {
     BUILTINS.iter().find(|b| b.0 == name).map(|b| (b.1, b.2))
 }
 
+/// "`p` takes 2 arguments, but 1 is given".
+fn arity_message(name: &str, want: usize, got: usize) -> String {
+    let verb = if got == 1 { "is" } else { "are" };
+    format!(
+        "`{name}` takes {want} argument{}, but {got} {verb} given",
+        plural(want)
+    )
+}
+
 fn plural(n: usize) -> &'static str {
     if n == 1 {
         ""
@@ -1982,14 +1984,7 @@ fn check_assignments(
                 Diagnostic::new(
                     Code::WrongArity,
                     v.span,
-                    format!(
-                        "`{}` takes {} argument{}, but {} {} given",
-                        sig.name,
-                        sig.params.len(),
-                        plural(sig.params.len()),
-                        args.len(),
-                        if args.len() == 1 { "is" } else { "are" }
-                    ),
+                    arity_message(&sig.name, sig.params.len(), args.len()),
                 )
                 .with_label("wrong number of arguments"),
             );
