@@ -131,6 +131,9 @@ pub struct Simulator<'t> {
     precond_k: std::ops::Range<usize>,
     invariant_k: std::ops::Range<usize>,
     table_entries: usize,
+    /// For constraints, which are checked many times a step by the random
+    /// policy: seeding a generator per check would cost more than the check.
+    check_rng: SimRng,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -240,6 +243,7 @@ impl<'t> Simulator<'t> {
             precond_k: 0..0,
             invariant_k: 0..0,
             table_entries: 0,
+            check_rng: rng(0),
         };
         let add = |sim: &mut Simulator<'t>, codes: Vec<&'t Code>| -> std::ops::Range<usize> {
             let start = sim.kernels.len();
@@ -528,14 +532,13 @@ impl<'t> Simulator<'t> {
     /// Whether the action preconditions and state-action constraints hold
     /// for the loaded state and actions.
     pub fn preconditions_hold(&mut self) -> bool {
-        let mut r = rng(0);
         for k in self.precond_k.clone() {
             let v = kernel_value(
                 &self.kernels[k],
                 &self.vals,
                 self.lay,
                 &mut self.stack,
-                &mut r,
+                &mut self.check_rng,
                 Mode::Sample,
             )
             .unwrap_or(0.0);
@@ -562,14 +565,13 @@ impl<'t> Simulator<'t> {
         ks: std::ops::Range<usize>,
         cs: &[crate::ground::Constraint],
     ) -> Result<(), Violation> {
-        let mut r = rng(0);
         for (j, k) in ks.enumerate() {
             let v = kernel_value(
                 &self.kernels[k],
                 &self.vals,
                 self.lay,
                 &mut self.stack,
-                &mut r,
+                &mut self.check_rng,
                 Mode::Sample,
             )
             .unwrap_or(0.0);
