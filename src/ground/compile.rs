@@ -1030,13 +1030,7 @@ impl<'a> Grounder<'a> {
                         }
                     }
                     if all {
-                        let key = p as *const ast::PVarExpr as usize;
-                        let dm = self.dm;
-                        let id = *self
-                            .pvar_cache
-                            .entry(key)
-                            .or_insert_with(|| dm.pvar_id(&p.name.name));
-                        if let Some(id) = id {
+                        if let Some(id) = self.lookup(p) {
                             return self.ground_ref(e, id, p.primed, &fixed[..a.len()]);
                         }
                     }
@@ -1046,6 +1040,27 @@ impl<'a> Grounder<'a> {
             }
             ExprKind::Unary(UnOp::Not, x) => G::Not(Box::new(self.expr(x, env))),
             ExprKind::Unary(UnOp::Neg, x) => G::Neg(Box::new(self.expr(x, env))),
+            ExprKind::Binary(op @ (BinOp::And | BinOp::Or), x, y)
+                if self.is_nonfluent(y) && !self.is_nonfluent(x) =>
+            {
+                // `a ^ ROAD(?x, ?y)`: the non-fluent side first, so that a
+                // false conjunct (a true disjunct) spares grounding the other.
+                let gy = self.expr(y, env);
+                if let G::Const(c) = gy {
+                    if truth(c) != (*op == BinOp::And) {
+                        return G::Const(b(*op == BinOp::Or));
+                    }
+                }
+                let gx = self.expr(x, env);
+                G::Nary(
+                    if *op == BinOp::And {
+                        Nary::All
+                    } else {
+                        Nary::Any
+                    },
+                    vec![gx, gy],
+                )
+            }
             ExprKind::Binary(op, x, y) => {
                 let gx = self.expr(x, env);
                 // Short circuits: the right side cannot change the value.
@@ -1210,6 +1225,33 @@ impl<'a> Grounder<'a> {
             }
         };
         shallow(g)
+    }
+
+    /// The pvariable a reference names, cached by the reference's address
+    /// (grounding visits the same references many times).
+    fn lookup(&mut self, p: &ast::PVarExpr) -> Option<PVarId> {
+        let key = p as *const ast::PVarExpr as usize;
+        let dm = self.dm;
+        *self
+            .pvar_cache
+            .entry(key)
+            .or_insert_with(|| dm.pvar_id(&p.name.name))
+    }
+
+    /// Whether an expression is a (possibly negated) non-fluent reference
+    /// with variable arguments: cheap to ground, and constant.
+    fn is_nonfluent(&mut self, e: &Expr) -> bool {
+        match &e.kind {
+            ExprKind::Unary(UnOp::Not, x) => self.is_nonfluent(x),
+            ExprKind::PVar(p) => {
+                p.args().iter().all(|a| matches!(a.kind, ExprKind::Var(_)))
+                    && matches!(
+                        self.lookup(p).map(|id| self.dm.pvar(id).kind),
+                        Some(FluentKind::NonFluent)
+                    )
+            }
+            _ => false,
+        }
     }
 
     /// Binds the variables of an aggregation one at a time and collects the
