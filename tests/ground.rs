@@ -126,3 +126,32 @@ fn dbn_parents_are_what_the_cpfs_read() {
     assert!(dot.starts_with("digraph dbn {"));
     assert!(dot.contains("label=\"at(b)'\""));
 }
+
+#[test]
+fn guarded_aggregations_skip_only_neutral_bodies() {
+    // prod over (?a, ?b) of `if (LINK(?a) ^ on(?b)) then 0.5 else 1.0`: the
+    // guard LINK(?a) is tested once per ?a. With LINK true for a1 and a2 (not
+    // a3) and on(b1), on(b2) true, four bodies are 0.5: the product is 1/16.
+    // The sum over the same pairs of `LINK(?a) ^ on(?b)` is 4.
+    let text = "
+domain g {
+    types { t : object; u : object; };
+    pvariables {
+        LINK(t) : { non-fluent, bool, default = false };
+        on(u) : { state-fluent, bool, default = false };
+        a : { action-fluent, bool, default = false };
+    };
+    cpfs { on'(?b) = on(?b) | a; };
+    reward = [prod_{?x : t, ?y : u} [if (LINK(?x) ^ on(?y)) then 0.5 else 1.0]]
+        + 100 * [sum_{?x : t, ?y : u} (LINK(?x) ^ on(?y))];
+}
+non-fluents nf { domain = g; objects { t : {a1, a2, a3}; u : {b1, b2, b3}; }; non-fluents { LINK(a1); LINK(a2); }; }
+instance i { domain = g; non-fluents = nf; init-state { on(b1); on(b2); }; max-nondef-actions = 1; horizon = 1; discount = 1.0; }
+";
+    let t = ground_text(text);
+    let mut sim = relplan::sim::Simulator::new(&t);
+    let r = sim
+        .step(&t.init, &t.noop(), &mut relplan::sim::rng(0))
+        .unwrap();
+    assert_eq!(r, 1.0 / 16.0 + 400.0);
+}

@@ -1089,7 +1089,18 @@ impl<'a> Grounder<'a> {
                 }
                 let mut items = Vec::new();
                 let mut arg_items = Vec::new();
-                self.aggregate(*op, vars, &types, 0, body, env, &mut items, &mut arg_items);
+                let guards = self.guards(*op, vars, body);
+                self.aggregate(
+                    *op,
+                    vars,
+                    &types,
+                    0,
+                    body,
+                    &guards,
+                    env,
+                    &mut items,
+                    &mut arg_items,
+                );
                 match op {
                     AggOp::Sum => G::Nary(Nary::Sum, items),
                     AggOp::Prod => G::Nary(Nary::Prod, items),
@@ -1254,6 +1265,69 @@ impl<'a> Grounder<'a> {
         }
     }
 
+    /// Guards of an aggregation, by the number of its variables they need:
+    /// non-fluent conjuncts of the body's condition (`if (A ^ B) then X
+    /// else neutral`, or a conjunction under `sum_`/`exists_`) that can be
+    /// evaluated before the innermost variables are bound. When one is
+    /// false, every body below is the aggregation's neutral value, so that
+    /// whole part of the product of objects is skipped (tamarisk's triple
+    /// products over reaches and slots).
+    fn guards(
+        &mut self,
+        op: AggOp,
+        vars: &'a [ast::TypedVar],
+        body: &'a Expr,
+    ) -> Vec<Vec<&'a Expr>> {
+        let n = vars.len();
+        let mut out: Vec<Vec<&'a Expr>> = vec![Vec::new(); n];
+        if n < 2 {
+            return out;
+        }
+        let neutral = |e: &Expr| {
+            let v = crate::model::check::const_value(e);
+            match op {
+                AggOp::Sum | AggOp::Exists => v == Some(0.0),
+                AggOp::Prod | AggOp::Forall => v == Some(1.0),
+                _ => false,
+            }
+        };
+        let root: &'a Expr = match &body.kind {
+            ExprKind::If {
+                cond, otherwise, ..
+            } if neutral(otherwise) => cond,
+            ExprKind::Binary(BinOp::And, _, _) if matches!(op, AggOp::Sum | AggOp::Exists) => body,
+            _ => return out,
+        };
+        let mut conjuncts = Vec::new();
+        let mut stack = vec![root];
+        while let Some(e) = stack.pop() {
+            match &e.kind {
+                ExprKind::Binary(BinOp::And, a, c) => {
+                    stack.push(c);
+                    stack.push(a);
+                }
+                _ => conjuncts.push(e),
+            }
+        }
+        for c in conjuncts {
+            if !self.is_nonfluent(c) {
+                continue;
+            }
+            let mut depth = 0;
+            crate::syntax::visit::walk_expr(c, &mut |x| {
+                if let ExprKind::Var(v) = &x.kind {
+                    if let Some(i) = vars.iter().position(|tv| tv.var.name == *v) {
+                        depth = depth.max(i + 1);
+                    }
+                }
+            });
+            if depth >= 1 && depth < n {
+                out[depth].push(c);
+            }
+        }
+        out
+    }
+
     /// Binds the variables of an aggregation one at a time and collects the
     /// ground bodies. Returns true when the value is already decided (a
     /// false conjunct, a true disjunct) and the rest need not be grounded.
@@ -1265,10 +1339,21 @@ impl<'a> Grounder<'a> {
         types: &[crate::model::TypeId],
         k: usize,
         body: &'a Expr,
+        guards: &[Vec<&'a Expr>],
         env: &mut Vec<(&'a str, u32)>,
         items: &mut Vec<G>,
         arg_items: &mut Vec<(f64, G)>,
     ) -> bool {
+        // A false guard makes every body below this point neutral.
+        if let Some(gs) = guards.get(k) {
+            for &g in gs {
+                if let G::Const(c) = self.expr(g, env) {
+                    if !truth(c) {
+                        return false;
+                    }
+                }
+            }
+        }
         if k == vars.len() {
             let g = self.expr(body, env);
             match (op, &g) {
@@ -1297,7 +1382,7 @@ impl<'a> Grounder<'a> {
         for j in 0..self.members[t].len() {
             let m = self.members[t][j];
             env.push((vars[k].var.name.as_str(), m));
-            let done = self.aggregate(op, vars, types, k + 1, body, env, items, arg_items);
+            let done = self.aggregate(op, vars, types, k + 1, body, guards, env, items, arg_items);
             env.pop();
             if done {
                 return true;
