@@ -210,6 +210,10 @@ fn run(cli: Cli) -> Result<i32> {
                     .sum::<usize>()
                     + task.reward.iter().map(|c| c.ops.len()).sum::<usize>();
                 println!("code               {ops} instructions");
+                let (tables, kernels) = relplan::sim::Simulator::new(&task).tabulated();
+                println!(
+                    "simulator tables   {tables} of {kernels} cpfs, reward groups and constraints"
+                );
                 return Ok(0);
             }
             let json = serde_json::to_string_pretty(&task)?;

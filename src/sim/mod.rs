@@ -635,17 +635,6 @@ impl<'t> Simulator<'t> {
             .count();
         (tables, self.kernels.len())
     }
-
-    /// The number of parents of each table kernel (for profiling).
-    pub fn table_parents(&self) -> Vec<usize> {
-        self.kernels
-            .iter()
-            .filter_map(|k| match k {
-                Kernel::Table { parents, .. } => Some(parents.len()),
-                Kernel::Code(_) => None,
-            })
-            .collect()
-    }
 }
 
 /// Whether every next-state cpf samples only at a leaf, no interm fluent
