@@ -310,3 +310,291 @@ pub fn ground(corpus: &Path, repeat: usize) -> std::io::Result<String> {
     }
     Ok(out)
 }
+
+/// One instance's row of the anchors: rddlsim's noop and random means and
+/// PROST's mean, where the tables give them.
+#[derive(Clone, Debug, Default)]
+pub struct QualityAnchor {
+    pub noop: Option<f64>,
+    pub random: Option<f64>,
+    pub prost: Option<f64>,
+}
+
+/// The mean in a cell such as "159.60 ± 6.81 (37.32)", "−41.48 ± 11.82" or "-40.00 ± 0".
+fn cell_mean(s: &str) -> Option<f64> {
+    let m = s.split('±').next()?.trim().replace('−', "-");
+    m.parse().ok()
+}
+
+/// The rddlsim baseline and PROST tables of `anchors.md`, by instance name.
+pub fn quality_anchors(anchors: &Path) -> std::io::Result<Vec<(String, QualityAnchor)>> {
+    let text = std::fs::read_to_string(anchors)?;
+    let mut out: Vec<(String, QualityAnchor)> = Vec::new();
+    let mut table = 0;
+    for line in text.lines() {
+        if line.starts_with("| instance (IPPC) | noop") {
+            table = 1;
+            continue;
+        }
+        if line.starts_with("| instance | PROST mean") {
+            table = 2;
+            continue;
+        }
+        if !line.starts_with('|') {
+            table = 0;
+            continue;
+        }
+        if table == 0 {
+            continue;
+        }
+        let cols: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        if cols.len() < 2 || cols[0].starts_with("---") {
+            continue;
+        }
+        let name = cols[0].split_whitespace().next().unwrap_or("").to_string();
+        let i = match out.iter().position(|(n, _)| *n == name) {
+            Some(i) => i,
+            None => {
+                out.push((name, QualityAnchor::default()));
+                out.len() - 1
+            }
+        };
+        let a = &mut out[i].1;
+        if table == 1 && cols.len() >= 3 {
+            a.noop = cell_mean(cols[1]);
+            a.random = cell_mean(cols[2]);
+        } else if table == 2 {
+            a.prost = cell_mean(cols[1]);
+        }
+    }
+    Ok(out)
+}
+
+/// The IPPC score: (mean − baseline) / (best − baseline), clipped to [0, 1].
+pub fn ippc_score(mean: f64, baseline: f64, best: f64) -> f64 {
+    if best <= baseline {
+        return if mean >= baseline { 1.0 } else { 0.0 };
+    }
+    ((mean - baseline) / (best - baseline)).clamp(0.0, 1.0)
+}
+
+/// What `relplan bench plan` runs.
+#[derive(Clone, Debug)]
+pub struct PlanBench {
+    pub planner: String,
+    pub config: crate::plan::Config,
+    pub instances: Vec<u32>,
+    /// Domain folder names to run (empty: every IPPC 2011 and 2014 domain).
+    pub domains: Vec<String>,
+    pub rounds: usize,
+    pub seed: u64,
+    pub jobs: usize,
+}
+
+/// One line of the planning benchmark.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PlanRow {
+    pub domain: String,
+    pub instance: String,
+    pub mean: f64,
+    pub se: f64,
+    pub noop: f64,
+    pub random: f64,
+    /// Where the baselines come from: rddlsim's figures or our simulator.
+    pub baseline_source: &'static str,
+    pub prost: Option<f64>,
+    pub score: Option<f64>,
+    pub prost_score: Option<f64>,
+    pub trials_per_decision: f64,
+    pub sim_steps_per_second: f64,
+    pub seconds: f64,
+    pub error: Option<String>,
+}
+
+/// Plans on IPPC 2011 and 2014 instances and reports the mean reward beside
+/// PROST's, rddlsim's noop and random, and the IPPC score.
+pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRow>)> {
+    let anchors = quality_anchors(&shared.join("reference/anchors.md")).unwrap_or_default();
+    let mut jobs: Vec<(String, std::path::PathBuf, u32)> = Vec::new();
+    for year in ["ippc2011", "ippc2014"] {
+        let root = shared.join("corpus/rddl").join(year);
+        let mut dirs: Vec<_> = std::fs::read_dir(&root)?
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .filter(|p| p.join("mdp/domain.rddl").exists())
+            .collect();
+        dirs.sort();
+        for d in dirs {
+            let name = d
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            if !b.domains.is_empty() && !b.domains.contains(&name) {
+                continue;
+            }
+            for &i in &b.instances {
+                if d.join(format!("mdp/instance{i}.rddl")).exists() {
+                    jobs.push((format!("{year}/{name}"), d.join("mdp"), i));
+                }
+            }
+        }
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let rows = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..b.jobs.max(1) {
+            s.spawn(|| loop {
+                let j = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                let Some((domain, dir, i)) = jobs.get(j) else {
+                    break;
+                };
+                let row = plan_one(domain, dir, *i, b, &anchors);
+                rows.lock().unwrap_or_else(|e| e.into_inner()).push((j, row));
+            });
+        }
+    });
+    let mut rows = rows.into_inner().unwrap_or_else(|e| e.into_inner());
+    rows.sort_by_key(|(j, _)| *j);
+    let rows: Vec<PlanRow> = rows.into_iter().map(|(_, r)| r).collect();
+    let mut out = String::new();
+    let t = b.config.time_per_decision.map(|d| d.as_secs_f64());
+    let _ = writeln!(
+        out,
+        "planner {} ({} s per decision), {} rounds per instance; PROST, noop and random from anchors.md where given (else our simulator, marked *)",
+        b.planner,
+        t.map(|t| t.to_string()).unwrap_or("no time limit".into()),
+        b.rounds
+    );
+    let _ = writeln!(
+        out,
+        "{:<34} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9} {:>10}",
+        "instance", "ours mean ± se", "PROST", "noop", "random", "score", "PROST", "trials/d", "steps/s"
+    );
+    let f = |v: Option<f64>| v.map(|v| format!("{v:.2}")).unwrap_or("–".into());
+    for r in &rows {
+        if let Some(e) = &r.error {
+            let _ = writeln!(out, "{:<34} error: {e}", r.instance);
+            continue;
+        }
+        let star = if r.baseline_source == "rddlsim" { "" } else { "*" };
+        let _ = writeln!(
+            out,
+            "{:<34} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9.0} {:>10.0}",
+            r.instance,
+            format!("{:.2} ± {:.2}", r.mean, r.se),
+            f(r.prost),
+            format!("{:.2}{star}", r.noop),
+            format!("{:.2}{star}", r.random),
+            f(r.score),
+            f(r.prost_score),
+            r.trials_per_decision,
+            r.sim_steps_per_second
+        );
+    }
+    let scored: Vec<&PlanRow> = rows.iter().filter(|r| r.score.is_some()).collect();
+    if !scored.is_empty() {
+        let ours: f64 = scored.iter().filter_map(|r| r.score).sum::<f64>() / scored.len() as f64;
+        let below: Vec<&str> = scored
+            .iter()
+            .filter(|r| r.score.unwrap_or(0.0) + 1e-9 < r.prost_score.unwrap_or(0.0))
+            .map(|r| r.instance.as_str())
+            .collect();
+        let _ = writeln!(
+            out,
+            "mean IPPC score (best = PROST) over {} instances: ours {ours:.3}, PROST 1.000; below PROST on: {}",
+            scored.len(),
+            if below.is_empty() { "none".to_string() } else { below.join(", ") }
+        );
+    }
+    Ok((out, rows))
+}
+
+fn plan_one(
+    domain: &str,
+    dir: &Path,
+    i: u32,
+    b: &PlanBench,
+    anchors: &[(String, QualityAnchor)],
+) -> PlanRow {
+    let mut row = PlanRow {
+        domain: domain.to_string(),
+        instance: format!("{domain} {i}"),
+        mean: 0.0,
+        se: 0.0,
+        noop: 0.0,
+        random: 0.0,
+        baseline_source: "relplan",
+        prost: None,
+        score: None,
+        prost_score: None,
+        trials_per_decision: 0.0,
+        sim_steps_per_second: 0.0,
+        seconds: 0.0,
+        error: None,
+    };
+    let files = vec![dir.join("domain.rddl"), dir.join(format!("instance{i}.rddl"))];
+    let task = match crate::load::load(&files, None) {
+        Ok(t) => t,
+        Err(e) => {
+            row.error = Some(e.message);
+            return row;
+        }
+    };
+    row.instance = task.instance.clone();
+    let anchor = anchors
+        .iter()
+        .find(|(n, _)| *n == task.instance)
+        .map(|(_, a)| a.clone())
+        .unwrap_or_default();
+    match (anchor.noop, anchor.random) {
+        (Some(n), Some(r)) => {
+            row.noop = n;
+            row.random = r;
+            row.baseline_source = "rddlsim";
+        }
+        _ => {
+            use crate::sim::policy::{Noop, RandomBool};
+            let n = crate::sim::run::run(&task, &mut Noop, 200, b.seed);
+            let r = crate::sim::run::run(&task, &mut RandomBool::new(), 200, b.seed);
+            match (n, r) {
+                (Ok(n), Ok(r)) => {
+                    row.noop = n.mean;
+                    row.random = r.mean;
+                }
+                (Err(e), _) | (_, Err(e)) => {
+                    row.error = Some(e.to_string());
+                    return row;
+                }
+            }
+        }
+    }
+    let mut policy = match crate::plan::by_name(&b.planner, &task, &b.config) {
+        Ok(p) => p,
+        Err(e) => {
+            row.error = Some(e.to_string());
+            return row;
+        }
+    };
+    match crate::sim::run::run(&task, policy.as_mut(), b.rounds, b.seed) {
+        Ok(s) => {
+            row.mean = s.mean;
+            row.se = s.se;
+            row.seconds = s.seconds;
+        }
+        Err(e) => {
+            row.error = Some(e.to_string());
+            return row;
+        }
+    }
+    if let Some(rep) = policy.search_report() {
+        row.trials_per_decision = rep["trials_per_decision"].as_f64().unwrap_or(0.0);
+        row.sim_steps_per_second = rep["sim_steps_per_second"].as_f64().unwrap_or(0.0);
+    }
+    row.prost = anchor.prost;
+    let base = row.noop.max(row.random);
+    if let Some(p) = anchor.prost {
+        row.score = Some(ippc_score(row.mean, base, p));
+        row.prost_score = Some(ippc_score(p, base, p));
+    }
+    row
+}

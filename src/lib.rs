@@ -12,6 +12,7 @@ pub mod ground;
 pub mod lint;
 pub mod load;
 pub mod model;
+pub mod plan;
 pub mod sim;
 pub mod source;
 pub mod syntax;

@@ -47,8 +47,88 @@ enum Command {
         after_help = "Examples:\n  relplan simulate domains/triangle-tireworld --policy random --rounds 1000 --seed 1\n  relplan simulate domains/triangle-tireworld --policy noop --json"
     )]
     Simulate(SimulateArgs),
+    /// Plan and simulate in one process: a planner chooses every step's
+    /// actions for a number of rounds; prints mean ± standard error.
+    #[command(
+        after_help = "Examples:\n  relplan plan domains/triangle-tireworld --planner uct --rounds 10\n  relplan plan domains/triangle-tireworld --planner vi --rounds 100 --json\n  relplan plan FILES --planner uct --iterations 2000 --time-per-decision 0 --seed 3"
+    )]
+    Plan(PlanArgs),
     /// Measure the speed of relplan against the reference tools' figures.
     Bench(BenchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct PlanArgs {
+    #[command(flatten)]
+    task: TaskArgs,
+    /// uct (DP-UCT as PROST ran it at IPPC 2014), mc-uct (plain UCT), vi
+    /// (exact value iteration, small instances), noop or random.
+    #[arg(long, default_value = "uct")]
+    planner: String,
+    #[command(flatten)]
+    search: SearchArgs,
+    #[arg(long, default_value_t = 30)]
+    rounds: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Budgets and components of the search planners.
+#[derive(clap::Args, Debug, Clone)]
+struct SearchArgs {
+    /// Search time per decision in seconds (0: no time limit; then give --iterations).
+    #[arg(long, default_value_t = 0.5)]
+    time_per_decision: f64,
+    /// Trials per decision. With --time-per-decision 0 the search is deterministic for a seed.
+    #[arg(long)]
+    iterations: Option<u64>,
+    /// Backup function: pb (partial Bellman) or mc (Monte-Carlo).
+    #[arg(long)]
+    backup: Option<relplan::plan::Backup>,
+    /// Initialization of new nodes: ids, random-walk or none.
+    #[arg(long)]
+    init: Option<relplan::plan::Initializer>,
+    /// Recommendation: best-value or most-visited.
+    #[arg(long)]
+    recommend: Option<relplan::plan::Recommendation>,
+    /// UCB1 exploration constant (times the magnitude of the node's value).
+    #[arg(long)]
+    exploration: Option<f64>,
+    /// Memory bound of the search tree, in MiB.
+    #[arg(long, default_value_t = 2048)]
+    memory_mb: usize,
+}
+
+impl SearchArgs {
+    fn config(&self) -> Result<relplan::plan::Config> {
+        let mut c = relplan::plan::Config::default();
+        if !(self.time_per_decision >= 0.0) || !self.time_per_decision.is_finite() {
+            anyhow::bail!("--time-per-decision must be a number of seconds, 0 or more");
+        }
+        c.time_per_decision = (self.time_per_decision > 0.0)
+            .then(|| std::time::Duration::from_secs_f64(self.time_per_decision));
+        c.iterations = self.iterations;
+        if c.time_per_decision.is_none() && c.iterations.is_none() {
+            anyhow::bail!("with --time-per-decision 0, give --iterations");
+        }
+        if let Some(b) = self.backup {
+            c.backup = b;
+        }
+        if let Some(i) = self.init {
+            c.init = i;
+        }
+        if let Some(r) = self.recommend {
+            c.recommend = r;
+        }
+        if let Some(e) = self.exploration {
+            c.exploration = e;
+        }
+        c.memory_bytes = self.memory_mb.saturating_mul(1 << 20);
+        Ok(c)
+    }
 }
 
 /// The task to load: RDDL files (a directory stands for the `.rddl` files
@@ -141,6 +221,32 @@ enum BenchWhat {
         #[arg(long, default_value_t = 0.5)]
         seconds: f64,
     },
+    /// Planning quality on IPPC 2011 and 2014 instances: our mean reward
+    /// beside PROST's, rddlsim's noop and random, and the IPPC score.
+    Plan {
+        #[arg(long, default_value = "../shared")]
+        shared: PathBuf,
+        #[arg(long, default_value = "uct")]
+        planner: String,
+        #[command(flatten)]
+        search: SearchArgs,
+        /// Instance numbers, comma-separated (1 to 10).
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        instances: Vec<u32>,
+        /// Domain folders (e.g. sysadmin,elevators); default every one.
+        #[arg(long, value_delimiter = ',')]
+        domains: Vec<String>,
+        #[arg(long, default_value_t = 10)]
+        rounds: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Instances planned at once (each on its own thread).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Also write the rows as JSON here.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
     /// Grounding time of every corpus instance, and peak memory.
     Ground {
         #[arg(long, default_value = "../shared/corpus/rddl")]
@@ -231,6 +337,7 @@ fn run(cli: Cli) -> Result<i32> {
             Ok(0)
         }
         Command::Simulate(args) => simulate(args),
+        Command::Plan(args) => plan(args),
         Command::Bench(BenchArgs {
             what: BenchWhat::Frontend { corpus, repeat },
         }) => {
@@ -244,6 +351,38 @@ fn run(cli: Cli) -> Result<i32> {
         }) => {
             let report = relplan::bench::sim(&shared, seconds)
                 .with_context(|| format!("benchmarking the simulator on {}", shared.display()))?;
+            print!("{report}");
+            Ok(0)
+        }
+        Command::Bench(BenchArgs {
+            what:
+                BenchWhat::Plan {
+                    shared,
+                    planner,
+                    search,
+                    instances,
+                    domains,
+                    rounds,
+                    seed,
+                    jobs,
+                    json,
+                },
+        }) => {
+            let config = search.config()?;
+            let b = relplan::bench::PlanBench {
+                planner,
+                config,
+                instances,
+                domains,
+                rounds,
+                seed,
+                jobs,
+            };
+            let (report, rows) = relplan::bench::plan(&shared, &b)
+                .with_context(|| format!("benchmarking planning on {}", shared.display()))?;
+            if let Some(p) = json {
+                write_output(Some(&p), &serde_json::to_string_pretty(&rows)?)?;
+            }
             print!("{report}");
             Ok(0)
         }
@@ -331,6 +470,105 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
     }
     Ok(0)
 }
+
+fn plan(args: PlanArgs) -> Result<i32> {
+    let config = match args.search.config() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(lint::EXIT_USAGE);
+        }
+    };
+    if !relplan::plan::PLANNERS.contains(&args.planner.as_str()) {
+        eprintln!(
+            "error: {}",
+            relplan::plan::PlanError::UnknownPlanner(args.planner.clone())
+        );
+        return Ok(lint::EXIT_USAGE);
+    }
+    let task = match relplan::load::load(&args.task.files, args.task.instance.as_deref()) {
+        Ok(t) => t,
+        Err(e) => return Ok(report_load_error(e)),
+    };
+    let mut policy = match relplan::plan::by_name(&args.planner, &task, &config) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(EXIT_PLANNER);
+        }
+    };
+    let bar = indicatif::ProgressBar::new(args.rounds as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} rounds, {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{} on {}", args.planner, task.instance));
+    let run = relplan::sim::run::run_with(
+        &task,
+        policy.as_mut(),
+        args.rounds,
+        args.seed,
+        &mut |_, _| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let stats = match run {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: simulation stopped: {e}");
+            return Ok(EXIT_SIM_ERROR);
+        }
+    };
+    let search = policy.search_report();
+    if args.json {
+        let v = serde_json::json!({
+            "instance": stats.instance,
+            "planner": args.planner,
+            "policy": stats.policy,
+            "rounds": stats.rounds,
+            "seed": stats.seed,
+            "mean": stats.mean,
+            "sd": stats.sd,
+            "se": stats.se,
+            "returns": stats.returns,
+            "steps": stats.steps,
+            "seconds": stats.seconds,
+            "search": search,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        for (i, r) in stats.returns.iter().enumerate() {
+            println!("round {:>4}  {r:.4}", i + 1);
+        }
+        println!(
+            "{}: {} planner, {} rounds, mean {:.4} ± {:.4} (sd {:.4}), {:.1} s",
+            stats.instance,
+            args.planner,
+            stats.rounds,
+            stats.mean,
+            stats.se,
+            stats.sd,
+            stats.seconds
+        );
+        if let Some(s) = search {
+            if let Some(x) = s.get("sim_steps_per_second").and_then(|v| v.as_f64()) {
+                println!(
+                    "search: {:.0} trials per decision, {:.0} simulated steps/s",
+                    s["trials_per_decision"].as_f64().unwrap_or(0.0),
+                    x
+                );
+            }
+            if let Some(notes) = s.get("notes").and_then(|v| v.as_array()) {
+                for n in notes {
+                    println!("note: {}", n.as_str().unwrap_or_default());
+                }
+            }
+        }
+    }
+    Ok(0)
+}
+
+/// The planner cannot run on this task (unsupported feature, too large).
+const EXIT_PLANNER: i32 = 11;
 
 /// A run stopped by the simulator itself (a violated constraint, a bad
 /// distribution parameter): see docs/exit-codes.md.

@@ -141,6 +141,10 @@ enum Mode {
     Sample,
     /// Bernoulli(p) gives p: the probability of a boolean leaf.
     Probability,
+    /// Every distribution gives its most likely value (its mean where the
+    /// mode is not a useful point): the determinization of planners'
+    /// heuristics.
+    MostLikely,
 }
 
 struct Ctx<'a> {
@@ -178,6 +182,8 @@ fn table_value<R: Rng + ?Sized>(
     let v = table[idx];
     if !bernoulli || mode == Mode::Probability {
         v
+    } else if mode == Mode::MostLikely {
+        b(v >= 0.5)
     } else if v <= 0.0 {
         0.0
     } else if v >= 1.0 {
@@ -389,7 +395,19 @@ impl<'t> Simulator<'t> {
         let lay = self.lay;
         self.vals[..lay.actions].copy_from_slice(state);
         self.vals[lay.actions..lay.interm].copy_from_slice(actions);
-        self.step_loaded(rng)
+        self.step_loaded(rng, Mode::Sample)
+    }
+
+    /// Like [`Self::step`] in the determinization where every random
+    /// choice takes its most likely value (a Bernoulli is true when p >= 0.5).
+    pub fn step_most_likely(&mut self, state: &[f64], actions: &[f64]) -> Result<f64, SimError> {
+        let lay = self.lay;
+        self.vals[..lay.actions].copy_from_slice(state);
+        self.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        let mut r = std::mem::replace(&mut self.check_rng, rng(0));
+        let out = self.step_loaded(&mut r, Mode::MostLikely);
+        self.check_rng = r;
+        out
     }
 
     /// Checks the actions (as [`Self::check_actions`]) and then steps, with
@@ -419,10 +437,10 @@ impl<'t> Simulator<'t> {
             self.check(self.precond_k.clone(), &self.task.preconditions)
                 .map_err(SimError::Violation)?;
         }
-        self.step_loaded(rng)
+        self.step_loaded(rng, Mode::Sample)
     }
 
-    fn step_loaded<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<f64, SimError> {
+    fn step_loaded<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
         let lay = self.lay;
         for (j, k) in self.interm_k.clone().enumerate() {
             let v = kernel_value(
@@ -431,7 +449,7 @@ impl<'t> Simulator<'t> {
                 lay,
                 &mut self.stack,
                 rng,
-                Mode::Sample,
+                mode,
             )?;
             self.vals[lay.interm + j] = v;
         }
@@ -445,7 +463,7 @@ impl<'t> Simulator<'t> {
                 lay,
                 &mut self.stack,
                 rng,
-                Mode::Sample,
+                mode,
             )?;
             self.vals[lay.next + i as usize] = v;
         }
@@ -456,7 +474,7 @@ impl<'t> Simulator<'t> {
                 lay,
                 &mut self.stack,
                 rng,
-                Mode::Sample,
+                mode,
             )?;
         }
         let mut reward = 0.0;
@@ -467,7 +485,7 @@ impl<'t> Simulator<'t> {
                 lay,
                 &mut self.stack,
                 rng,
-                Mode::Sample,
+                mode,
             )?;
         }
         self.next.copy_from_slice(&self.vals[lay.next..]);
@@ -625,6 +643,94 @@ impl<'t> Simulator<'t> {
         Some(probs)
     }
 
+    /// PROST's reward locks: when every state reachable from `state`, under
+    /// any actions and any outcomes, gives the same reward, returns that
+    /// reward (then the value of `state` is that reward times the steps to
+    /// go). Sound and incomplete: reachability is over-approximated by
+    /// three-valued (Kleene) evaluation of the tables, with every action
+    /// unknown; a cpf that is not a table makes its fluent unknown, and a
+    /// reward term that is not a table gives `None`. For boolean tasks.
+    pub fn reward_lock(&mut self, state: &[f64]) -> Option<f64> {
+        if !self.task.is_boolean() {
+            return None;
+        }
+        let lay = self.lay;
+        // Per slot of the value buffer: bit 0 "may be false", bit 1 "may be true".
+        let mut sets = vec![3u8; self.vals.len()];
+        for (i, &v) in state.iter().enumerate() {
+            sets[i] = if v != 0.0 { 2 } else { 1 };
+        }
+        loop {
+            let reward = self.reward_over(&sets)?;
+            for (j, k) in self.interm_k.clone().enumerate() {
+                sets[lay.interm + j] = self.kernel_set(k, &sets);
+            }
+            for &i in &self.task.next_order {
+                let k = self.next_k.start + i as usize;
+                sets[lay.next + i as usize] = self.kernel_set(k, &sets);
+            }
+            let mut changed = false;
+            for i in 0..lay.actions {
+                let merged = sets[i] | sets[lay.next + i];
+                changed |= merged != sets[i];
+                sets[i] = merged;
+            }
+            if !changed {
+                return Some(reward);
+            }
+        }
+    }
+
+    /// The boolean values kernel `k` can take when its parents range over
+    /// `sets` (as a bit set, see [`Self::reward_lock`]).
+    fn kernel_set(&self, k: usize, sets: &[u8]) -> u8 {
+        let Kernel::Table {
+            parents,
+            table,
+            bernoulli,
+        } = &self.kernels[k]
+        else {
+            return 3;
+        };
+        let mut out = 0u8;
+        table_completions(parents, table, sets, &mut |v| {
+            out |= if *bernoulli && v > 0.0 && v < 1.0 {
+                3
+            } else if v != 0.0 {
+                2
+            } else {
+                1
+            };
+            out != 3
+        });
+        out
+    }
+
+    /// The reward when it is the same for every completion of `sets`.
+    fn reward_over(&self, sets: &[u8]) -> Option<f64> {
+        let mut total = 0.0;
+        for k in self.reward_k.clone() {
+            let Kernel::Table { parents, table, .. } = &self.kernels[k] else {
+                return None;
+            };
+            let mut value: Option<f64> = None;
+            let mut same = true;
+            table_completions(parents, table, sets, &mut |v| {
+                match value {
+                    None => value = Some(v),
+                    Some(w) if (w - v).abs() > 1e-12 => same = false,
+                    _ => {}
+                }
+                same
+            });
+            if !same {
+                return None;
+            }
+            total += value.unwrap_or(0.0);
+        }
+        Some(total)
+    }
+
     /// How many kernels (cpfs, reward groups, constraints) run from
     /// tables, and how many there are.
     pub fn tabulated(&self) -> (usize, usize) {
@@ -634,6 +740,35 @@ impl<'t> Simulator<'t> {
             .filter(|k| matches!(k, Kernel::Table { .. }))
             .count();
         (tables, self.kernels.len())
+    }
+}
+
+/// Calls `visit` with the table entry of every assignment of the parents
+/// that `sets` allows, until it returns false.
+fn table_completions(
+    parents: &[u32],
+    table: &[f64],
+    sets: &[u8],
+    visit: &mut dyn FnMut(f64) -> bool,
+) {
+    let (mut base, mut free) = (0usize, 0usize);
+    for (bit, &p) in parents.iter().enumerate() {
+        match sets[p as usize] {
+            2 => base |= 1 << bit,
+            3 => free |= 1 << bit,
+            _ => {}
+        }
+    }
+    // Every submask of `free`, counting down.
+    let mut sub = free;
+    loop {
+        if !visit(table[base | sub]) {
+            return;
+        }
+        if sub == 0 {
+            return;
+        }
+        sub = (sub - 1) & free;
     }
 }
 
@@ -796,6 +931,8 @@ fn eval<R: Rng + ?Sized>(
                 let p = pop!();
                 if mode == Mode::Probability {
                     stack.push(p.clamp(0.0, 1.0));
+                } else if mode == Mode::MostLikely {
+                    stack.push(b(p >= 0.5));
                 } else {
                     if !(0.0..=1.0).contains(&p) {
                         return Err(bad(
@@ -814,7 +951,11 @@ fn eval<R: Rng + ?Sized>(
                 }
                 let d = rand_distr::Normal::new(mean, var.sqrt())
                     .map_err(|e| bad("Normal", e.to_string()))?;
-                stack.push(d.sample(rng));
+                stack.push(if mode == Mode::MostLikely {
+                    mean
+                } else {
+                    d.sample(rng)
+                });
             }
             Op::Uniform => {
                 let hi = pop!();
@@ -827,6 +968,8 @@ fn eval<R: Rng + ?Sized>(
                 }
                 stack.push(if lo == hi {
                     lo
+                } else if mode == Mode::MostLikely {
+                    (lo + hi) / 2.0
                 } else {
                     lo + (hi - lo) * rng.random::<f64>()
                 });
@@ -835,7 +978,11 @@ fn eval<R: Rng + ?Sized>(
                 let mean = pop!();
                 let d = rand_distr::Exp::new(1.0 / mean)
                     .map_err(|e| bad("Exponential", e.to_string()))?;
-                stack.push(d.sample(rng));
+                stack.push(if mode == Mode::MostLikely {
+                    mean
+                } else {
+                    d.sample(rng)
+                });
             }
             Op::Poisson => {
                 let l = pop!();
@@ -844,7 +991,11 @@ fn eval<R: Rng + ?Sized>(
                 } else {
                     let d =
                         rand_distr::Poisson::new(l).map_err(|e| bad("Poisson", e.to_string()))?;
-                    stack.push(d.sample(rng));
+                    stack.push(if mode == Mode::MostLikely {
+                        l.floor()
+                    } else {
+                        d.sample(rng)
+                    });
                 }
             }
             Op::Gamma => {
@@ -852,14 +1003,23 @@ fn eval<R: Rng + ?Sized>(
                 let shape = pop!();
                 let d = rand_distr::Gamma::new(shape, scale)
                     .map_err(|e| bad("Gamma", e.to_string()))?;
-                stack.push(d.sample(rng));
+                stack.push(if mode == Mode::MostLikely {
+                    shape * scale
+                } else {
+                    d.sample(rng)
+                });
             }
             Op::Weibull => {
                 let scale = pop!();
                 let shape = pop!();
                 let d = rand_distr::Weibull::new(scale, shape)
                     .map_err(|e| bad("Weibull", e.to_string()))?;
-                stack.push(d.sample(rng));
+                stack.push(if mode == Mode::MostLikely {
+                    // The median.
+                    scale * std::f64::consts::LN_2.powf(1.0 / shape)
+                } else {
+                    d.sample(rng)
+                });
             }
             Op::Binomial => {
                 let p = pop!();
@@ -869,20 +1029,32 @@ fn eval<R: Rng + ?Sized>(
                 }
                 let d = rand_distr::Binomial::new(n as u64, p)
                     .map_err(|e| bad("Binomial", e.to_string()))?;
-                stack.push(d.sample(rng) as f64);
+                stack.push(if mode == Mode::MostLikely {
+                    ((n.floor() + 1.0) * p).floor().min(n.floor())
+                } else {
+                    d.sample(rng) as f64
+                });
             }
             Op::Geometric => {
                 let p = pop!();
                 let d =
                     rand_distr::Geometric::new(p).map_err(|e| bad("Geometric", e.to_string()))?;
-                stack.push(d.sample(rng) as f64 + 1.0);
+                stack.push(if mode == Mode::MostLikely {
+                    1.0
+                } else {
+                    d.sample(rng) as f64 + 1.0
+                });
             }
             Op::Beta => {
                 let beta = pop!();
                 let alpha = pop!();
                 let d =
                     rand_distr::Beta::new(alpha, beta).map_err(|e| bad("Beta", e.to_string()))?;
-                stack.push(d.sample(rng));
+                stack.push(if mode == Mode::MostLikely {
+                    alpha / (alpha + beta)
+                } else {
+                    d.sample(rng)
+                });
             }
             Op::Discrete(n, normalise) => {
                 let base = stack.len().saturating_sub(2 * n as usize);
@@ -895,6 +1067,18 @@ fn eval<R: Rng + ?Sized>(
                         "Discrete",
                         format!("probabilities add up to {total}, not 1"),
                     ));
+                }
+                if mode == Mode::MostLikely {
+                    let mut best = (0.0, f64::NEG_INFINITY);
+                    for c in stack[base..].chunks(2) {
+                        if c[1] > best.1 {
+                            best = (c[0], c[1]);
+                        }
+                    }
+                    stack.truncate(base);
+                    stack.push(best.0);
+                    pc += 1;
+                    continue;
                 }
                 let mut u = rng.random::<f64>() * total;
                 let mut pick = stack

@@ -7,8 +7,22 @@ use rand::RngExt;
 pub trait Policy {
     fn name(&self) -> &str;
     /// Writes the actions for `state` into `out` (as long as the task's
-    /// action list).
-    fn act(&mut self, sim: &mut Simulator, state: &[f64], rng: &mut SimRng, out: &mut [f64]);
+    /// action list). `steps_left` counts this step: 1 on the last step of
+    /// a round.
+    fn act(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        steps_left: u64,
+        rng: &mut SimRng,
+        out: &mut [f64],
+    );
+    /// Called before the first step of each round.
+    fn begin_round(&mut self) {}
+    /// What a searching policy did (totals over the run), for reports.
+    fn search_report(&self) -> Option<serde_json::Value> {
+        None
+    }
 }
 
 /// Every action at its default (rddlsim's NoopPolicy sends `<actions/>`).
@@ -18,7 +32,14 @@ impl Policy for Noop {
     fn name(&self) -> &str {
         "noop"
     }
-    fn act(&mut self, sim: &mut Simulator, _state: &[f64], _rng: &mut SimRng, out: &mut [f64]) {
+    fn act(
+        &mut self,
+        sim: &mut Simulator,
+        _state: &[f64],
+        _steps_left: u64,
+        _rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
         for (o, a) in out.iter_mut().zip(&sim.task.actions) {
             *o = a.default;
         }
@@ -46,7 +67,7 @@ impl RandomBool {
     }
 
     /// The boolean actions whose default is false, by index.
-    fn switchable(sim: &Simulator) -> Vec<usize> {
+    pub(crate) fn switchable(sim: &Simulator) -> Vec<usize> {
         sim.task
             .actions
             .iter()
@@ -59,7 +80,7 @@ impl RandomBool {
     /// Visits the legal non-empty action sets (as the indices set, in
     /// increasing order), each once; stops when `visit` returns false or
     /// after [`MAX_ACTION_SETS`]. Returns whether it finished.
-    fn walk(
+    pub(crate) fn walk(
         sim: &mut Simulator,
         cands: &[usize],
         from: usize,
@@ -91,7 +112,7 @@ impl RandomBool {
         true
     }
 
-    fn limit(sim: &Simulator, cands: usize) -> usize {
+    pub(crate) fn limit(sim: &Simulator, cands: usize) -> usize {
         sim.task
             .max_nondef_actions
             .map(|m| m as usize)
@@ -132,8 +153,15 @@ impl Policy for RandomBool {
     fn name(&self) -> &str {
         "random"
     }
-    fn act(&mut self, sim: &mut Simulator, state: &[f64], rng: &mut SimRng, out: &mut [f64]) {
-        Noop.act(sim, state, rng, out);
+    fn act(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        _steps_left: u64,
+        rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
+        Noop.act(sim, state, 0, rng, out);
         if self.switchable.is_empty() {
             self.switchable = Self::switchable(sim);
         }

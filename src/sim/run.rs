@@ -50,6 +50,18 @@ pub fn run(
     rounds: usize,
     seed: u64,
 ) -> Result<RunStats, SimError> {
+    run_with(task, policy, rounds, seed, &mut |_, _| {})
+}
+
+/// [`run`], calling `on_round(round, return)` after each round (for
+/// progress bars and logs).
+pub fn run_with(
+    task: &GroundTask,
+    policy: &mut dyn Policy,
+    rounds: usize,
+    seed: u64,
+    on_round: &mut dyn FnMut(usize, f64),
+) -> Result<RunStats, SimError> {
     // Precomputing the tables is not part of the timed run.
     let mut sim = Simulator::new(task);
     let mut returns = Vec::with_capacity(rounds);
@@ -68,13 +80,14 @@ pub fn run(
         state.copy_from_slice(&task.init);
         let mut total = 0.0;
         let mut discount = 1.0;
-        for _ in 0..horizon {
+        policy.begin_round();
+        for t in 0..horizon {
             if let Some(t) = &task.terminate_when {
                 if sim.evaluate(&t.ops, &state) != 0.0 {
                     break;
                 }
             }
-            policy.act(&mut sim, &state, &mut pol_rng, &mut actions);
+            policy.act(&mut sim, &state, horizon - t, &mut pol_rng, &mut actions);
             let reward = sim.step_checked(&state, &actions, &mut sim_rng)?;
             total += discount * reward;
             discount *= task.discount;
@@ -82,6 +95,7 @@ pub fn run(
             steps += 1;
         }
         returns.push(total);
+        on_round(r, total);
     }
     let seconds = start.elapsed().as_secs_f64();
     let (mean, sd, se) = summary(&returns);

@@ -1,0 +1,154 @@
+//! Planners: THTS (UCT and its DP-UCT relatives, shaped as PROST's), exact
+//! finite-horizon value iteration for small instances, and the baselines.
+//!
+//! Every planner is a [`Policy`]: it is asked for the actions of one step
+//! given the state and the steps left, and runs its search on the same
+//! [`Simulator`] the caller steps the world with (a search never changes the
+//! world: the caller loads its state afresh for every real step).
+//!
+//! Invariants: planners search only legal action sets (as
+//! [`RandomBool`](crate::sim::policy::RandomBool) enumerates them); with an
+//! iteration budget and no time budget, a planner's choices depend only on
+//! the task, the state, the steps left and the seed.
+
+pub mod actions;
+pub mod thts;
+pub mod vi;
+
+use crate::ground::{GroundTask, Op, Range};
+use crate::sim::policy::{self, Policy};
+
+pub use thts::{Backup, Config, Initializer, Recommendation, Thts};
+pub use vi::ValueIteration;
+
+/// Why a planner cannot run on a task.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanError {
+    UnknownPlanner(String),
+    /// The planner does not support something in the task.
+    Unsupported(String),
+    /// The instance is too large for the planner's limits.
+    TooLarge(String),
+    Sim(crate::sim::SimError),
+}
+
+impl std::fmt::Display for PlanError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlanError::UnknownPlanner(p) => write!(
+                f,
+                "unknown planner `{p}` (expected one of: {})",
+                PLANNERS.join(", ")
+            ),
+            PlanError::Unsupported(w) => write!(f, "not supported: {w}"),
+            PlanError::TooLarge(w) => write!(f, "instance too large: {w}"),
+            PlanError::Sim(e) => write!(f, "simulation error while planning: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for PlanError {}
+
+impl From<crate::sim::SimError> for PlanError {
+    fn from(e: crate::sim::SimError) -> Self {
+        PlanError::Sim(e)
+    }
+}
+
+/// The planners by name, for the command line and the client.
+pub const PLANNERS: &[&str] = &["uct", "mc-uct", "vi", "noop", "random"];
+
+/// A planner by name. `uct` is the DP-UCT configuration PROST ran at IPPC
+/// 2014 (UCB1, Monte-Carlo outcomes over unsolved ones, partial Bellman
+/// backups, IDS initialization, best-value recommendation); `mc-uct` is plain
+/// UCT (Monte-Carlo backups, random-walk initialization, most-visited
+/// recommendation). `config` supplies the budgets (and, for `uct`, any
+/// component the caller changed).
+pub fn by_name(
+    name: &str,
+    task: &GroundTask,
+    config: &Config,
+) -> Result<Box<dyn Policy>, PlanError> {
+    match name {
+        "uct" => Ok(Box::new(Thts::new(task, config.clone())?)),
+        "mc-uct" => {
+            let c = Config {
+                backup: Backup::MonteCarlo,
+                init: Initializer::RandomWalk,
+                recommend: Recommendation::MostVisited,
+                ..config.clone()
+            };
+            Ok(Box::new(Thts::new(task, c)?))
+        }
+        "vi" => Ok(Box::new(ValueIteration::solve(task, &vi::Limits::default())?)),
+        other => policy::by_name(other).ok_or_else(|| PlanError::UnknownPlanner(other.into())),
+    }
+}
+
+/// Packs states into hashable keys: booleans one bit each, other values by
+/// their bits.
+#[derive(Clone, Debug)]
+pub struct KeyCoder {
+    boolean: Vec<usize>,
+    other: Vec<usize>,
+}
+
+pub type StateKey = Box<[u64]>;
+
+impl KeyCoder {
+    pub fn new(task: &GroundTask) -> KeyCoder {
+        let (mut boolean, mut other) = (Vec::new(), Vec::new());
+        for (i, f) in task.state.iter().enumerate() {
+            if f.range == Range::Bool {
+                boolean.push(i);
+            } else {
+                other.push(i);
+            }
+        }
+        KeyCoder { boolean, other }
+    }
+
+    pub fn key(&self, state: &[f64]) -> StateKey {
+        let words = self.boolean.len().div_ceil(64) + self.other.len();
+        let mut k = vec![0u64; words];
+        for (j, &i) in self.boolean.iter().enumerate() {
+            if state[i] != 0.0 {
+                k[j / 64] |= 1 << (j % 64);
+            }
+        }
+        let base = self.boolean.len().div_ceil(64);
+        for (j, &i) in self.other.iter().enumerate() {
+            // -0.0 and 0.0 are the same value.
+            let v = if state[i] == 0.0 { 0.0 } else { state[i] };
+            k[base + j] = v.to_bits();
+        }
+        k.into_boxed_slice()
+    }
+}
+
+/// Whether the reward of a step is a function of the state and actions
+/// alone: no sampling in it or in the interm fluents it reads, and no
+/// next-state fluent read.
+pub fn reward_is_deterministic(task: &GroundTask) -> bool {
+    let interm_random = task.interm_cpfs.iter().any(|c| c.is_random());
+    task.reward.iter().all(|c| {
+        !c.is_random()
+            && c.ops.iter().all(|o| match o {
+                Op::Next(_) => false,
+                Op::Interm(_) => !interm_random,
+                _ => true,
+            })
+    })
+}
+
+/// The boolean actions a planner may switch on: it refuses tasks with other
+/// action fluents rather than silently leaving them at their defaults.
+pub fn check_actions_boolean(task: &GroundTask, planner: &str) -> Result<(), PlanError> {
+    match task.actions.iter().find(|a| a.range != Range::Bool) {
+        Some(a) => Err(PlanError::Unsupported(format!(
+            "{planner} searches boolean actions only, and `{}` is {:?}",
+            a.name, a.range
+        ))),
+        None => Ok(()),
+    }
+}

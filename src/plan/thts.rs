@@ -1,0 +1,875 @@
+//! Trial-based heuristic tree search (Keller and Helmert, ICAPS 2013) in the
+//! shape PROST gives it: decision nodes (a state and its steps to go) and
+//! chance nodes (a decision node's action), with the ingredients as separate
+//! pieces: action selection (UCB1), outcome selection (Monte-Carlo, or
+//! Monte-Carlo over unsolved outcomes), backup (Monte-Carlo or partial
+//! Bellman), initialization (none, one random walk, or iterative-deepening
+//! search on the most-likely determinization) and recommendation (most
+//! visited or best value). Decision nodes are shared through a
+//! transposition table keyed by state and steps to go, so the tree is a DAG.
+//!
+//! A trial walks down from the root, choosing an action at each decision
+//! node and sampling its outcome, until it reaches a node that is solved or
+//! not yet expanded; it expands that node (giving every legal action a
+//! heuristic value) and backs up along the path it took.
+
+use super::actions::ActionSpace;
+use super::{check_actions_boolean, reward_is_deterministic, KeyCoder, PlanError, StateKey};
+use crate::ground::{Code, GroundTask};
+use crate::sim::policy::Policy;
+use crate::sim::{exact_form, SimRng, Simulator};
+use rand::RngExt;
+use rustc_hash::FxHashMap;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+/// How a chance node's value is updated from its outcomes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backup {
+    /// The running mean of the returns of the trials through the node (UCT).
+    MonteCarlo,
+    /// The probability-weighted mean of the explored outcomes' values,
+    /// renormalised by their probability mass (DP-UCT); nodes whose every
+    /// outcome is solved become solved. Needs the exact outcome
+    /// probabilities, so it is used on boolean tasks whose cpfs sample at
+    /// their leaves; other tasks fall back to Monte-Carlo.
+    PartialBellman,
+}
+
+/// How a new decision node's actions get their first values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Initializer {
+    /// No heuristic: every action is tried once before any is tried twice.
+    None,
+    /// The return of one uniformly random walk after the action.
+    RandomWalk,
+    /// Iterative-deepening depth-first search on the most-likely
+    /// determinization, as deep as a work budget allows, scaled to the
+    /// steps to go (PROST's IDS heuristic).
+    Ids,
+}
+
+/// Which root action is recommended when the search stops.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Recommendation {
+    MostVisited,
+    BestValue,
+}
+
+macro_rules! parse_enum {
+    ($t:ty, $($s:literal => $v:expr),+) => {
+        impl std::str::FromStr for $t {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                match s {
+                    $($s => Ok($v),)+
+                    _ => Err(format!(
+                        "`{s}` is not one of: {}",
+                        [$($s),+].join(", ")
+                    )),
+                }
+            }
+        }
+    };
+}
+parse_enum!(Backup, "mc" => Backup::MonteCarlo, "pb" => Backup::PartialBellman);
+parse_enum!(Initializer, "none" => Initializer::None, "random-walk" => Initializer::RandomWalk, "ids" => Initializer::Ids);
+parse_enum!(Recommendation, "most-visited" => Recommendation::MostVisited, "best-value" => Recommendation::BestValue);
+
+/// A THTS configuration and its budgets.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Config {
+    pub backup: Backup,
+    pub init: Initializer,
+    pub recommend: Recommendation,
+    /// UCB1's exploration constant, times the magnitude of the node's value.
+    pub exploration: f64,
+    /// How many visits a heuristic value counts for.
+    pub init_weight: u32,
+    /// Search time per decision (`None`: no time limit).
+    pub time_per_decision: Option<Duration>,
+    /// Trials per decision (`None`: no limit). With no time limit the search
+    /// is deterministic for a given seed.
+    pub iterations: Option<u64>,
+    /// The search stops growing the tree at this many bytes (an estimate).
+    pub memory_bytes: usize,
+    /// Simulated steps one IDS initialization may spend.
+    pub ids_budget: u64,
+    /// Deepest IDS lookahead.
+    pub ids_max_depth: u32,
+    /// Recognise states from which the reward can no longer change and
+    /// solve them at once (see [`Simulator::reward_lock`]).
+    pub reward_locks: bool,
+}
+
+impl Default for Config {
+    fn default() -> Config {
+        Config {
+            backup: Backup::PartialBellman,
+            init: Initializer::Ids,
+            recommend: Recommendation::BestValue,
+            exploration: std::f64::consts::SQRT_2,
+            init_weight: 1,
+            time_per_decision: Some(Duration::from_millis(500)),
+            iterations: None,
+            memory_bytes: 2 << 30,
+            ids_budget: 400,
+            ids_max_depth: 15,
+            reward_locks: true,
+        }
+    }
+}
+
+/// What one decision cost and found.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct DecisionStats {
+    pub trials: u64,
+    pub sim_steps: u64,
+    pub decision_nodes: usize,
+    pub chance_nodes: usize,
+    pub seconds: f64,
+    /// The root's value estimate (expected return over the steps left).
+    pub root_value: f64,
+    pub root_solved: bool,
+    /// Why the search stopped: time, iterations, memory, solved, single
+    /// action, or error.
+    pub stopped_by: &'static str,
+}
+
+/// Totals over every decision of a run.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct SearchTotals {
+    pub decisions: u64,
+    pub trials: u64,
+    pub sim_steps: u64,
+    pub seconds: f64,
+    pub reward_locks: u64,
+    pub errors: u64,
+}
+
+impl SearchTotals {
+    /// Simulated steps per second inside the search.
+    pub fn steps_per_second(&self) -> f64 {
+        if self.seconds > 0.0 {
+            self.sim_steps as f64 / self.seconds
+        } else {
+            0.0
+        }
+    }
+}
+
+struct DNode {
+    state: Box<[f64]>,
+    steps: u32,
+    visits: u32,
+    value: f64,
+    solved: bool,
+    expanded: bool,
+    children: std::ops::Range<u32>,
+}
+
+struct CNode {
+    action: u32,
+    visits: u32,
+    value: f64,
+    solved: bool,
+    /// Probability mass of the explored outcomes (partial Bellman only).
+    mass: f64,
+    outcomes: Vec<Outcome>,
+}
+
+struct Outcome {
+    child: u32,
+    prob: f64,
+    /// Mean reward of the step to this outcome.
+    reward: f64,
+    n: u32,
+}
+
+#[derive(Default)]
+struct Tree {
+    d: Vec<DNode>,
+    c: Vec<CNode>,
+    tt: FxHashMap<(StateKey, u32), u32>,
+    outcome_of: FxHashMap<(u32, u32), u32>,
+    bytes: usize,
+}
+
+impl Tree {
+    fn clear(&mut self) {
+        self.d.clear();
+        self.c.clear();
+        self.tt.clear();
+        self.outcome_of.clear();
+        self.bytes = 0;
+    }
+}
+
+/// The THTS planner.
+pub struct Thts {
+    cfg: Config,
+    name: String,
+    coder: KeyCoder,
+    discount: f64,
+    reward_det: bool,
+    terminate: Option<Code>,
+    space: Option<ActionSpace>,
+    tree: Tree,
+    ids_memo: FxHashMap<(StateKey, u32), f64>,
+    ids_left: i64,
+    path: Vec<(u32, u32, u32, f64)>,
+    act_buf: Vec<f64>,
+    steps: u64,
+    locks: FxHashMap<StateKey, Option<f64>>,
+    lock_checks: u64,
+    lock_hits: u64,
+    /// The last decision's figures.
+    pub last: DecisionStats,
+    pub totals: SearchTotals,
+    /// Why the configuration was changed for this task, if it was.
+    pub notes: Vec<String>,
+}
+
+/// Values closer than this are ties.
+const EPS: f64 = 1e-9;
+
+impl Thts {
+    pub fn new(task: &GroundTask, mut cfg: Config) -> Result<Thts, PlanError> {
+        check_actions_boolean(task, "THTS")?;
+        let mut notes = Vec::new();
+        let exact = task.is_boolean() && exact_form(task);
+        if cfg.backup == Backup::PartialBellman && !exact {
+            notes.push(
+                "partial Bellman backups need exact outcome probabilities (boolean fluents \
+                 sampled at the leaves of their cpfs); using Monte-Carlo backups"
+                    .to_string(),
+            );
+            cfg.backup = Backup::MonteCarlo;
+        }
+        if cfg.reward_locks && !exact {
+            cfg.reward_locks = false;
+        }
+        let name = match (cfg.backup, cfg.init) {
+            (Backup::PartialBellman, _) => "uct",
+            _ => "mc-uct",
+        }
+        .to_string();
+        Ok(Thts {
+            coder: KeyCoder::new(task),
+            discount: task.discount,
+            reward_det: reward_is_deterministic(task),
+            terminate: task.terminate_when.clone(),
+            space: None,
+            tree: Tree::default(),
+            ids_memo: FxHashMap::default(),
+            ids_left: 0,
+            path: Vec::new(),
+            act_buf: task.noop(),
+            steps: 0,
+            locks: FxHashMap::default(),
+            lock_checks: 0,
+            lock_hits: 0,
+            last: DecisionStats::default(),
+            totals: SearchTotals::default(),
+            notes,
+            cfg,
+            name,
+        })
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// The root's children after the last decision: action set (indices
+    /// switched on), visits and value.
+    pub fn root_children(&self) -> Vec<(Vec<u32>, u32, f64)> {
+        let (Some(root), Some(space)) = (self.tree.d.first(), &self.space) else {
+            return Vec::new();
+        };
+        root.children
+            .clone()
+            .map(|c| {
+                let c = &self.tree.c[c as usize];
+                (space.set(c.action).to_vec(), c.visits, c.value)
+            })
+            .collect()
+    }
+
+    fn terminal(&self, sim: &mut Simulator, state: &[f64]) -> bool {
+        match &self.terminate {
+            Some(t) => sim.evaluate(&t.ops, state) != 0.0,
+            None => false,
+        }
+    }
+
+    /// The decision node for `state` with `steps` to go, made if new.
+    fn node(&mut self, sim: &mut Simulator, state: &[f64], steps: u32) -> u32 {
+        let key = self.coder.key(state);
+        if let Some(&d) = self.tree.tt.get(&(key.clone(), steps)) {
+            return d;
+        }
+        let id = self.tree.d.len() as u32;
+        let (mut solved, mut value) = (false, 0.0);
+        if steps == 0 || self.terminal(sim, state) {
+            solved = true;
+        } else if self.cfg.reward_locks {
+            if let Some(r) = self.reward_lock(sim, &key, state) {
+                solved = true;
+                value = r * geometric(self.discount, steps);
+            }
+        }
+        self.tree.bytes += std::mem::size_of::<DNode>() + 16 * state.len() + 64;
+        self.tree.d.push(DNode {
+            state: state.into(),
+            steps,
+            visits: 0,
+            value,
+            solved,
+            expanded: false,
+            children: 0..0,
+        });
+        self.tree.tt.insert((key, steps), id);
+        id
+    }
+
+    fn reward_lock(&mut self, sim: &mut Simulator, key: &StateKey, state: &[f64]) -> Option<f64> {
+        if let Some(&r) = self.locks.get(key) {
+            return r;
+        }
+        self.lock_checks += 1;
+        let r = sim.reward_lock(state);
+        if r.is_some() {
+            self.lock_hits += 1;
+        }
+        if self.locks.len() > 1 << 18 {
+            self.locks.clear();
+        }
+        self.locks.insert(key.clone(), r);
+        r
+    }
+
+    fn load_action(&mut self, a: u32) {
+        self.space
+            .as_ref()
+            .expect("action space")
+            .write(a, &mut self.act_buf);
+    }
+
+    fn space(&mut self) -> &mut ActionSpace {
+        self.space.as_mut().expect("action space is made on the first decision")
+    }
+
+    fn legal(&mut self, sim: &mut Simulator, state: &[f64]) -> Rc<[u32]> {
+        let coder = &self.coder;
+        self.space
+            .as_mut()
+            .expect("action space")
+            .legal(sim, coder, state)
+    }
+
+    fn expand(
+        &mut self,
+        sim: &mut Simulator,
+        rng: &mut SimRng,
+        d: u32,
+    ) -> Result<(), crate::sim::SimError> {
+        let state = self.tree.d[d as usize].state.clone();
+        let steps = self.tree.d[d as usize].steps;
+        let legal = self.legal(sim, &state);
+        let mut init: Vec<(f64, bool, u32)> = Vec::with_capacity(legal.len());
+        if steps == 1 && self.reward_det {
+            for &a in legal.iter() {
+                self.load_action(a);
+                let r = sim.step(&state, &self.act_buf, rng)?;
+                self.steps += 1;
+                init.push((r, true, 1));
+            }
+        } else {
+            match self.cfg.init {
+                Initializer::None => init.extend(legal.iter().map(|_| (0.0, false, 0))),
+                Initializer::RandomWalk => {
+                    for &a in legal.iter() {
+                        let v = self.random_walk(sim, rng, &state, a, steps)?;
+                        init.push((v, false, self.cfg.init_weight));
+                    }
+                }
+                Initializer::Ids => {
+                    let qs = self.ids(sim, &state, steps, &legal)?;
+                    init.extend(qs.into_iter().map(|q| (q, false, self.cfg.init_weight)));
+                }
+            }
+        }
+        let start = self.tree.c.len() as u32;
+        for (&a, &(v, solved, visits)) in legal.iter().zip(&init) {
+            self.tree.c.push(CNode {
+                action: a,
+                visits,
+                value: v,
+                solved,
+                mass: 0.0,
+                outcomes: Vec::new(),
+            });
+        }
+        self.tree.bytes += legal.len() * std::mem::size_of::<CNode>();
+        let end = self.tree.c.len() as u32;
+        let node = &mut self.tree.d[d as usize];
+        node.children = start..end;
+        node.expanded = true;
+        self.update_decision(d);
+        Ok(())
+    }
+
+    fn random_walk(
+        &mut self,
+        sim: &mut Simulator,
+        rng: &mut SimRng,
+        state: &[f64],
+        first: u32,
+        steps: u32,
+    ) -> Result<f64, crate::sim::SimError> {
+        let mut s = state.to_vec();
+        let mut a = first;
+        let (mut total, mut disc) = (0.0, 1.0);
+        for t in 0..steps {
+            if t > 0 {
+                if self.terminal(sim, &s) {
+                    break;
+                }
+                let legal = self.legal(sim, &s);
+                a = legal[rng.random_range(0..legal.len())];
+            }
+            self.load_action(a);
+            let r = sim.step(&s, &self.act_buf, rng)?;
+            self.steps += 1;
+            total += disc * r;
+            disc *= self.discount;
+            s.copy_from_slice(&sim.next);
+        }
+        Ok(total)
+    }
+
+    /// IDS: the value of each legal action under the most-likely
+    /// determinization, searched as deep as `ids_budget` simulated steps
+    /// allow (depth 1 always), scaled from the depth searched to `steps`.
+    fn ids(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        steps: u32,
+        legal: &[u32],
+    ) -> Result<Vec<f64>, crate::sim::SimError> {
+        let max_depth = steps.min(self.cfg.ids_max_depth).max(1);
+        let mut best: Option<(Vec<f64>, u32)> = None;
+        for depth in 1..=max_depth {
+            self.ids_left = if depth == 1 {
+                i64::MAX
+            } else {
+                self.cfg.ids_budget as i64
+            };
+            let mut qs = Vec::with_capacity(legal.len());
+            let mut complete = true;
+            for &a in legal {
+                match self.dls_q(sim, state, a, depth)? {
+                    Some(q) => qs.push(q),
+                    None => {
+                        complete = false;
+                        break;
+                    }
+                }
+            }
+            if !complete {
+                break;
+            }
+            best = Some((qs, depth));
+        }
+        let (qs, depth) = best.expect("depth 1 always completes");
+        let scale = geometric(self.discount, steps) / geometric(self.discount, depth);
+        Ok(qs.into_iter().map(|q| q * scale).collect())
+    }
+
+    fn dls_q(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        a: u32,
+        depth: u32,
+    ) -> Result<Option<f64>, crate::sim::SimError> {
+        self.ids_left -= 1;
+        if self.ids_left < 0 {
+            return Ok(None);
+        }
+        self.load_action(a);
+        let r = sim.step_most_likely(state, &self.act_buf)?;
+        self.steps += 1;
+        if depth == 1 {
+            return Ok(Some(r));
+        }
+        let next = sim.next.clone();
+        if self.terminal(sim, &next) {
+            return Ok(Some(r));
+        }
+        let key = (self.coder.key(&next), depth - 1);
+        if let Some(&v) = self.ids_memo.get(&key) {
+            return Ok(Some(r + self.discount * v));
+        }
+        let legal = self.legal(sim, &next);
+        let mut best = f64::NEG_INFINITY;
+        for &b in legal.iter() {
+            match self.dls_q(sim, &next, b, depth - 1)? {
+                Some(q) => best = best.max(q),
+                None => return Ok(None),
+            }
+        }
+        if self.ids_memo.len() > 1 << 20 {
+            self.ids_memo.clear();
+        }
+        self.ids_memo.insert(key, best);
+        Ok(Some(r + self.discount * best))
+    }
+
+    /// UCB1 over the unsolved children; untried ones first, ties broken at
+    /// random.
+    fn select(&self, d: u32, rng: &mut SimRng) -> u32 {
+        let node = &self.tree.d[d as usize];
+        let kids = node.children.clone();
+        let mut untried: Option<(u32, u32)> = None; // (child, how many seen)
+        let mut seen = 0u32;
+        for c in kids.clone() {
+            let cn = &self.tree.c[c as usize];
+            if !cn.solved && cn.visits == 0 {
+                seen += 1;
+                if rng.random_range(0..seen) == 0 {
+                    untried = Some((c, seen));
+                }
+            }
+        }
+        if let Some((c, _)) = untried {
+            return c;
+        }
+        let n: u32 = kids
+            .clone()
+            .map(|c| self.tree.c[c as usize].visits)
+            .sum::<u32>()
+            .max(1);
+        let ln_n = (n as f64).ln();
+        let scale = if node.value.abs() > EPS {
+            node.value.abs()
+        } else {
+            1.0
+        };
+        let k = self.cfg.exploration * scale;
+        let (mut best, mut best_score, mut ties) = (u32::MAX, f64::NEG_INFINITY, 0u32);
+        for c in kids.clone() {
+            let cn = &self.tree.c[c as usize];
+            if cn.solved {
+                continue;
+            }
+            let score = cn.value + k * (ln_n / cn.visits as f64).sqrt();
+            if score > best_score + EPS {
+                (best, best_score, ties) = (c, score, 1);
+            } else if (score - best_score).abs() <= EPS {
+                ties += 1;
+                if rng.random_range(0..ties) == 0 {
+                    best = c;
+                }
+            }
+        }
+        if best == u32::MAX {
+            // Every child is solved (the node will be marked solved on the
+            // way back up).
+            best = kids.start;
+        }
+        best
+    }
+
+    /// Samples the outcome of chance node `c` under decision node `d`:
+    /// returns the outcome's index, the child and the sampled reward.
+    fn sample(
+        &mut self,
+        sim: &mut Simulator,
+        rng: &mut SimRng,
+        d: u32,
+        c: u32,
+    ) -> Result<(u32, u32, f64), crate::sim::SimError> {
+        let state = self.tree.d[d as usize].state.clone();
+        let steps = self.tree.d[d as usize].steps;
+        let action = self.tree.c[c as usize].action;
+        self.load_action(action);
+        let pb = self.cfg.backup == Backup::PartialBellman;
+        let mut tries = 0;
+        loop {
+            let r = sim.step(&state, &self.act_buf, rng)?;
+            self.steps += 1;
+            let next = sim.next.clone();
+            let child = self.node(sim, &next, steps - 1);
+            let o = match self.tree.outcome_of.get(&(c, child)) {
+                Some(&o) => {
+                    let out = &mut self.tree.c[c as usize].outcomes[o as usize];
+                    out.n += 1;
+                    out.reward += (r - out.reward) / out.n as f64;
+                    o
+                }
+                None => {
+                    let prob = if pb {
+                        let act = self.act_buf.clone();
+                        let p = sim
+                            .next_state_probabilities(&state, &act)
+                            .expect("exact form was checked");
+                        p.iter()
+                            .zip(next.iter())
+                            .map(|(p, v)| if *v != 0.0 { *p } else { 1.0 - p })
+                            .product()
+                    } else {
+                        0.0
+                    };
+                    let cn = &mut self.tree.c[c as usize];
+                    let o = cn.outcomes.len() as u32;
+                    cn.outcomes.push(Outcome {
+                        child,
+                        prob,
+                        reward: r,
+                        n: 1,
+                    });
+                    cn.mass += prob;
+                    self.tree.outcome_of.insert((c, child), o);
+                    self.tree.bytes += std::mem::size_of::<Outcome>() + 32;
+                    o
+                }
+            };
+            tries += 1;
+            // Unsolved Monte-Carlo: a solved outcome teaches nothing new, so
+            // sample again (a few times) while unsolved mass remains.
+            let solved = self.tree.d[child as usize].solved;
+            if !pb || !solved || tries >= 8 || self.tree.c[c as usize].mass >= 1.0 - 1e-9 {
+                return Ok((o, child, r));
+            }
+        }
+    }
+
+    fn update_decision(&mut self, d: u32) {
+        let node = &self.tree.d[d as usize];
+        let (mut best, mut any, mut all_solved) = (f64::NEG_INFINITY, false, true);
+        for c in node.children.clone() {
+            let cn = &self.tree.c[c as usize];
+            all_solved &= cn.solved;
+            if cn.visits > 0 || cn.solved {
+                any = true;
+                best = best.max(cn.value);
+            }
+        }
+        let node = &mut self.tree.d[d as usize];
+        if any {
+            node.value = best;
+        }
+        node.solved = all_solved && !node.children.is_empty();
+    }
+
+    fn update_chance(&mut self, c: u32, ret: f64) {
+        let g = self.discount;
+        match self.cfg.backup {
+            Backup::MonteCarlo => {
+                let cn = &mut self.tree.c[c as usize];
+                cn.visits += 1;
+                cn.value += (ret - cn.value) / cn.visits as f64;
+                // Monte-Carlo returns prove nothing, except when every
+                // outcome is a solved leaf in a deterministic step; leave
+                // it unsolved.
+            }
+            Backup::PartialBellman => {
+                let (mut sum, mut mass, mut all) = (0.0, 0.0, true);
+                for o in &self.tree.c[c as usize].outcomes {
+                    let child = &self.tree.d[o.child as usize];
+                    sum += o.prob * (o.reward + g * child.value);
+                    mass += o.prob;
+                    all &= child.solved;
+                }
+                let cn = &mut self.tree.c[c as usize];
+                cn.visits += 1;
+                if mass > 0.0 {
+                    cn.value = sum / mass;
+                }
+                cn.solved = all && mass >= 1.0 - 1e-9;
+            }
+        }
+    }
+
+    fn trial(&mut self, sim: &mut Simulator, rng: &mut SimRng) -> Result<(), crate::sim::SimError> {
+        let mut path = std::mem::take(&mut self.path);
+        path.clear();
+        let mut d = 0u32;
+        let leaf = loop {
+            let node = &self.tree.d[d as usize];
+            if node.solved {
+                break node.value;
+            }
+            if !node.expanded {
+                self.expand(sim, rng, d)?;
+                break self.tree.d[d as usize].value;
+            }
+            let c = self.select(d, rng);
+            let (o, child, r) = self.sample(sim, rng, d, c)?;
+            path.push((d, c, o, r));
+            d = child;
+        };
+        let mut ret = leaf;
+        for &(d, c, _, r) in path.iter().rev() {
+            ret = r + self.discount * ret;
+            self.update_chance(c, ret);
+            self.tree.d[d as usize].visits += 1;
+            self.update_decision(d);
+        }
+        self.path = path;
+        Ok(())
+    }
+
+    fn recommend(&self, rng: &mut SimRng) -> u32 {
+        let root = &self.tree.d[0];
+        let key = |c: &CNode| match self.cfg.recommend {
+            Recommendation::MostVisited => (c.visits as f64, c.value),
+            Recommendation::BestValue => (c.value, c.visits as f64),
+        };
+        let (mut best, mut best_key, mut ties) = (root.children.start, (f64::NEG_INFINITY, 0.0), 0);
+        for c in root.children.clone() {
+            let k = key(&self.tree.c[c as usize]);
+            if k.0 > best_key.0 + EPS || ((k.0 - best_key.0).abs() <= EPS && k.1 > best_key.1 + EPS)
+            {
+                (best, best_key, ties) = (c, k, 1);
+            } else if (k.0 - best_key.0).abs() <= EPS && (k.1 - best_key.1).abs() <= EPS {
+                ties += 1;
+                if rng.random_range(0..ties) == 0 {
+                    best = c;
+                }
+            }
+        }
+        self.tree.c[best as usize].action
+    }
+
+    /// Searches from `state` with `steps_left` steps to go and returns the
+    /// recommended action set's id (see [`ActionSpace`]).
+    fn decide(&mut self, sim: &mut Simulator, state: &[f64], steps_left: u64, rng: &mut SimRng) -> u32 {
+        let start = Instant::now();
+        if self.space.is_none() {
+            self.space = Some(ActionSpace::new(sim));
+        }
+        self.tree.clear();
+        self.ids_memo.clear();
+        let steps0 = self.steps;
+        let steps = steps_left.min(u32::MAX as u64) as u32;
+        self.node(sim, state, steps);
+        let mut trials = 0u64;
+        let stopped_by;
+        loop {
+            let root = &self.tree.d[0];
+            if root.solved && root.expanded {
+                stopped_by = "solved";
+                break;
+            }
+            if root.solved {
+                // A terminal or locked root: any legal action will do.
+                stopped_by = "solved";
+                break;
+            }
+            if root.expanded && root.children.len() == 1 {
+                stopped_by = "single action";
+                break;
+            }
+            if trials > 0 {
+                if self.cfg.iterations.is_some_and(|n| trials >= n) {
+                    stopped_by = "iterations";
+                    break;
+                }
+                if self.cfg.time_per_decision.is_some_and(|t| start.elapsed() >= t) {
+                    stopped_by = "time";
+                    break;
+                }
+                if self.tree.bytes >= self.cfg.memory_bytes {
+                    stopped_by = "memory";
+                    break;
+                }
+            }
+            if let Err(e) = self.trial(sim, rng) {
+                tracing::warn!("search stopped: {e}");
+                self.totals.errors += 1;
+                stopped_by = "error";
+                break;
+            }
+            trials += 1;
+        }
+        let action = if self.tree.d[0].expanded {
+            self.recommend(rng)
+        } else {
+            let legal = self.legal(sim, state);
+            legal[0]
+        };
+        let seconds = start.elapsed().as_secs_f64();
+        let root = &self.tree.d[0];
+        self.last = DecisionStats {
+            trials,
+            sim_steps: self.steps - steps0,
+            decision_nodes: self.tree.d.len(),
+            chance_nodes: self.tree.c.len(),
+            seconds,
+            root_value: root.value,
+            root_solved: root.solved,
+            stopped_by,
+        };
+        self.totals.decisions += 1;
+        self.totals.trials += trials;
+        self.totals.sim_steps += self.steps - steps0;
+        self.totals.seconds += seconds;
+        self.totals.reward_locks = self.lock_hits;
+        action
+    }
+}
+
+/// 1 + g + ... + g^(n-1).
+fn geometric(g: f64, n: u32) -> f64 {
+    if g == 1.0 {
+        n as f64
+    } else {
+        (1.0 - g.powi(n as i32)) / (1.0 - g)
+    }
+}
+
+impl Policy for Thts {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn act(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        steps_left: u64,
+        rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
+        let a = self.decide(sim, state, steps_left, rng);
+        self.space().write(a, out);
+    }
+
+    fn begin_round(&mut self) {
+        // Reward locks and legality stay valid across rounds.
+    }
+
+    fn search_report(&self) -> Option<serde_json::Value> {
+        let t = &self.totals;
+        Some(serde_json::json!({
+            "config": self.cfg,
+            "decisions": t.decisions,
+            "trials": t.trials,
+            "trials_per_decision": t.trials as f64 / t.decisions.max(1) as f64,
+            "sim_steps": t.sim_steps,
+            "search_seconds": t.seconds,
+            "sim_steps_per_second": t.steps_per_second(),
+            "reward_locks_found": t.reward_locks,
+            "reward_lock_checks": self.lock_checks,
+            "errors": t.errors,
+            "notes": self.notes,
+        }))
+    }
+}

@@ -1,0 +1,245 @@
+//! Exact finite-horizon value iteration over the states reachable from the
+//! initial state, for instances small enough to enumerate. It gives the true
+//! optimum that tests hold the other planners to.
+
+use super::actions::ActionSpace;
+use super::{check_actions_boolean, reward_is_deterministic, KeyCoder, PlanError, StateKey};
+use crate::ground::GroundTask;
+use crate::sim::policy::Policy;
+use crate::sim::{exact_form, rng, SimRng, Simulator};
+use rustc_hash::FxHashMap;
+
+/// Bounds on what value iteration will enumerate.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    pub max_states: usize,
+    /// (state, action, outcome) triples in all.
+    pub max_transitions: usize,
+    /// Fluents that may come out either way in one step.
+    pub max_uncertain: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_states: 1 << 20,
+            max_transitions: 40_000_000,
+            max_uncertain: 20,
+        }
+    }
+}
+
+struct Choice {
+    action: u32,
+    reward: f64,
+    outcomes: std::ops::Range<u32>,
+}
+
+/// A solved instance: the optimal action for every reachable state and
+/// number of steps to go.
+pub struct ValueIteration {
+    coder: KeyCoder,
+    space: ActionSpace,
+    index: FxHashMap<StateKey, u32>,
+    horizon: u32,
+    /// `values[t][s]`: the optimal expected return from state `s` with `t`
+    /// steps to go.
+    values: Vec<Vec<f64>>,
+    /// `policy[t - 1][s]`: the optimal action set with `t` steps to go.
+    policy: Vec<Vec<u32>>,
+    pub states: usize,
+    pub transitions: usize,
+    init: u32,
+}
+
+impl ValueIteration {
+    pub fn solve(task: &GroundTask, limits: &Limits) -> Result<ValueIteration, PlanError> {
+        check_actions_boolean(task, "value iteration")?;
+        if !task.is_boolean() || !exact_form(task) {
+            return Err(PlanError::Unsupported(
+                "value iteration needs boolean state fluents whose cpfs sample only at their \
+                 leaves (so that next-state distributions factor)"
+                    .into(),
+            ));
+        }
+        if !reward_is_deterministic(task) {
+            return Err(PlanError::Unsupported(
+                "value iteration needs a reward that is a function of the state and actions".into(),
+            ));
+        }
+        let horizon = task.horizon.ok_or_else(|| {
+            PlanError::Unsupported("value iteration needs a finite horizon".into())
+        })?;
+        let horizon = u32::try_from(horizon)
+            .map_err(|_| PlanError::TooLarge(format!("horizon {horizon}")))?;
+        let mut sim = Simulator::new(task);
+        let mut space = ActionSpace::new(&sim);
+        let coder = KeyCoder::new(task);
+        let mut states: Vec<Box<[f64]>> = vec![task.init.clone().into()];
+        let mut index: FxHashMap<StateKey, u32> = FxHashMap::default();
+        index.insert(coder.key(&task.init), 0);
+        // choices[s]: the legal actions of state s; outcomes in one array.
+        let mut choices: Vec<std::ops::Range<u32>> = Vec::new();
+        let mut all_choices: Vec<Choice> = Vec::new();
+        let mut outcomes: Vec<(u32, f64)> = Vec::new();
+        let mut act = task.noop();
+        let mut r = rng(0);
+        let mut s = 0usize;
+        while s < states.len() {
+            let state = states[s].clone();
+            let start = all_choices.len() as u32;
+            let terminal = task
+                .terminate_when
+                .as_ref()
+                .is_some_and(|t| sim.evaluate(&t.ops, &state) != 0.0);
+            if !terminal {
+                let legal = space.legal(&mut sim, &coder, &state);
+                for &a in legal.iter() {
+                    space.write(a, &mut act);
+                    let reward = sim.step(&state, &act, &mut r)?;
+                    let p = sim
+                        .next_state_probabilities(&state, &act)
+                        .expect("exact form was checked");
+                    let mut base: Vec<f64> = p.iter().map(|&p| (p >= 0.5) as u8 as f64).collect();
+                    let uncertain: Vec<(usize, f64)> = p
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, &p)| p > 1e-12 && p < 1.0 - 1e-12)
+                        .map(|(i, &p)| (i, p))
+                        .collect();
+                    if uncertain.len() > limits.max_uncertain {
+                        return Err(PlanError::TooLarge(format!(
+                            "{} fluents are uncertain after one step (limit {})",
+                            uncertain.len(),
+                            limits.max_uncertain
+                        )));
+                    }
+                    let o_start = outcomes.len() as u32;
+                    for mask in 0u64..(1u64 << uncertain.len()) {
+                        let mut prob = 1.0;
+                        for (bit, &(i, p)) in uncertain.iter().enumerate() {
+                            let on = (mask >> bit) & 1 == 1;
+                            base[i] = on as u8 as f64;
+                            prob *= if on { p } else { 1.0 - p };
+                        }
+                        let key = coder.key(&base);
+                        let id = match index.get(&key) {
+                            Some(&id) => id,
+                            None => {
+                                if states.len() >= limits.max_states {
+                                    return Err(PlanError::TooLarge(format!(
+                                        "more than {} reachable states",
+                                        limits.max_states
+                                    )));
+                                }
+                                let id = states.len() as u32;
+                                states.push(base.clone().into());
+                                index.insert(key, id);
+                                id
+                            }
+                        };
+                        outcomes.push((id, prob));
+                        if outcomes.len() > limits.max_transitions {
+                            return Err(PlanError::TooLarge(format!(
+                                "more than {} transitions",
+                                limits.max_transitions
+                            )));
+                        }
+                    }
+                    all_choices.push(Choice {
+                        action: a,
+                        reward,
+                        outcomes: o_start..outcomes.len() as u32,
+                    });
+                }
+            }
+            choices.push(start..all_choices.len() as u32);
+            s += 1;
+        }
+        let n = states.len();
+        let g = task.discount;
+        let mut values = vec![vec![0.0; n]];
+        let mut policy = Vec::with_capacity(horizon as usize);
+        for t in 1..=horizon as usize {
+            let prev = &values[t - 1];
+            let mut v = vec![0.0; n];
+            let mut pi = vec![super::actions::NOOP; n];
+            for s in 0..n {
+                let mut best = f64::NEG_INFINITY;
+                for c in &all_choices[choices[s].start as usize..choices[s].end as usize] {
+                    let future: f64 = outcomes[c.outcomes.start as usize..c.outcomes.end as usize]
+                        .iter()
+                        .map(|&(s2, p)| p * prev[s2 as usize])
+                        .sum();
+                    let q = c.reward + g * future;
+                    // Ties keep the earlier action (noop first).
+                    if q > best + 1e-9 {
+                        best = q;
+                        pi[s] = c.action;
+                    }
+                }
+                v[s] = if best.is_finite() { best } else { 0.0 };
+            }
+            values.push(v);
+            policy.push(pi);
+        }
+        Ok(ValueIteration {
+            coder,
+            space,
+            index,
+            horizon,
+            values,
+            policy,
+            states: n,
+            transitions: outcomes.len(),
+            init: 0,
+        })
+    }
+
+    /// The optimal expected return from the initial state with `steps` to
+    /// go (at most the horizon).
+    pub fn initial_value(&self, steps: u32) -> f64 {
+        self.values[steps.min(self.horizon) as usize][self.init as usize]
+    }
+
+    /// The optimal expected return from `state`, if it is reachable.
+    pub fn value(&self, state: &[f64], steps: u32) -> Option<f64> {
+        let s = *self.index.get(&self.coder.key(state))?;
+        Some(self.values[steps.min(self.horizon) as usize][s as usize])
+    }
+}
+
+impl Policy for ValueIteration {
+    fn name(&self) -> &str {
+        "vi"
+    }
+
+    fn act(
+        &mut self,
+        _sim: &mut Simulator,
+        state: &[f64],
+        steps_left: u64,
+        _rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
+        let t = steps_left.min(self.horizon as u64) as usize;
+        let a = match self.index.get(&self.coder.key(state)) {
+            Some(&s) if t > 0 => self.policy[t - 1][s as usize],
+            Some(_) => super::actions::NOOP,
+            None => {
+                tracing::warn!("value iteration: a state it did not reach; choosing noop");
+                super::actions::NOOP
+            }
+        };
+        self.space.write(a, out);
+    }
+
+    fn search_report(&self) -> Option<serde_json::Value> {
+        Some(serde_json::json!({
+            "states": self.states,
+            "transitions": self.transitions,
+            "horizon": self.horizon,
+            "initial_value": self.initial_value(self.horizon),
+        }))
+    }
+}
