@@ -449,7 +449,9 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
                     break;
                 };
                 let row = plan_one(domain, dir, *i, b, &anchors);
-                rows.lock().unwrap_or_else(|e| e.into_inner()).push((j, row));
+                rows.lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push((j, row));
             });
         }
     });
@@ -468,7 +470,15 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
     let _ = writeln!(
         out,
         "{:<34} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9} {:>10}",
-        "instance", "ours mean ± se", "PROST", "noop", "random", "score", "PROST", "trials/d", "steps/s"
+        "instance",
+        "ours mean ± se",
+        "PROST",
+        "noop",
+        "random",
+        "score",
+        "PROST",
+        "trials/d",
+        "steps/s"
     );
     let f = |v: Option<f64>| v.map(|v| format!("{v:.2}")).unwrap_or("–".into());
     for r in &rows {
@@ -476,7 +486,11 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
             let _ = writeln!(out, "{:<34} error: {e}", r.instance);
             continue;
         }
-        let star = if r.baseline_source == "rddlsim" { "" } else { "*" };
+        let star = if r.baseline_source == "rddlsim" {
+            ""
+        } else {
+            "*"
+        };
         let _ = writeln!(
             out,
             "{:<34} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9.0} {:>10.0}",
@@ -532,7 +546,10 @@ fn plan_one(
         seconds: 0.0,
         error: None,
     };
-    let files = vec![dir.join("domain.rddl"), dir.join(format!("instance{i}.rddl"))];
+    let files = vec![
+        dir.join("domain.rddl"),
+        dir.join(format!("instance{i}.rddl")),
+    ];
     let task = match crate::load::load(&files, None) {
         Ok(t) => t,
         Err(e) => {

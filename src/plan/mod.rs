@@ -80,7 +80,10 @@ pub fn by_name(
             };
             Ok(Box::new(Thts::new(task, c)?))
         }
-        "vi" => Ok(Box::new(ValueIteration::solve(task, &vi::Limits::default())?)),
+        "vi" => Ok(Box::new(ValueIteration::solve(
+            task,
+            &vi::Limits::default(),
+        )?)),
         other => policy::by_name(other).ok_or_else(|| PlanError::UnknownPlanner(other.into())),
     }
 }

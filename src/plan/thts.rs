@@ -360,7 +360,9 @@ impl Thts {
     }
 
     fn space(&mut self) -> &mut ActionSpace {
-        self.space.as_mut().expect("action space is made on the first decision")
+        self.space
+            .as_mut()
+            .expect("action space is made on the first decision")
     }
 
     fn legal(&mut self, sim: &mut Simulator, state: &[f64]) -> Rc<[u32]> {
@@ -454,7 +456,12 @@ impl Thts {
 
     /// IDS: the value of each legal action under the most-likely
     /// determinization, searched as deep as `ids_budget` simulated steps
-    /// allow (depth 1 always), scaled from the depth searched to `steps`.
+    /// allow (depth 1 always). A state reached that is a reward lock is
+    /// valued exactly; beyond the depth searched, the reward of the last
+    /// step is assumed to persist for the remaining steps (a running cost
+    /// keeps running). Checking for locks first keeps a one-time goal
+    /// reward, which leads into a lock, from being counted many times over
+    /// (as scaling the searched sum by steps / depth would).
     fn ids(
         &mut self,
         sim: &mut Simulator,
@@ -463,7 +470,7 @@ impl Thts {
         legal: &[u32],
     ) -> Result<Vec<f64>, crate::sim::SimError> {
         let max_depth = steps.min(self.cfg.ids_max_depth).max(1);
-        let mut best: Option<(Vec<f64>, u32)> = None;
+        let mut best: Option<Vec<f64>> = None;
         for depth in 1..=max_depth {
             self.ids_left = if depth == 1 {
                 i64::MAX
@@ -473,7 +480,7 @@ impl Thts {
             let mut qs = Vec::with_capacity(legal.len());
             let mut complete = true;
             for &a in legal {
-                match self.dls_q(sim, state, a, depth)? {
+                match self.dls_q(sim, state, a, depth, steps)? {
                     Some(q) => qs.push(q),
                     None => {
                         complete = false;
@@ -484,19 +491,20 @@ impl Thts {
             if !complete {
                 break;
             }
-            best = Some((qs, depth));
+            best = Some(qs);
         }
-        let (qs, depth) = best.expect("depth 1 always completes");
-        let scale = geometric(self.discount, steps) / geometric(self.discount, depth);
-        Ok(qs.into_iter().map(|q| q * scale).collect())
+        Ok(best.expect("depth 1 always completes"))
     }
 
+    /// The determinized value of action `a` in `state` with `steps` to go,
+    /// searched `depth` steps deep; `None` when the budget ran out.
     fn dls_q(
         &mut self,
         sim: &mut Simulator,
         state: &[f64],
         a: u32,
         depth: u32,
+        steps: u32,
     ) -> Result<Option<f64>, crate::sim::SimError> {
         self.ids_left -= 1;
         if self.ids_left < 0 {
@@ -505,21 +513,32 @@ impl Thts {
         self.load_action(a);
         let r = sim.step_most_likely(state, &self.act_buf)?;
         self.steps += 1;
-        if depth == 1 {
+        if steps <= 1 {
             return Ok(Some(r));
         }
         let next = sim.next.clone();
         if self.terminal(sim, &next) {
             return Ok(Some(r));
         }
-        let key = (self.coder.key(&next), depth - 1);
+        let next_key = self.coder.key(&next);
+        if self.cfg.reward_locks {
+            if let Some(lock) = self.reward_lock(sim, &next_key, &next) {
+                return Ok(Some(
+                    r + self.discount * lock * geometric(self.discount, steps - 1),
+                ));
+            }
+        }
+        if depth <= 1 {
+            return Ok(Some(r * geometric(self.discount, steps)));
+        }
+        let key = (next_key, (depth - 1) << 16 | (steps - 1).min(0xffff));
         if let Some(&v) = self.ids_memo.get(&key) {
             return Ok(Some(r + self.discount * v));
         }
         let legal = self.legal(sim, &next);
         let mut best = f64::NEG_INFINITY;
         for &b in legal.iter() {
-            match self.dls_q(sim, &next, b, depth - 1)? {
+            match self.dls_q(sim, &next, b, depth - 1, steps - 1)? {
                 Some(q) => best = best.max(q),
                 None => return Ok(None),
             }
@@ -750,7 +769,13 @@ impl Thts {
 
     /// Searches from `state` with `steps_left` steps to go and returns the
     /// recommended action set's id (see [`ActionSpace`]).
-    fn decide(&mut self, sim: &mut Simulator, state: &[f64], steps_left: u64, rng: &mut SimRng) -> u32 {
+    fn decide(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        steps_left: u64,
+        rng: &mut SimRng,
+    ) -> u32 {
         let start = Instant::now();
         if self.space.is_none() {
             self.space = Some(ActionSpace::new(sim));
@@ -782,7 +807,11 @@ impl Thts {
                     stopped_by = "iterations";
                     break;
                 }
-                if self.cfg.time_per_decision.is_some_and(|t| start.elapsed() >= t) {
+                if self
+                    .cfg
+                    .time_per_decision
+                    .is_some_and(|t| start.elapsed() >= t)
+                {
                     stopped_by = "time";
                     break;
                 }

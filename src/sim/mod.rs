@@ -131,6 +131,9 @@ pub struct Simulator<'t> {
     precond_k: std::ops::Range<usize>,
     invariant_k: std::ops::Range<usize>,
     table_entries: usize,
+    /// Per action, the precondition kernels that read it (made on the first
+    /// reward-lock check).
+    action_preconds: Option<Vec<Vec<usize>>>,
     /// For constraints, which are checked many times a step by the random
     /// policy: seeding a generator per check would cost more than the check.
     check_rng: SimRng,
@@ -249,6 +252,7 @@ impl<'t> Simulator<'t> {
             precond_k: 0..0,
             invariant_k: 0..0,
             table_entries: 0,
+            action_preconds: None,
             check_rng: rng(0),
         };
         let add = |sim: &mut Simulator<'t>, codes: Vec<&'t Code>| -> std::ops::Range<usize> {
@@ -648,19 +652,60 @@ impl<'t> Simulator<'t> {
     /// reward (then the value of `state` is that reward times the steps to
     /// go). Sound and incomplete: reachability is over-approximated by
     /// three-valued (Kleene) evaluation of the tables, with every action
-    /// unknown; a cpf that is not a table makes its fluent unknown, and a
-    /// reward term that is not a table gives `None`. For boolean tasks.
+    /// unknown except those whose preconditions (as tables) are false all
+    /// over the over-approximation; a cpf that is not a table makes its
+    /// fluent unknown, and a reward term that is not a table gives `None`.
+    /// For boolean tasks.
     pub fn reward_lock(&mut self, state: &[f64]) -> Option<f64> {
         if !self.task.is_boolean() {
             return None;
         }
-        let lay = self.lay;
         // Per slot of the value buffer: bit 0 "may be false", bit 1 "may be true".
         let mut sets = vec![3u8; self.vals.len()];
         for (i, &v) in state.iter().enumerate() {
             sets[i] = if v != 0.0 { 2 } else { 1 };
         }
+        if self.action_preconds.is_none() {
+            self.action_preconds = Some(self.preconditions_by_action());
+        }
+        let by_action = self.action_preconds.take().unwrap_or_default();
+        let out = self.reward_lock_from(sets, &by_action);
+        self.action_preconds = Some(by_action);
+        out
+    }
+
+    /// For each action, the precondition kernels that read it.
+    fn preconditions_by_action(&self) -> Vec<Vec<usize>> {
+        let lay = self.lay;
+        let mut by = vec![Vec::new(); lay.interm - lay.actions];
+        for k in self.precond_k.clone() {
+            if let Kernel::Table { parents, .. } = &self.kernels[k] {
+                for &p in parents.iter() {
+                    let p = p as usize;
+                    if (lay.actions..lay.interm).contains(&p) {
+                        by[p - lay.actions].push(k);
+                    }
+                }
+            }
+        }
+        by
+    }
+
+    fn reward_lock_from(&self, mut sets: Vec<u8>, by_action: &[Vec<usize>]) -> Option<f64> {
+        let lay = self.lay;
         loop {
+            // An action whose preconditions are false in every state of the
+            // over-approximation is never taken.
+            for (i, ks) in by_action.iter().enumerate() {
+                let a = lay.actions + i;
+                if ks.is_empty() || self.noop[i] != 0.0 {
+                    sets[a] = 3;
+                    continue;
+                }
+                sets[a] = 2;
+                let possible = ks.iter().all(|&k| self.kernel_set(k, &sets) & 2 != 0);
+                sets[a] = if possible { 3 } else { 1 };
+            }
             let reward = self.reward_over(&sets)?;
             for (j, k) in self.interm_k.clone().enumerate() {
                 sets[lay.interm + j] = self.kernel_set(k, &sets);
