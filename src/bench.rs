@@ -315,6 +315,9 @@ pub fn ground(corpus: &Path, repeat: usize) -> std::io::Result<String> {
 /// PROST's mean, where the tables give them.
 #[derive(Clone, Debug, Default)]
 pub struct QualityAnchor {
+    /// The IPPC year the baseline table gives (PROST's table names none; its
+    /// runs are on the same files).
+    pub year: Option<String>,
     pub noop: Option<f64>,
     pub random: Option<f64>,
     pub prost: Option<f64>,
@@ -361,6 +364,10 @@ pub fn quality_anchors(anchors: &Path) -> std::io::Result<Vec<(String, QualityAn
         };
         let a = &mut out[i].1;
         if table == 1 && cols.len() >= 3 {
+            a.year = cols[0]
+                .split_whitespace()
+                .nth(1)
+                .map(|y| y.trim_matches(|c| c == '(' || c == ')').to_string());
             a.noop = cell_mean(cols[1]);
             a.random = cell_mean(cols[2]);
         } else if table == 2 {
@@ -469,7 +476,7 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
     );
     let _ = writeln!(
         out,
-        "{:<34} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9} {:>10}",
+        "{:<39} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9} {:>10}",
         "instance",
         "ours mean ± se",
         "PROST",
@@ -493,8 +500,8 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
         };
         let _ = writeln!(
             out,
-            "{:<34} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9.0} {:>10.0}",
-            r.instance,
+            "{:<39} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9.0} {:>10.0}",
+            format!("{} {}", r.domain.get(4..8).unwrap_or(""), r.instance),
             format!("{:.2} ± {:.2}", r.mean, r.se),
             f(r.prost),
             format!("{:.2}{star}", r.noop),
@@ -558,9 +565,14 @@ fn plan_one(
         }
     };
     row.instance = task.instance.clone();
+    // IPPC 2014 reused some 2011 instance names for other files: the year
+    // must match too.
+    let year = domain
+        .strip_prefix("ippc")
+        .and_then(|d| d.split('/').next());
     let anchor = anchors
         .iter()
-        .find(|(n, _)| *n == task.instance)
+        .find(|(n, a)| *n == task.instance && (a.year.is_none() || a.year.as_deref() == year))
         .map(|(_, a)| a.clone())
         .unwrap_or_default();
     match (anchor.noop, anchor.random) {

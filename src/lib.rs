@@ -13,6 +13,7 @@ pub mod lint;
 pub mod load;
 pub mod model;
 pub mod plan;
+pub mod protocol;
 pub mod sim;
 pub mod source;
 pub mod syntax;

@@ -4,6 +4,15 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use relplan::lint;
 use std::io::Write;
+
+// The server and client crates' code, compiled into this binary too (they
+// depend on the core library, so the core package cannot depend on them).
+#[path = "../../client/src/lib.rs"]
+#[allow(dead_code)]
+mod client;
+#[path = "../../server/src/lib.rs"]
+#[allow(dead_code)]
+mod server;
 use std::path::PathBuf;
 
 /// relplan: relational probabilistic planning, and learning planning models
@@ -53,8 +62,82 @@ enum Command {
         after_help = "Examples:\n  relplan plan domains/triangle-tireworld --planner uct --rounds 10\n  relplan plan domains/triangle-tireworld --planner vi --rounds 100 --json\n  relplan plan FILES --planner uct --iterations 2000 --time-per-decision 0 --seed 3"
     )]
     Plan(PlanArgs),
+    /// Serve every instance of a directory over rddlsim's competition protocol.
+    #[command(
+        after_help = "Examples:\n  relplan serve --dir ../shared/corpus/rddl/ippc2011/sysadmin/mdp --rounds 30 --log results.jsonl\n  relplan serve --dir domains/ --port 2323 --time-limit-ms 600000"
+    )]
+    Serve(ServeArgs),
+    /// Play a session against a competition server with a planner.
+    #[command(
+        after_help = "Examples:\n  relplan connect --port 2323 --instance sysadmin_inst_mdp__1 --planner uct\n  relplan connect --instance triangle_tireworld_1 --planner random --files domains/triangle-tireworld"
+    )]
+    Connect(ConnectArgs),
+    /// Summarize a server's results log per client and instance.
+    Results {
+        /// The JSON-lines log written by `relplan serve --log`.
+        log: PathBuf,
+    },
     /// Measure the speed of relplan against the reference tools' figures.
     Bench(BenchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct ServeArgs {
+    /// Every RDDL file under this directory is loaded; sessions choose an instance by name.
+    #[arg(long)]
+    dir: PathBuf,
+    #[arg(long, default_value_t = 2323)]
+    port: u16,
+    /// The address to bind (127.0.0.1 unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1")]
+    bind: std::net::IpAddr,
+    #[arg(long, default_value_t = 30)]
+    rounds: u64,
+    /// Session k (0-based, in order of arrival) simulates with seed + k.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// The time a session may take, in milliseconds (rddlsim's default).
+    #[arg(long, default_value_t = 1_080_000)]
+    time_limit_ms: u64,
+    /// Append every finished round to this JSON-lines file.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Most sessions at once; more connections get an error and are closed.
+    #[arg(long, default_value_t = 512)]
+    max_connections: usize,
+    /// Largest message accepted, in bytes.
+    #[arg(long, default_value_t = 1 << 20)]
+    max_message: usize,
+    /// Seconds a started message may take to arrive in full.
+    #[arg(long, default_value_t = 10.0)]
+    message_timeout: f64,
+    /// rddlsim's behaviour: a bad action or violated constraint ends the round.
+    #[arg(long)]
+    strict: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct ConnectArgs {
+    #[arg(long, default_value = "127.0.0.1")]
+    host: String,
+    #[arg(long, default_value_t = 2323)]
+    port: u16,
+    #[arg(long)]
+    instance: String,
+    #[arg(long, default_value = "uct")]
+    planner: String,
+    /// Read the task from these RDDL files instead of the server's session-init.
+    #[arg(long, num_args = 1..)]
+    files: Option<Vec<PathBuf>>,
+    #[arg(long, default_value = "relplan")]
+    client_name: String,
+    #[command(flatten)]
+    search: SearchArgs,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print the session's result as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -338,6 +421,17 @@ fn run(cli: Cli) -> Result<i32> {
         }
         Command::Simulate(args) => simulate(args),
         Command::Plan(args) => plan(args),
+        Command::Serve(args) => serve(args),
+        Command::Connect(args) => connect(args),
+        Command::Results { log } => {
+            let (records, bad) =
+                server::read_log(&log).with_context(|| format!("reading {}", log.display()))?;
+            print!("{}", server::summarize(&records));
+            if bad > 0 {
+                println!("({bad} line(s) of the log could not be read)");
+            }
+            Ok(0)
+        }
         Command::Bench(BenchArgs {
             what: BenchWhat::Frontend { corpus, repeat },
         }) => {
@@ -566,6 +660,104 @@ fn plan(args: PlanArgs) -> Result<i32> {
     }
     Ok(0)
 }
+
+fn serve(args: ServeArgs) -> Result<i32> {
+    let (catalog, problems) = server::Catalog::load(&args.dir)
+        .with_context(|| format!("loading {}", args.dir.display()))?;
+    for p in &problems {
+        eprintln!("warning: {p}");
+    }
+    if catalog.instances.is_empty() {
+        eprintln!("error: no instance to serve under {}", args.dir.display());
+        return Ok(lint::EXIT_USAGE);
+    }
+    if !(args.message_timeout > 0.0) || !args.message_timeout.is_finite() {
+        anyhow::bail!("--message-timeout must be a positive number of seconds");
+    }
+    let cfg = server::Config {
+        bind: args.bind,
+        port: args.port,
+        rounds: args.rounds,
+        seed: args.seed,
+        time_limit_ms: args.time_limit_ms,
+        log: args.log.clone(),
+        max_connections: args.max_connections.max(1),
+        message_timeout: std::time::Duration::from_secs_f64(args.message_timeout),
+        max_message: args.max_message,
+        strict: args.strict,
+        ..server::Config::default()
+    };
+    let count = catalog.instances.len();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the runtime")?;
+    rt.block_on(async move {
+        let running = server::start(cfg, catalog)
+            .await
+            .with_context(|| format!("binding {}:{}", args.bind, args.port))?;
+        eprintln!(
+            "serving {} instance(s) on {} ({} rounds per session); Ctrl-C stops",
+            count, running.addr, args.rounds
+        );
+        let _ = tokio::signal::ctrl_c().await;
+        eprintln!("shutting down: waiting up to 5 s for running sessions");
+        running.shutdown(std::time::Duration::from_secs(5)).await;
+        anyhow::Ok(())
+    })?;
+    Ok(0)
+}
+
+fn connect(args: ConnectArgs) -> Result<i32> {
+    let search = match args.search.config() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(lint::EXIT_USAGE);
+        }
+    };
+    let files = match &args.files {
+        Some(f) => Some(relplan::load::files(f).map_err(|e| anyhow::anyhow!(e.message))?),
+        None => None,
+    };
+    let cfg = client::Config {
+        host: args.host.clone(),
+        port: args.port,
+        instance: args.instance.clone(),
+        client_name: args.client_name.clone(),
+        planner: args.planner.clone(),
+        search,
+        files,
+        seed: args.seed,
+        ..client::Config::default()
+    };
+    let result = client::play(&cfg, &mut |round, reward| {
+        if !args.json {
+            println!("round {:>4}  {reward:.4}", round + 1);
+        }
+    });
+    match result {
+        Ok(r) => {
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                let (mean, _, se) = relplan::sim::run::summary(&r.round_rewards);
+                println!(
+                    "{}: {} planner, session {}, {} rounds, total {:.4}, mean {mean:.4} ± {se:.4}, {} ms left",
+                    r.instance, args.planner, r.session_id, r.rounds_used, r.total_reward, r.time_left_ms
+                );
+            }
+            Ok(0)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Ok(EXIT_SESSION)
+        }
+    }
+}
+
+/// The session could not be played (connection, server error, bad task).
+const EXIT_SESSION: i32 = 12;
 
 /// The planner cannot run on this task (unsupported feature, too large).
 const EXIT_PLANNER: i32 = 11;

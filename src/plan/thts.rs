@@ -224,6 +224,11 @@ pub struct Thts {
     act_buf: Vec<f64>,
     steps: u64,
     locks: FxHashMap<StateKey, Option<f64>>,
+    /// Per state, the legal actions left after merging equivalent ones.
+    reasonable: FxHashMap<StateKey, Rc<[u32]>>,
+    /// Whether equivalent actions can be recognised (exact outcome
+    /// probabilities and a deterministic reward).
+    prune: bool,
     lock_checks: u64,
     lock_hits: u64,
     /// The last decision's figures.
@@ -270,6 +275,8 @@ impl Thts {
             act_buf: task.noop(),
             steps: 0,
             locks: FxHashMap::default(),
+            reasonable: FxHashMap::default(),
+            prune: exact && reward_is_deterministic(task),
             lock_checks: 0,
             lock_hits: 0,
             last: DecisionStats::default(),
@@ -373,6 +380,47 @@ impl Thts {
             .legal(sim, coder, state)
     }
 
+    /// PROST's reasonable actions: of the legal action sets that give the
+    /// same reward and the same next-state distribution in `state`, only
+    /// the first (noop first) is kept. Sound only with exact outcome
+    /// probabilities and a deterministic reward.
+    fn reasonable(&mut self, sim: &mut Simulator, state: &[f64]) -> Rc<[u32]> {
+        let legal = self.legal(sim, state);
+        if !self.prune || legal.len() <= 1 {
+            return legal;
+        }
+        let key = self.coder.key(state);
+        if let Some(r) = self.reasonable.get(&key) {
+            return r.clone();
+        }
+        let mut seen: rustc_hash::FxHashSet<Vec<u64>> = Default::default();
+        let mut keep = Vec::with_capacity(legal.len());
+        let mut r = crate::sim::rng(0);
+        for &a in legal.iter() {
+            self.load_action(a);
+            let act = std::mem::take(&mut self.act_buf);
+            let reward = sim.step(state, &act, &mut r);
+            let probs = sim.next_state_probabilities(state, &act);
+            self.act_buf = act;
+            self.steps += 1;
+            let (Ok(reward), Some(probs)) = (reward, probs) else {
+                keep.push(a);
+                continue;
+            };
+            let mut sig: Vec<u64> = probs.iter().map(|p| p.to_bits()).collect();
+            sig.push(reward.to_bits());
+            if seen.insert(sig) {
+                keep.push(a);
+            }
+        }
+        let keep: Rc<[u32]> = keep.into();
+        if self.reasonable.len() > 1 << 18 {
+            self.reasonable.clear();
+        }
+        self.reasonable.insert(key, keep.clone());
+        keep
+    }
+
     fn expand(
         &mut self,
         sim: &mut Simulator,
@@ -381,7 +429,7 @@ impl Thts {
     ) -> Result<(), crate::sim::SimError> {
         let state = self.tree.d[d as usize].state.clone();
         let steps = self.tree.d[d as usize].steps;
-        let legal = self.legal(sim, &state);
+        let legal = self.reasonable(sim, &state);
         let mut init: Vec<(f64, bool, u32)> = Vec::with_capacity(legal.len());
         if steps == 1 && self.reward_det {
             for &a in legal.iter() {
@@ -535,7 +583,7 @@ impl Thts {
         if let Some(&v) = self.ids_memo.get(&key) {
             return Ok(Some(r + self.discount * v));
         }
-        let legal = self.legal(sim, &next);
+        let legal = self.reasonable(sim, &next);
         let mut best = f64::NEG_INFINITY;
         for &b in legal.iter() {
             match self.dls_q(sim, &next, b, depth - 1, steps - 1)? {
@@ -883,6 +931,10 @@ impl Policy for Thts {
 
     fn begin_round(&mut self) {
         // Reward locks and legality stay valid across rounds.
+    }
+
+    fn set_time_budget(&mut self, budget: Duration) {
+        self.cfg.time_per_decision = Some(budget);
     }
 
     fn search_report(&self) -> Option<serde_json::Value> {

@@ -19,6 +19,9 @@ pub trait Policy {
     );
     /// Called before the first step of each round.
     fn begin_round(&mut self) {}
+    /// The time the next decision may take (a client budgets it from the
+    /// server's time left); policies that do not search ignore it.
+    fn set_time_budget(&mut self, _budget: std::time::Duration) {}
     /// What a searching policy did (totals over the run), for reports.
     fn search_report(&self) -> Option<serde_json::Value> {
         None

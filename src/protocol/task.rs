@@ -1,0 +1,239 @@
+//! Between the protocol's names and values and a grounded task: the state
+//! as a turn carries it, actions as a client sends them, and the task text
+//! of session-init.
+
+use super::{normalize_name, ActionValue, FluentValue};
+use crate::ground::{Fluent, GroundTask, Range};
+use base64::Engine;
+use std::collections::HashMap;
+
+/// The value of a fluent as rddlsim writes it: `true`/`false`, ints as
+/// `5`, reals as Java doubles, objects by name, enum values with `@`.
+pub fn format_value(task: &GroundTask, range: &Range, v: f64) -> String {
+    match range {
+        Range::Real => super::java_double(v),
+        _ => task.format_value(range, v),
+    }
+}
+
+/// Every ground state fluent and its value, as a turn carries them.
+pub fn state_fluents(task: &GroundTask, state: &[f64]) -> Vec<FluentValue> {
+    task.state
+        .iter()
+        .zip(state)
+        .map(|(f, &v)| FluentValue {
+            name: f.fluent.clone(),
+            args: f.args.clone(),
+            value: format_value(task, &f.range, v),
+        })
+        .collect()
+}
+
+/// Observation fluents (POMDP turns after the first).
+pub fn observ_fluents(task: &GroundTask, observ: &[f64]) -> Vec<FluentValue> {
+    task.observs
+        .iter()
+        .zip(observ)
+        .map(|(f, &v)| FluentValue {
+            name: f.fluent.clone(),
+            args: f.args.clone(),
+            value: format_value(task, &f.range, v),
+        })
+        .collect()
+}
+
+/// The non-default actions of an action vector, as a client sends them.
+pub fn actions_message(task: &GroundTask, actions: &[f64]) -> Vec<ActionValue> {
+    task.actions
+        .iter()
+        .zip(actions)
+        .filter(|(f, &v)| v != f.default)
+        .map(|(f, &v)| ActionValue {
+            name: f.fluent.clone(),
+            args: f.args.clone(),
+            value: format_value(task, &f.range, v),
+        })
+        .collect()
+}
+
+/// Why one sent action was not applied.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ActionError {
+    #[error("unknown action `{0}`")]
+    UnknownName(String),
+    #[error("`{name}` takes {expected} argument(s), {given} given")]
+    WrongArity {
+        name: String,
+        expected: usize,
+        given: usize,
+    },
+    #[error("`{name}` has no grounding with arguments ({args})")]
+    UnknownObject { name: String, args: String },
+    #[error("`{value}` is not a {range} value for `{name}`")]
+    BadValue {
+        name: String,
+        value: String,
+        range: String,
+    },
+}
+
+/// Reads clients' actions into action vectors, and turns' fluents into
+/// states, by name.
+pub struct Names {
+    /// Normalised action name → (arity, ground index by args).
+    actions: HashMap<String, (usize, HashMap<Vec<String>, usize>)>,
+    state: HashMap<(String, Vec<String>), usize>,
+    symbols: HashMap<String, usize>,
+}
+
+impl Names {
+    pub fn new(task: &GroundTask) -> Names {
+        let mut actions: HashMap<String, (usize, HashMap<Vec<String>, usize>)> = HashMap::new();
+        for (i, a) in task.actions.iter().enumerate() {
+            let e = actions
+                .entry(normalize_name(&a.fluent))
+                .or_insert_with(|| (a.args.len(), HashMap::new()));
+            e.1.insert(a.args.clone(), i);
+        }
+        // Pruned actions (never legal) still have a name and an arity.
+        for p in &task.pruned_actions {
+            let (name, args) = split_ground_name(p);
+            actions
+                .entry(normalize_name(&name))
+                .or_insert_with(|| (args.len(), HashMap::new()));
+        }
+        let state = task
+            .state
+            .iter()
+            .enumerate()
+            .map(|(i, f)| ((normalize_name(&f.fluent), f.args.clone()), i))
+            .collect();
+        let symbols = task
+            .symbols
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.clone(), i))
+            .collect();
+        Names {
+            actions,
+            state,
+            symbols,
+        }
+    }
+
+    fn parse_value(&self, f: &Fluent, text: &str) -> Option<f64> {
+        let t = text.trim();
+        match &f.range {
+            // rddlsim reads `true` in any case as true and anything else as false.
+            Range::Bool => Some(if t.eq_ignore_ascii_case("true") {
+                1.0
+            } else {
+                0.0
+            }),
+            Range::Int => t.parse::<i64>().ok().map(|v| v as f64),
+            Range::Real => t.parse::<f64>().ok().filter(|v| v.is_finite()),
+            Range::Object(_) | Range::Enum(_) => self.symbols.get(t).map(|&i| i as f64),
+        }
+    }
+
+    /// Applies the sent actions to `out` (which starts as noop): every
+    /// problem is returned, and a problem leaves that action unapplied.
+    pub fn read_actions(
+        &self,
+        task: &GroundTask,
+        sent: &[ActionValue],
+        out: &mut [f64],
+    ) -> Vec<ActionError> {
+        let mut errors = Vec::new();
+        for a in sent {
+            let Some((arity, by_args)) = self.actions.get(&normalize_name(&a.name)) else {
+                errors.push(ActionError::UnknownName(a.name.clone()));
+                continue;
+            };
+            if a.args.len() != *arity {
+                errors.push(ActionError::WrongArity {
+                    name: a.name.clone(),
+                    expected: *arity,
+                    given: a.args.len(),
+                });
+                continue;
+            }
+            let Some(&i) = by_args.get(&a.args) else {
+                errors.push(ActionError::UnknownObject {
+                    name: a.name.clone(),
+                    args: a.args.join(", "),
+                });
+                continue;
+            };
+            let f = &task.actions[i];
+            match self.parse_value(f, &a.value) {
+                Some(v) => out[i] = v,
+                None => errors.push(ActionError::BadValue {
+                    name: a.name.clone(),
+                    value: a.value.clone(),
+                    range: format!("{:?}", f.range).to_lowercase(),
+                }),
+            }
+        }
+        errors
+    }
+
+    /// The state a turn describes; fluents it does not mention keep the
+    /// values in `out`. Returns the names it could not read.
+    pub fn read_state(
+        &self,
+        task: &GroundTask,
+        fluents: &[FluentValue],
+        out: &mut [f64],
+    ) -> Vec<String> {
+        let mut bad = Vec::new();
+        for f in fluents {
+            let key = (normalize_name(&f.name), f.args.clone());
+            match self.state.get(&key) {
+                Some(&i) => match self.parse_value(&task.state[i], &f.value) {
+                    Some(v) => out[i] = v,
+                    None => bad.push(format!("{}({}) = {}", f.name, f.args.join(", "), f.value)),
+                },
+                None => {
+                    // Constant state fluents are folded away by grounding;
+                    // a value for one is no error.
+                    let name = format!("{}({})", f.name, f.args.join(","));
+                    if !task.state.iter().any(|s| s.name.replace(' ', "") == name) {
+                        continue;
+                    }
+                    bad.push(name);
+                }
+            }
+        }
+        bad
+    }
+}
+
+/// `reboot(c1, c2)` → (`reboot`, [`c1`, `c2`]).
+fn split_ground_name(s: &str) -> (String, Vec<String>) {
+    match s.split_once('(') {
+        Some((n, rest)) => (
+            n.to_string(),
+            rest.trim_end_matches(')')
+                .split(',')
+                .map(|a| a.trim().to_string())
+                .filter(|a| !a.is_empty())
+                .collect(),
+        ),
+        None => (s.to_string(), Vec::new()),
+    }
+}
+
+/// The task of session-init: base64 of the domain text, two newlines, the
+/// instance text and a newline.
+pub fn encode_task(domain: &str, instance: &str) -> String {
+    let text = format!("{domain}\n\n{instance}\n");
+    base64::engine::general_purpose::STANDARD.encode(text.as_bytes())
+}
+
+/// The text of a session-init task (lossy UTF-8, as files are read).
+pub fn decode_task(b64: &str) -> Result<String, base64::DecodeError> {
+    let clean: String = b64.chars().filter(|c| !c.is_whitespace()).collect();
+    let bytes = base64::engine::general_purpose::STANDARD.decode(clean.as_bytes())?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
