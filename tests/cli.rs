@@ -236,3 +236,76 @@ fn simulate_prints_json_with_the_documented_fields() {
         Some(0)
     );
 }
+
+#[test]
+fn plan_prints_json_and_reports_what_it_cannot_do() {
+    let tw = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
+    let o = relplan(&[
+        "plan",
+        p(&tw),
+        "--planner",
+        "uct",
+        "--rounds",
+        "2",
+        "--time-per-decision",
+        "0",
+        "--iterations",
+        "200",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    for k in [
+        "instance", "planner", "mean", "se", "sd", "returns", "rounds", "seed", "search",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["planner"], "uct");
+    assert!(v["search"]["sim_steps_per_second"].as_f64().unwrap() > 0.0);
+    // The same seed and trial budget give the same returns.
+    let again = relplan(&[
+        "plan",
+        p(&tw),
+        "--planner",
+        "uct",
+        "--rounds",
+        "2",
+        "--time-per-decision",
+        "0",
+        "--iterations",
+        "200",
+        "--json",
+    ]);
+    let w: serde_json::Value = serde_json::from_str(&stdout(&again)).unwrap();
+    assert_eq!(v["returns"], w["returns"]);
+    // Usage errors and planners that cannot run.
+    assert_eq!(
+        relplan(&["plan", p(&tw), "--planner", "prost"])
+            .status
+            .code(),
+        Some(3)
+    );
+    assert_eq!(
+        relplan(&["plan", p(&tw), "--time-per-decision", "0"])
+            .status
+            .code(),
+        Some(3),
+        "no budget at all"
+    );
+    let sa =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/rddl/ippc2011/sysadmin/mdp");
+    let o = relplan(&[
+        "plan",
+        p(&sa.join("domain.rddl")),
+        p(&sa.join("instance10.rddl")),
+        "--planner",
+        "vi",
+    ]);
+    assert_eq!(o.status.code(), Some(11));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("too large"));
+}

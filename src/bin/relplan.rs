@@ -701,7 +701,10 @@ fn serve(args: ServeArgs) -> Result<i32> {
             count, running.addr, args.rounds
         );
         let _ = tokio::signal::ctrl_c().await;
-        eprintln!("shutting down: waiting up to 5 s for running sessions");
+        let _ = writeln!(
+            std::io::stderr(),
+            "shutting down: waiting up to 5 s for running sessions"
+        );
         running.shutdown(std::time::Duration::from_secs(5)).await;
         anyhow::Ok(())
     })?;

@@ -124,12 +124,12 @@ impl Names {
     fn parse_value(&self, f: &Fluent, text: &str) -> Option<f64> {
         let t = text.trim();
         match &f.range {
-            // rddlsim reads `true` in any case as true and anything else as false.
-            Range::Bool => Some(if t.eq_ignore_ascii_case("true") {
-                1.0
-            } else {
-                0.0
-            }),
+            // rddlsim reads `true` in any case as true and anything else as
+            // false; a value that is neither `true` nor `false` is refused
+            // here, since it is almost surely a client's mistake.
+            Range::Bool if t.eq_ignore_ascii_case("true") => Some(1.0),
+            Range::Bool if t.eq_ignore_ascii_case("false") => Some(0.0),
+            Range::Bool => None,
             Range::Int => t.parse::<i64>().ok().map(|v| v as f64),
             Range::Real => t.parse::<f64>().ok().filter(|v| v.is_finite()),
             Range::Object(_) | Range::Enum(_) => self.symbols.get(t).map(|&i| i as f64),
