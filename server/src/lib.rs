@@ -698,3 +698,136 @@ fn log_round(
 
 /// For tests and the decoder's users: the error type of bad messages.
 pub type MessageError = DecodeError;
+
+/// Per-turn latency and throughput through the server, measured with
+/// trivial (noop) clients over loopback. Planning is not part of it.
+#[derive(Clone, Debug, Serialize)]
+pub struct LatencyReport {
+    pub instance: String,
+    pub turns: usize,
+    pub p50_us: f64,
+    pub p99_us: f64,
+    pub max_us: f64,
+    pub sessions: usize,
+    /// Turns per second over all concurrent sessions.
+    pub concurrent_turns_per_second: f64,
+    pub concurrent_seconds: f64,
+}
+
+/// One noop client: sends a session request and plays `rounds` rounds,
+/// timing each actions → next message round trip (microseconds).
+fn noop_client(addr: SocketAddr, instance: &str, timings: &mut Vec<f64>) -> std::io::Result<u64> {
+    use std::io::Read;
+    let mut s = std::net::TcpStream::connect(addr)?;
+    s.set_nodelay(true)?;
+    s.set_read_timeout(Some(Duration::from_secs(60)))?;
+    let mut framer = Framer::new(64 << 20);
+    let mut ready = std::collections::VecDeque::new();
+    let mut buf = vec![0u8; 1 << 16];
+    let mut recv = |s: &mut std::net::TcpStream| -> std::io::Result<ServerMessage> {
+        loop {
+            if let Some(Frame::Message(b)) = ready.pop_front() {
+                return ServerMessage::decode(&b).map_err(std::io::Error::other);
+            }
+            let n = s.read(&mut buf)?;
+            if n == 0 {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::UnexpectedEof,
+                    "closed",
+                ));
+            }
+            ready.extend(framer.push(&buf[..n]));
+        }
+    };
+    s.write_all(
+        &ClientMessage::SessionRequest {
+            problem: instance.into(),
+            client: "bench".into(),
+            input_language: None,
+            no_header: false,
+        }
+        .encode(),
+    )?;
+    let noop = ClientMessage::Actions(Vec::new()).encode();
+    let round_request = ClientMessage::RoundRequest {
+        execute_policy: None,
+    }
+    .encode();
+    let mut turns = 0;
+    match recv(&mut s)? {
+        ServerMessage::SessionInit { .. } => {}
+        m => return Err(std::io::Error::other(format!("{m:?}"))),
+    }
+    loop {
+        s.write_all(&round_request)?;
+        match recv(&mut s)? {
+            ServerMessage::RoundInit { .. } => {}
+            ServerMessage::SessionEnd { .. } => return Ok(turns),
+            m => return Err(std::io::Error::other(format!("{m:?}"))),
+        }
+        let mut msg = recv(&mut s)?;
+        loop {
+            match msg {
+                ServerMessage::Turn { .. } => {
+                    let t = std::time::Instant::now();
+                    s.write_all(&noop)?;
+                    msg = recv(&mut s)?;
+                    timings.push(t.elapsed().as_secs_f64() * 1e6);
+                    turns += 1;
+                }
+                ServerMessage::RoundEnd { .. } => break,
+                m => return Err(std::io::Error::other(format!("{m:?}"))),
+            }
+        }
+    }
+}
+
+/// Runs the latency benchmark on `instance` of `catalog`: one session of
+/// `rounds` rounds alone (latency), then `sessions` at once (throughput).
+pub fn latency_bench(
+    catalog: Catalog,
+    instance: &str,
+    rounds: u64,
+    sessions: usize,
+) -> std::io::Result<LatencyReport> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()?;
+    let cfg = Config {
+        port: 0,
+        rounds,
+        ..Config::default()
+    };
+    let running = rt.block_on(start(cfg, catalog))?;
+    let addr = running.addr;
+    let mut timings = Vec::new();
+    noop_client(addr, instance, &mut timings)?;
+    timings.sort_by(|a, b| a.total_cmp(b));
+    let q = |p: f64| timings[((timings.len() - 1) as f64 * p).round() as usize];
+    let t0 = std::time::Instant::now();
+    let handles: Vec<_> = (0..sessions)
+        .map(|_| {
+            let inst = instance.to_string();
+            std::thread::spawn(move || noop_client(addr, &inst, &mut Vec::new()))
+        })
+        .collect();
+    let mut total = 0;
+    for h in handles {
+        total += h
+            .join()
+            .map_err(|_| std::io::Error::other("a client thread panicked"))??;
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    rt.block_on(running.shutdown(Duration::from_millis(100)));
+    Ok(LatencyReport {
+        instance: instance.into(),
+        turns: timings.len(),
+        p50_us: q(0.5),
+        p99_us: q(0.99),
+        max_us: *timings.last().unwrap_or(&0.0),
+        sessions,
+        concurrent_turns_per_second: total as f64 / secs,
+        concurrent_seconds: secs,
+    })
+}

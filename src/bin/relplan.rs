@@ -330,6 +330,19 @@ enum BenchWhat {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Per-turn latency (p50, p99) through our server with a trivial client,
+    /// and the throughput of many concurrent sessions, on loopback.
+    Serve {
+        #[arg(long, default_value = "../shared/corpus/rddl/ippc2011/sysadmin/mdp")]
+        dir: PathBuf,
+        #[arg(long, default_value = "sysadmin_inst_mdp__10")]
+        instance: String,
+        /// Rounds of the timed single session.
+        #[arg(long, default_value_t = 50)]
+        rounds: u64,
+        #[arg(long, default_value_t = 100)]
+        sessions: usize,
+    },
     /// Grounding time of every corpus instance, and peak memory.
     Ground {
         #[arg(long, default_value = "../shared/corpus/rddl")]
@@ -478,6 +491,34 @@ fn run(cli: Cli) -> Result<i32> {
                 write_output(Some(&p), &serde_json::to_string_pretty(&rows)?)?;
             }
             print!("{report}");
+            Ok(0)
+        }
+        Command::Bench(BenchArgs {
+            what:
+                BenchWhat::Serve {
+                    dir,
+                    instance,
+                    rounds,
+                    sessions,
+                },
+        }) => {
+            let (catalog, _) = server::Catalog::load(&dir)
+                .with_context(|| format!("loading {}", dir.display()))?;
+            let r = server::latency_bench(catalog, &instance, rounds, sessions)
+                .context("running the server benchmark")?;
+            println!(
+                "server turn latency on {} ({} turns, noop client, loopback, planning excluded): p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs; goal p99 < 1000 µs: {}",
+                r.instance,
+                r.turns,
+                r.p50_us,
+                r.p99_us,
+                r.max_us,
+                if r.p99_us < 1000.0 { "met" } else { "not met" }
+            );
+            println!(
+                "{} concurrent sessions: {:.0} turns/s in all ({:.2} s)",
+                r.sessions, r.concurrent_turns_per_second, r.concurrent_seconds
+            );
             Ok(0)
         }
         Command::Bench(BenchArgs {
