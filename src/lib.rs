@@ -2,9 +2,11 @@
 //! with a teacher in the loop.
 //!
 //! The data flows one way through the modules: text → [`syntax`] (AST with
-//! spans, printer) → [`model`] (names resolved, types checked). Later stages
-//! (grounding, simulation, planning, the competition protocol, learning) build
-//! on the checked model. [`lint`] is the driver behind `rddl-check`.
+//! spans, printer) → [`model`] (names resolved, types checked) → [`ground`]
+//! (the grounded task and its DBN) → [`sim`] (steps, baselines, runs) →
+//! [`plan`] (THTS/UCT, value iteration) and [`protocol`] (rddlsim's
+//! competition messages, used by the `server/` and `client/` crates).
+//! [`lint`] is the driver behind `rddl-check`.
 
 pub mod bench;
 pub mod diag;
