@@ -331,6 +331,8 @@ pub async fn start_with_grace(
 /// One connection's reading and writing.
 struct Conn {
     stream: TcpStream,
+    /// The client sent `<no-header/>`: messages go without declaration and NUL.
+    no_header: bool,
     framer: Framer,
     ready: std::collections::VecDeque<Frame>,
     buf: Vec<u8>,
@@ -347,7 +349,12 @@ enum Read {
 
 impl Conn {
     async fn send(&mut self, m: &ServerMessage) -> std::io::Result<()> {
-        self.stream.write_all(&m.encode()).await
+        let bytes = if self.no_header {
+            m.encode_without_header()
+        } else {
+            m.encode()
+        };
+        self.stream.write_all(&bytes).await
     }
 
     /// Waits for the next message until `idle` passes (for a message to
@@ -418,6 +425,7 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
     let cfg = &sh.cfg;
     let mut c = Conn {
         stream,
+        no_header: false,
         framer: Framer::new(cfg.max_message),
         ready: Default::default(),
         buf: vec![0; 64 * 1024],
@@ -428,8 +436,16 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
     // The session request.
     let (problem, client) = match c.read(idle(time_left()), cfg.message_timeout).await {
         Read::Msg(ClientMessage::SessionRequest {
-            problem, client, ..
-        }) => (problem, client),
+            problem,
+            client,
+            no_header,
+            ..
+        }) => {
+            // rddlsim makes this switch global to the server (every session
+            // then goes without headers); here it is the session's own.
+            c.no_header = no_header;
+            (problem, client)
+        }
         Read::Msg(other) => {
             let msg = format!("expected a session-request, got {other:?}");
             c.send(&ServerMessage::Error {

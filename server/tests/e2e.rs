@@ -662,3 +662,57 @@ fn the_results_summary_groups_by_client_and_instance() {
     assert!(s.contains("2.5000 ± 0.5000"), "{s}");
     let _ = Arc::new(());
 }
+
+#[test]
+fn no_header_sessions_get_bare_messages_as_prost_expects() {
+    use std::io::{Read, Write};
+    with_server(
+        Config {
+            rounds: 1,
+            ..Config::default()
+        },
+        |addr| {
+            let mut s = std::net::TcpStream::connect(addr).unwrap();
+            s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            // PROST's session request, byte for byte (no newline after the declaration).
+            s.write_all(b"<?xml version=\"1.0\" encoding=\"UTF-8\"?><session-request><problem-name>sysadmin_inst_mdp__1</problem-name><client-name>prost</client-name><input-language>rddl</input-language><no-header/></session-request>\0").unwrap();
+            let mut got = Vec::new();
+            let mut read_until = |s: &mut std::net::TcpStream, end: &str| -> String {
+                let mut buf = [0u8; 4096];
+                loop {
+                    let text = String::from_utf8_lossy(&got).into_owned();
+                    if let Some(i) = text.find(end) {
+                        let msg = text[..i + end.len()].to_string();
+                        got.drain(..i + end.len());
+                        return msg;
+                    }
+                    let n = s.read(&mut buf).unwrap();
+                    assert!(n > 0, "closed");
+                    got.extend_from_slice(&buf[..n]);
+                }
+            };
+            let init = read_until(&mut s, "</session-init>");
+            assert!(
+                init.starts_with("<session-init>"),
+                "no declaration: {}",
+                &init[..40]
+            );
+            assert!(!init.contains('\0'));
+            assert!(ServerMessage::decode(init.as_bytes()).is_ok());
+            s.write_all(
+                &ClientMessage::RoundRequest {
+                    execute_policy: None,
+                }
+                .encode(),
+            )
+            .unwrap();
+            assert!(read_until(&mut s, "</round-init>").starts_with("<round-init>"));
+            let turn = read_until(&mut s, "</turn>");
+            assert!(matches!(
+                ServerMessage::decode(turn.as_bytes()),
+                Ok(ServerMessage::Turn { .. })
+            ));
+            assert!(!turn.contains('\0'));
+        },
+    );
+}

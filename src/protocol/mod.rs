@@ -355,6 +355,13 @@ impl ServerMessage {
         b.push(0);
         b
     }
+
+    /// The message as rddlsim sends it after a client's `<no-header/>`
+    /// (PROST asks for this): without the declaration and without the NUL.
+    /// The client finds the end of a message by its closing root tag.
+    pub fn encode_without_header(&self) -> Vec<u8> {
+        self.to_xml().as_bytes()[XML_DECL.len()..].to_vec()
+    }
 }
 
 /// A parsed XML element: name, text and children (attributes are ignored,
