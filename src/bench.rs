@@ -410,6 +410,9 @@ pub struct PlanRow {
     /// Where the baselines come from: rddlsim's figures or our simulator.
     pub baseline_source: &'static str,
     pub prost: Option<f64>,
+    /// The optimal expected return, where value iteration can enumerate
+    /// the instance.
+    pub optimum: Option<f64>,
     pub score: Option<f64>,
     pub prost_score: Option<f64>,
     pub trials_per_decision: f64,
@@ -469,7 +472,7 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
     let t = b.config.time_per_decision.map(|d| d.as_secs_f64());
     let _ = writeln!(
         out,
-        "planner {} ({} s per decision), {} rounds per instance; PROST, noop and random from anchors.md where given (else our simulator, marked *)",
+        "planner {} ({} s per decision), {} rounds per instance; PROST, noop and random from anchors.md where given (else our simulator, marked *); optimum: value iteration, where the instance is small enough",
         b.planner,
         t.map(|t| t.to_string()).unwrap_or("no time limit".into()),
         b.rounds
@@ -500,10 +503,11 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
         };
         let _ = writeln!(
             out,
-            "{:<39} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9.0} {:>10.0}",
+            "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9.0} {:>10.0}",
             format!("{} {}", r.domain.get(4..8).unwrap_or(""), r.instance),
             format!("{:.2} ± {:.2}", r.mean, r.se),
             f(r.prost),
+            f(r.optimum),
             format!("{:.2}{star}", r.noop),
             format!("{:.2}{star}", r.random),
             f(r.score),
@@ -546,6 +550,7 @@ fn plan_one(
         random: 0.0,
         baseline_source: "relplan",
         prost: None,
+        optimum: None,
         score: None,
         prost_score: None,
         trials_per_decision: 0.0,
@@ -620,6 +625,14 @@ fn plan_one(
         row.sim_steps_per_second = rep["sim_steps_per_second"].as_f64().unwrap_or(0.0);
     }
     row.prost = anchor.prost;
+    let limits = crate::plan::vi::Limits {
+        max_states: 200_000,
+        max_transitions: 5_000_000,
+        max_uncertain: 16,
+    };
+    if let Ok(vi) = crate::plan::ValueIteration::solve(&task, &limits) {
+        row.optimum = task.horizon.map(|h| vi.initial_value(h as u32));
+    }
     let base = row.noop.max(row.random);
     if let Some(p) = anchor.prost {
         row.score = Some(ippc_score(row.mean, base, p));

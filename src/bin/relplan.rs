@@ -183,6 +183,9 @@ struct SearchArgs {
     /// Memory bound of the search tree, in MiB.
     #[arg(long, default_value_t = 2048)]
     memory_mb: usize,
+    /// Simulated steps one IDS initialization may spend.
+    #[arg(long)]
+    ids_budget: Option<u64>,
 }
 
 impl SearchArgs {
@@ -210,6 +213,9 @@ impl SearchArgs {
             c.exploration = e;
         }
         c.memory_bytes = self.memory_mb.saturating_mul(1 << 20);
+        if let Some(b) = self.ids_budget {
+            c.ids_budget = b;
+        }
         Ok(c)
     }
 }
@@ -362,6 +368,21 @@ fn main() {
             std::process::exit(code);
         }
     };
+    // Commands that only write output die quietly when their reader goes
+    // away (`relplan plan ... | head`), as Unix tools do; those that use
+    // sockets keep Rust's default (EPIPE as an error), or a vanished peer
+    // would kill the server.
+    let uses_sockets = matches!(
+        cli.command,
+        Command::Serve(_)
+            | Command::Connect(_)
+            | Command::Bench(BenchArgs {
+                what: BenchWhat::Serve { .. }
+            })
+    );
+    if !uses_sockets {
+        restore_sigpipe();
+    }
     let code = lint::with_big_stack(move || match run(cli) {
         Ok(code) => code,
         Err(e) => {
@@ -531,6 +552,18 @@ fn run(cli: Cli) -> Result<i32> {
         }
     }
 }
+
+#[cfg(unix)]
+fn restore_sigpipe() {
+    // SAFETY: setting a signal's disposition to the default before any
+    // other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn restore_sigpipe() {}
 
 fn report_load_error(e: relplan::load::LoadError) -> i32 {
     eprintln!("{}", e.message);
