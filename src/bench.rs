@@ -627,8 +627,8 @@ fn plan_one(
     row.prost = anchor.prost;
     let limits = crate::plan::vi::Limits {
         max_states: 200_000,
-        max_transitions: 5_000_000,
-        max_uncertain: 16,
+        max_transitions: 10_000_000,
+        max_uncertain: 20,
     };
     if let Ok(vi) = crate::plan::ValueIteration::solve(&task, &limits) {
         row.optimum = task.horizon.map(|h| vi.initial_value(h as u32));

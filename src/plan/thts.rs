@@ -116,7 +116,7 @@ impl Default for Config {
             time_per_decision: Some(Duration::from_millis(500)),
             iterations: None,
             memory_bytes: 2 << 30,
-            ids_budget: 2000,
+            ids_budget: 400,
             ids_max_depth: 15,
             reward_locks: true,
         }
