@@ -17,6 +17,11 @@ struct Cli {
     check: relplan::lint::CheckArgs,
 }
 
+// Parsing and checking build and drop many small trees and strings;
+// mimalloc makes that cheaper than the system allocator.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     relplan::lint::init_logging();
     let cli = match Cli::try_parse() {

@@ -358,6 +358,11 @@ enum BenchWhat {
     },
 }
 
+// Grounding builds and drops many small trees and strings; mimalloc makes
+// that markedly cheaper than the system allocator.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     relplan::lint::init_logging();
     let cli = match Cli::try_parse() {
