@@ -303,6 +303,7 @@ fn only_legal_action_sets_are_searched() {
         "ippc2011/elevators",
         "ippc2011/crossingtraffic",
         "ippc2011/navigation",
+        "ippc2014/triangletireworld",
     ] {
         let d = root().join("../shared/corpus/rddl").join(dir).join("mdp");
         let task = load(&[d.join("domain.rddl"), d.join("instance1.rddl")], None);
@@ -319,11 +320,38 @@ fn only_legal_action_sets_are_searched() {
                 a
             })
             .collect();
-        let mut theirs = RandomBool::candidates(&mut sim, &task.init);
+        let theirs = RandomBool::candidates(&mut sim, &task.init);
         let key = |v: &Vec<f64>| format!("{v:?}");
         ours.sort_by_key(key);
-        theirs.sort_by_key(key);
-        assert_eq!(ours, theirs, "{dir}");
+        // Every child is legal ...
+        for a in &ours {
+            assert!(theirs.contains(a), "{dir}: {a:?} is not a legal action set");
+        }
+        // ... and every legal set is a child or does exactly what one does
+        // (the same reward and next-state distribution: merged as PROST's
+        // reasonable actions are).
+        let effect = |sim: &mut Simulator, a: &Vec<f64>| {
+            let r = sim.step(&task.init, a, &mut rng(0)).unwrap();
+            let p = sim.next_state_probabilities(&task.init, a).unwrap();
+            (r, p)
+        };
+        for a in &theirs {
+            if ours.contains(a) {
+                continue;
+            }
+            let e = effect(&mut sim, a);
+            assert!(
+                ours.iter().any(|b| effect(&mut sim, b) == e),
+                "{dir}: the legal set {a:?} is neither searched nor equivalent to one searched"
+            );
+        }
+        assert!(ours.len() <= theirs.len());
+        if dir == "ippc2014/triangletireworld" {
+            // No preconditions: all 43 moves, loads and changes are legal,
+            // and all but the two real moves from the start do nothing.
+            assert_eq!(theirs.len(), 44);
+            assert!(ours.len() <= 4, "{} children", ours.len());
+        }
     }
 }
 
