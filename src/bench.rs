@@ -479,10 +479,11 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
     );
     let _ = writeln!(
         out,
-        "{:<39} {:>18} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9} {:>10}",
+        "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9} {:>10}",
         "instance",
         "ours mean ± se",
         "PROST",
+        "optimum",
         "noop",
         "random",
         "score",
