@@ -41,33 +41,15 @@ fn rddlsim_capture_decodes_and_reencodes_byte_for_byte() {
     let mut kinds = std::collections::BTreeMap::new();
     for (dir, bytes) in &msgs {
         assert_eq!(bytes.last(), Some(&0), "every message ends with one NUL");
-        let again = if dir == "C->S" {
+        let (again, debug) = if dir == "C->S" {
             let m = ClientMessage::decode(bytes).unwrap();
-            *kinds
-                .entry(
-                    format!("{m:?}")
-                        .split(['{', '('])
-                        .next()
-                        .unwrap()
-                        .trim()
-                        .to_string(),
-                )
-                .or_insert(0) += 1;
-            m.encode()
+            (m.encode(), format!("{m:?}"))
         } else {
             let m = ServerMessage::decode(bytes).unwrap();
-            *kinds
-                .entry(
-                    format!("{m:?}")
-                        .split(['{', '('])
-                        .next()
-                        .unwrap()
-                        .trim()
-                        .to_string(),
-                )
-                .or_insert(0) += 1;
-            m.encode()
+            (m.encode(), format!("{m:?}"))
         };
+        let kind = debug.split(['{', '(']).next().unwrap().trim().to_string();
+        *kinds.entry(kind).or_insert(0) += 1;
         assert_eq!(
             String::from_utf8_lossy(&again),
             String::from_utf8_lossy(bytes),

@@ -135,6 +135,25 @@ impl Connection {
     }
 }
 
+/// Records session-end in `result`; any other message is an error.
+fn finish(result: &mut SessionResult, m: ServerMessage) -> Result<(), ClientError> {
+    match m {
+        ServerMessage::SessionEnd {
+            total_reward,
+            rounds_used,
+            time_left,
+            ..
+        } => {
+            result.total_reward = total_reward;
+            result.rounds_used = rounds_used;
+            result.time_left_ms = time_left;
+            Ok(())
+        }
+        ServerMessage::Error { message } => Err(ClientError::Server(message)),
+        other => Err(ClientError::Unexpected(format!("{other:?}"))),
+    }
+}
+
 /// Grounds the task named `instance` from session-init's text.
 pub fn task_from_text(text: &str, instance: &str) -> Result<GroundTask, ClientError> {
     let report = relplan::lint::check_texts(
@@ -220,21 +239,6 @@ pub fn play(
     let mut actions = task.noop();
     let mut round = 0u64;
     loop {
-        let finish = |result: &mut SessionResult, m: ServerMessage| match m {
-            ServerMessage::SessionEnd {
-                total_reward,
-                rounds_used,
-                time_left,
-                ..
-            } => {
-                result.total_reward = total_reward;
-                result.rounds_used = rounds_used;
-                result.time_left_ms = time_left;
-                Ok(())
-            }
-            ServerMessage::Error { message } => Err(ClientError::Server(message)),
-            other => Err(ClientError::Unexpected(format!("{other:?}"))),
-        };
         if round == num_rounds {
             // The server sends session-end right after the last round-end.
             let m = conn.recv()?;
@@ -252,19 +256,7 @@ pub fn play(
         }
         match conn.recv()? {
             ServerMessage::RoundInit { .. } => {}
-            ServerMessage::SessionEnd {
-                total_reward,
-                rounds_used,
-                time_left,
-                ..
-            } => {
-                result.total_reward = total_reward;
-                result.rounds_used = rounds_used;
-                result.time_left_ms = time_left;
-                return Ok(result);
-            }
-            ServerMessage::Error { message } => return Err(ClientError::Server(message)),
-            other => return Err(ClientError::Unexpected(format!("{other:?}"))),
+            m => return finish(&mut result, m).map(|_| result),
         }
         policy.begin_round();
         let mut pol_rng = rng(cfg
@@ -313,18 +305,9 @@ pub fn play(
                     on_round(round, round_reward);
                     break;
                 }
-                ServerMessage::SessionEnd {
-                    total_reward,
-                    rounds_used,
-                    time_left,
-                    ..
-                } => {
-                    result.total_reward = total_reward;
-                    result.rounds_used = rounds_used;
-                    result.time_left_ms = time_left;
-                    return Ok(result);
+                m @ (ServerMessage::SessionEnd { .. } | ServerMessage::Error { .. }) => {
+                    return finish(&mut result, m).map(|_| result)
                 }
-                ServerMessage::Error { message } => return Err(ClientError::Server(message)),
                 other => {
                     return Err(ClientError::Unexpected(format!(
                         "{other:?} during turn {turn}"

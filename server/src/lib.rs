@@ -507,11 +507,7 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
             match c.read(idle(time_left()), cfg.message_timeout).await {
                 Read::Msg(ClientMessage::RoundRequest { .. }) => break,
                 Read::Msg(ClientMessage::ResourceRequest) => {
-                    c.send(&ServerMessage::ResourceNotification {
-                        time_left: time_left().floor(),
-                        memory_left: "enough".into(),
-                    })
-                    .await?;
+                    c.send(&resources(time_left())).await?;
                 }
                 Read::Msg(other) => {
                     tracing::warn!(
@@ -574,11 +570,7 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
                         break;
                     }
                     Read::Msg(ClientMessage::ResourceRequest) => {
-                        c.send(&ServerMessage::ResourceNotification {
-                            time_left: time_left().floor(),
-                            memory_left: "enough".into(),
-                        })
-                        .await?;
+                        c.send(&resources(time_left())).await?;
                     }
                     Read::Msg(other) => {
                         fault = Some(format!("expected actions, got {other:?}"));
@@ -679,6 +671,14 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
     .await?;
     tracing::info!(session_id, total, rounds_used, "session ends");
     Ok(())
+}
+
+/// The answer to a resource request (rddlsim always says "enough" memory).
+fn resources(time_left: f64) -> ServerMessage {
+    ServerMessage::ResourceNotification {
+        time_left: time_left.floor(),
+        memory_left: "enough".into(),
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -18,22 +18,18 @@ pub fn format_value(task: &GroundTask, range: &Range, v: f64) -> String {
 
 /// Every ground state fluent and its value, as a turn carries them.
 pub fn state_fluents(task: &GroundTask, state: &[f64]) -> Vec<FluentValue> {
-    task.state
-        .iter()
-        .zip(state)
-        .map(|(f, &v)| FluentValue {
-            name: f.fluent.clone(),
-            args: f.args.clone(),
-            value: format_value(task, &f.range, v),
-        })
-        .collect()
+    fluent_values(task, &task.state, state)
 }
 
 /// Observation fluents (POMDP turns after the first).
 pub fn observ_fluents(task: &GroundTask, observ: &[f64]) -> Vec<FluentValue> {
-    task.observs
+    fluent_values(task, &task.observs, observ)
+}
+
+fn fluent_values(task: &GroundTask, fluents: &[Fluent], values: &[f64]) -> Vec<FluentValue> {
+    fluents
         .iter()
-        .zip(observ)
+        .zip(values)
         .map(|(f, &v)| FluentValue {
             name: f.fluent.clone(),
             args: f.args.clone(),
