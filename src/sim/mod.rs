@@ -179,10 +179,18 @@ fn table_value<R: Rng + ?Sized>(
     mode: Mode,
 ) -> f64 {
     let mut idx = 0usize;
+    debug_assert!(parents.iter().all(|&p| (p as usize) < vals.len()));
+    debug_assert_eq!(table.len(), 1 << parents.len());
     for (bit, &p) in parents.iter().enumerate() {
-        idx |= ((vals[p as usize] != 0.0) as usize) << bit;
+        // SAFETY: `Simulator::kernel` builds tables only with parents inside
+        // the value buffer (checked there, once), and the buffer never
+        // shrinks.
+        let x = unsafe { *vals.get_unchecked(p as usize) };
+        idx |= ((x != 0.0) as usize) << bit;
     }
-    let v = table[idx];
+    // SAFETY: `idx` has one bit per parent, and the table has 2^parents entries
+    // (checked when it is built).
+    let v = unsafe { *table.get_unchecked(idx) };
     if !bernoulli || mode == Mode::Probability {
         v
     } else if mode == Mode::MostLikely {
@@ -380,6 +388,9 @@ impl<'t> Simulator<'t> {
             table.push(sum);
         }
         self.table_entries += table.len();
+        // What `table_value` relies on to index without bounds checks.
+        assert!(parents.iter().all(|&p| (p as usize) < self.vals.len()));
+        assert_eq!(table.len(), 1 << parents.len());
         Kernel::Table {
             parents: parents.into_boxed_slice(),
             table: table.into_boxed_slice(),
