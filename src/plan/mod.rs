@@ -112,8 +112,21 @@ impl KeyCoder {
     }
 
     pub fn key(&self, state: &[f64]) -> StateKey {
+        self.key_and(state, None)
+    }
+
+    /// The key of `state` with one more word after it (the steps to go of
+    /// a search node), made in one allocation.
+    pub fn key_with(&self, state: &[f64], extra: u64) -> StateKey {
+        self.key_and(state, Some(extra))
+    }
+
+    fn key_and(&self, state: &[f64], extra: Option<u64>) -> StateKey {
         let words = self.boolean.len().div_ceil(64) + self.other.len();
-        let mut k = vec![0u64; words];
+        let mut k = vec![0u64; words + extra.is_some() as usize];
+        if let Some(e) = extra {
+            k[words] = e;
+        }
         for (j, &i) in self.boolean.iter().enumerate() {
             if state[i] != 0.0 {
                 k[j / 64] |= 1 << (j % 64);

@@ -193,7 +193,8 @@ struct Outcome {
 struct Tree {
     d: Vec<DNode>,
     c: Vec<CNode>,
-    tt: FxHashMap<(StateKey, u32), u32>,
+    /// Keyed by the state's key with the steps to go as a last word.
+    tt: FxHashMap<StateKey, u32>,
     outcome_of: FxHashMap<(u32, u32), u32>,
     bytes: usize,
 }
@@ -315,8 +316,8 @@ impl Thts {
 
     /// The decision node for `state` with `steps` to go, made if new.
     fn node(&mut self, sim: &mut Simulator, state: &[f64], steps: u32) -> u32 {
-        let key = self.coder.key(state);
-        if let Some(&d) = self.tree.tt.get(&(key.clone(), steps)) {
+        let key = self.coder.key_with(state, steps as u64);
+        if let Some(&d) = self.tree.tt.get(&key) {
             return d;
         }
         let id = self.tree.d.len() as u32;
@@ -324,7 +325,7 @@ impl Thts {
         if steps == 0 || self.terminal(sim, state) {
             solved = true;
         } else if self.cfg.reward_locks {
-            if let Some(r) = self.reward_lock(sim, &key, state) {
+            if let Some(r) = self.reward_lock(sim, &key[..key.len() - 1], state) {
                 solved = true;
                 value = r * geometric(self.discount, steps);
             }
@@ -339,11 +340,11 @@ impl Thts {
             expanded: false,
             children: 0..0,
         });
-        self.tree.tt.insert((key, steps), id);
+        self.tree.tt.insert(key, id);
         id
     }
 
-    fn reward_lock(&mut self, sim: &mut Simulator, key: &StateKey, state: &[f64]) -> Option<f64> {
+    fn reward_lock(&mut self, sim: &mut Simulator, key: &[u64], state: &[f64]) -> Option<f64> {
         if let Some(&r) = self.locks.get(key) {
             return r;
         }
@@ -355,7 +356,7 @@ impl Thts {
         if self.locks.len() > 1 << 18 {
             self.locks.clear();
         }
-        self.locks.insert(key.clone(), r);
+        self.locks.insert(key.into(), r);
         r
     }
 
