@@ -381,38 +381,28 @@ impl Thts {
             .legal(sim, coder, state)
     }
 
-    /// PROST's reasonable actions: of the legal action sets that give the
-    /// same reward and the same next-state distribution in `state`, only
-    /// the first (noop first) is kept. Sound only with exact outcome
-    /// probabilities and a deterministic reward.
+    /// PROST's reasonable actions, in their cheap and common case: a legal
+    /// single action that changes nothing in `state` (no next-state
+    /// probability, no reward: see [`Simulator::action_is_inert`]) does what
+    /// noop does, so when noop is legal it is not searched. Sound only with
+    /// exact outcome probabilities and a deterministic reward.
     fn reasonable(&mut self, sim: &mut Simulator, state: &[f64]) -> Rc<[u32]> {
         let legal = self.legal(sim, state);
-        if !self.prune || legal.len() <= 1 {
+        if !self.prune || legal.len() <= 1 || legal[0] != super::actions::NOOP {
             return legal;
         }
         let key = self.coder.key(state);
         if let Some(r) = self.reasonable.get(&key) {
             return r.clone();
         }
-        let mut seen: rustc_hash::FxHashSet<Vec<u64>> = Default::default();
         let mut keep = Vec::with_capacity(legal.len());
-        let mut r = crate::sim::rng(0);
+        sim.begin_action_checks(state);
         for &a in legal.iter() {
-            self.load_action(a);
-            let act = std::mem::take(&mut self.act_buf);
-            let reward = sim.step(state, &act, &mut r);
-            let probs = sim.next_state_probabilities(state, &act);
-            self.act_buf = act;
-            self.steps += 1;
-            let (Ok(reward), Some(probs)) = (reward, probs) else {
-                keep.push(a);
+            let set = self.space.as_ref().expect("action space").set(a);
+            if set.len() == 1 && sim.action_is_inert(set[0] as usize) {
                 continue;
-            };
-            let mut sig: Vec<u64> = probs.iter().map(|p| p.to_bits()).collect();
-            sig.push(reward.to_bits());
-            if seen.insert(sig) {
-                keep.push(a);
             }
+            keep.push(a);
         }
         let keep: Rc<[u32]> = keep.into();
         if self.reasonable.len() > 1 << 18 {

@@ -134,6 +134,9 @@ pub struct Simulator<'t> {
     /// Per action, the precondition kernels that read it (made on the first
     /// reward-lock check).
     action_preconds: Option<Vec<Vec<usize>>>,
+    /// Per action, the kernels its effect goes through (made on the first
+    /// inertness check).
+    effects: Option<Vec<Option<Vec<usize>>>>,
     /// For constraints, which are checked many times a step by the random
     /// policy: seeding a generator per check would cost more than the check.
     check_rng: SimRng,
@@ -261,6 +264,7 @@ impl<'t> Simulator<'t> {
             invariant_k: 0..0,
             table_entries: 0,
             action_preconds: None,
+            effects: None,
             check_rng: rng(0),
         };
         let add = |sim: &mut Simulator<'t>, codes: Vec<&'t Code>| -> std::ops::Range<usize> {
@@ -683,6 +687,92 @@ impl<'t> Simulator<'t> {
         let out = self.reward_lock_from(sets, &by_action);
         self.action_preconds = Some(by_action);
         out
+    }
+
+    /// Whether switching on action `i` alone (from noop) in `state` changes
+    /// nothing: every next-state cpf and reward group that reads it gives
+    /// the same value or probability either way. Answers only from tables
+    /// and only when the action feeds no interm fluent and no cpf reads
+    /// next values (otherwise `false`, never a wrong `true`). The state must
+    /// have been loaded with [`Self::begin_action_checks`].
+    pub fn action_is_inert(&mut self, i: usize) -> bool {
+        if self.effects.is_none() {
+            self.effects = Some(self.effects_by_action());
+        }
+        let Some(Some(ks)) = self.effects.as_ref().map(|e| e[i].clone()) else {
+            return false;
+        };
+        let slot = self.lay.actions + i;
+        let mut r = rng(0);
+        for k in ks {
+            self.vals[slot] = 0.0;
+            let off = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                self.lay,
+                &mut self.stack,
+                &mut r,
+                Mode::Probability,
+            );
+            self.vals[slot] = 1.0;
+            let on = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                self.lay,
+                &mut self.stack,
+                &mut r,
+                Mode::Probability,
+            );
+            self.vals[slot] = self.noop[i];
+            match (off, on) {
+                (Ok(a), Ok(b)) if a == b => {}
+                _ => return false,
+            }
+        }
+        true
+    }
+
+    /// Per action, the next-state and reward kernels that read it (all
+    /// tables), or `None` when its effect cannot be judged from them.
+    fn effects_by_action(&self) -> Vec<Option<Vec<usize>>> {
+        let lay = self.lay;
+        let reads_next = self
+            .task
+            .next_cpfs
+            .iter()
+            .any(|c| c.ops.iter().any(|o| matches!(o, Op::Next(_))));
+        let mut by: Vec<Option<Vec<usize>>> = vec![Some(Vec::new()); lay.interm - lay.actions];
+        for k in self
+            .interm_k
+            .clone()
+            .chain(self.next_k.clone())
+            .chain(self.reward_k.clone())
+        {
+            let is_interm = self.interm_k.contains(&k);
+            match &self.kernels[k] {
+                Kernel::Table { parents, .. } => {
+                    for &p in parents.iter() {
+                        let p = p as usize;
+                        if (lay.actions..lay.interm).contains(&p) {
+                            let e = &mut by[p - lay.actions];
+                            if is_interm || reads_next {
+                                *e = None;
+                            } else if let Some(v) = e {
+                                v.push(k);
+                            }
+                        }
+                    }
+                }
+                Kernel::Code(code) => {
+                    for r in code.refs() {
+                        if let Op::Action(a) = r {
+                            by[a as usize] = None;
+                        }
+                    }
+                }
+            }
+        }
+        by
     }
 
     /// For each action, the precondition kernels that read it.
