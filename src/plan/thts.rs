@@ -225,9 +225,9 @@ pub struct Thts {
     act_buf: Vec<f64>,
     steps: u64,
     locks: FxHashMap<StateKey, Option<f64>>,
-    /// Per state, the legal actions left after merging equivalent ones.
+    /// Per state, the legal actions left once inert ones are set aside.
     reasonable: FxHashMap<StateKey, Rc<[u32]>>,
-    /// Whether equivalent actions can be recognised (exact outcome
+    /// Whether inert actions can be recognised (exact outcome
     /// probabilities and a deterministic reward).
     prune: bool,
     lock_checks: u64,
