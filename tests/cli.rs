@@ -240,7 +240,7 @@ fn simulate_prints_json_with_the_documented_fields() {
 #[test]
 fn plan_prints_json_and_reports_what_it_cannot_do() {
     let tw = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
-    let o = relplan(&[
+    let args = &[
         "plan",
         p(&tw),
         "--planner",
@@ -252,7 +252,8 @@ fn plan_prints_json_and_reports_what_it_cannot_do() {
         "--iterations",
         "200",
         "--json",
-    ]);
+    ];
+    let o = relplan(args);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -268,19 +269,7 @@ fn plan_prints_json_and_reports_what_it_cannot_do() {
     assert_eq!(v["planner"], "uct");
     assert!(v["search"]["sim_steps_per_second"].as_f64().unwrap() > 0.0);
     // The same seed and trial budget give the same returns.
-    let again = relplan(&[
-        "plan",
-        p(&tw),
-        "--planner",
-        "uct",
-        "--rounds",
-        "2",
-        "--time-per-decision",
-        "0",
-        "--iterations",
-        "200",
-        "--json",
-    ]);
+    let again = relplan(args);
     let w: serde_json::Value = serde_json::from_str(&stdout(&again)).unwrap();
     assert_eq!(v["returns"], w["returns"]);
     // Usage errors and planners that cannot run.

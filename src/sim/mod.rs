@@ -970,6 +970,17 @@ fn b(x: bool) -> f64 {
     }
 }
 
+/// A sample of `d`, or `point` (its most likely value, or the mean where
+/// the mode is not a useful point) in the determinization.
+#[inline]
+fn draw<D: Distribution<f64>, R: Rng + ?Sized>(mode: Mode, point: f64, d: &D, rng: &mut R) -> f64 {
+    if mode == Mode::MostLikely {
+        point
+    } else {
+        d.sample(rng)
+    }
+}
+
 fn bad(distribution: &'static str, detail: String) -> SimError {
     SimError::BadParameter {
         distribution,
@@ -1097,11 +1108,7 @@ fn eval<R: Rng + ?Sized>(
                 }
                 let d = rand_distr::Normal::new(mean, var.sqrt())
                     .map_err(|e| bad("Normal", e.to_string()))?;
-                stack.push(if mode == Mode::MostLikely {
-                    mean
-                } else {
-                    d.sample(rng)
-                });
+                stack.push(draw(mode, mean, &d, rng));
             }
             Op::Uniform => {
                 let hi = pop!();
@@ -1124,11 +1131,7 @@ fn eval<R: Rng + ?Sized>(
                 let mean = pop!();
                 let d = rand_distr::Exp::new(1.0 / mean)
                     .map_err(|e| bad("Exponential", e.to_string()))?;
-                stack.push(if mode == Mode::MostLikely {
-                    mean
-                } else {
-                    d.sample(rng)
-                });
+                stack.push(draw(mode, mean, &d, rng));
             }
             Op::Poisson => {
                 let l = pop!();
@@ -1137,11 +1140,7 @@ fn eval<R: Rng + ?Sized>(
                 } else {
                     let d =
                         rand_distr::Poisson::new(l).map_err(|e| bad("Poisson", e.to_string()))?;
-                    stack.push(if mode == Mode::MostLikely {
-                        l.floor()
-                    } else {
-                        d.sample(rng)
-                    });
+                    stack.push(draw(mode, l.floor(), &d, rng));
                 }
             }
             Op::Gamma => {
@@ -1149,23 +1148,20 @@ fn eval<R: Rng + ?Sized>(
                 let shape = pop!();
                 let d = rand_distr::Gamma::new(shape, scale)
                     .map_err(|e| bad("Gamma", e.to_string()))?;
-                stack.push(if mode == Mode::MostLikely {
-                    shape * scale
-                } else {
-                    d.sample(rng)
-                });
+                stack.push(draw(mode, shape * scale, &d, rng));
             }
             Op::Weibull => {
                 let scale = pop!();
                 let shape = pop!();
                 let d = rand_distr::Weibull::new(scale, shape)
                     .map_err(|e| bad("Weibull", e.to_string()))?;
-                stack.push(if mode == Mode::MostLikely {
+                stack.push(draw(
+                    mode,
                     // The median.
-                    scale * std::f64::consts::LN_2.powf(1.0 / shape)
-                } else {
-                    d.sample(rng)
-                });
+                    scale * std::f64::consts::LN_2.powf(1.0 / shape),
+                    &d,
+                    rng,
+                ));
             }
             Op::Binomial => {
                 let p = pop!();
@@ -1196,11 +1192,7 @@ fn eval<R: Rng + ?Sized>(
                 let alpha = pop!();
                 let d =
                     rand_distr::Beta::new(alpha, beta).map_err(|e| bad("Beta", e.to_string()))?;
-                stack.push(if mode == Mode::MostLikely {
-                    alpha / (alpha + beta)
-                } else {
-                    d.sample(rng)
-                });
+                stack.push(draw(mode, alpha / (alpha + beta), &d, rng));
             }
             Op::Discrete(n, normalise) => {
                 let base = stack.len().saturating_sub(2 * n as usize);
