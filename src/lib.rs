@@ -15,6 +15,7 @@ pub mod lint;
 pub mod load;
 pub mod model;
 pub mod plan;
+pub mod ppddl;
 pub mod protocol;
 pub mod sim;
 pub mod source;
