@@ -61,6 +61,7 @@ pub enum Code {
     MaxNondefTooLarge,
     RepeatedValue,
     AggregationExtent,
+    UnusedPredicate,
 }
 
 impl Code {
@@ -100,6 +101,7 @@ impl Code {
             MaxNondefTooLarge => "W0005",
             RepeatedValue => "W0006",
             AggregationExtent => "W0007",
+            UnusedPredicate => "W0008",
         }
     }
 
@@ -146,13 +148,14 @@ impl Code {
         Code::MaxNondefTooLarge,
         Code::RepeatedValue,
         Code::AggregationExtent,
+        Code::UnusedPredicate,
     ];
 
     /// A short explanation, for `rddl-check --explain CODE` and the docs.
     pub fn explain(self) -> &'static str {
         use Code::*;
         match self {
-            Syntax => "The text does not follow RDDL's grammar. The message says what was expected at that point, in words; the help line names the usual cause (a missing `;`, `=` written for `==`, an unclosed bracket).",
+            Syntax => "The text does not follow the grammar (RDDL, or PPDDL for `.pddl` files). The message says what was expected at that point, in words; the help line names the usual cause (a missing `;`, `=` written for `==`, an unclosed bracket).",
             LiteralRange => "A number does not fit: integers are 64-bit, reals must be finite (write `pos-inf` or `neg-inf` for infinities).",
             DuplicateSection => "A section or field that a block may have only once (the reward, a horizon, a default) is given twice.",
             NestingTooDeep => "An expression is nested more deeply than the checker accepts (500 levels, or 20 000 operators in one chain). Split it with interm-fluents.",
@@ -184,6 +187,7 @@ impl Code {
             StateNeverRead => "A state fluent that no cpf, reward or constraint reads.",
             MaxNondefTooLarge => "max-nondef-actions is larger than the number of ground actions of the instance, so it constrains nothing.",
             RepeatedValue => "The same value given twice to one ground fluent (rddlsim keeps the last; the IPPC 2014 triangle-tireworld files do this).",
+            UnusedPredicate => "(PPDDL) A predicate that no action's precondition or effect mentions: it can never change and no action depends on it.",
             AggregationExtent => "`sum_{?x : t} [a] + b` sums `[a] + b`: quantifiers and aggregations take the longest expression after them, brackets notwithstanding. Reported when what follows does not use the bound variables, so the long body is unlikely to be meant. Bracket the whole aggregation to end it: `[sum_{?x : t} a] + b`.",
         }
     }

@@ -25,6 +25,11 @@ pub fn is_rddl(p: &Path) -> bool {
     p.extension().is_some_and(|e| e == "rddl" || e == "rddl2")
 }
 
+/// Whether a path names a file the checker reads (RDDL or PPDDL).
+pub fn is_checked(p: &Path) -> bool {
+    is_rddl(p) || crate::ppddl::is_ppddl(p)
+}
+
 /// Groups the paths into sets of files to check together.
 pub fn collect_sets(paths: &[PathBuf]) -> std::io::Result<Vec<Vec<PathBuf>>> {
     let mut named: Vec<PathBuf> = Vec::new();
@@ -37,7 +42,7 @@ pub fn collect_sets(paths: &[PathBuf]) -> std::io::Result<Vec<Vec<PathBuf>>> {
             for entry in walkdir::WalkDir::new(p).sort_by_file_name() {
                 let entry =
                     entry.map_err(|e| std::io::Error::other(format!("{}: {e}", p.display())))?;
-                if entry.file_type().is_file() && is_rddl(entry.path()) {
+                if entry.file_type().is_file() && is_checked(entry.path()) {
                     let dir = entry.path().parent().unwrap_or(Path::new("")).to_path_buf();
                     by_dir
                         .entry(dir)
@@ -62,6 +67,9 @@ pub struct SetReport {
     pub diags: Diagnostics,
     pub model: Model,
     pub files: Vec<syntax::ast::RddlFile>,
+    /// The PPDDL files of the set, and their problems resolved.
+    pub ppddl_files: Vec<(crate::source::FileId, crate::ppddl::ast::PddlFile)>,
+    pub ppddl: crate::ppddl::check::PpddlModel,
 }
 
 /// Loads, parses and checks one set of files.
@@ -93,10 +101,23 @@ fn check_loaded(
     // Each pass is timed and logged, in the manner of PROST's parser
     // (`RELPLAN_LOG=debug`).
     let t = std::time::Instant::now();
-    let files: Vec<_> = ids
+    let (pddl_ids, rddl_ids): (Vec<_>, Vec<_>) = ids
+        .iter()
+        .partition(|&&id| crate::ppddl::is_ppddl(Path::new(&sources.get(id).name)));
+    let files: Vec<_> = rddl_ids
         .iter()
         .map(|&id| syntax::parse_file(id, &sources.get(id).text, &mut diags))
         .collect();
+    let ppddl_files: Vec<_> = pddl_ids
+        .iter()
+        .map(|&id| {
+            (
+                id,
+                crate::ppddl::parse_file(id, &sources.get(id).text, &mut diags),
+            )
+        })
+        .collect();
+    let ppddl = crate::ppddl::check::check(&ppddl_files, &mut diags);
     tracing::debug!(files = ids.len(), elapsed = ?t.elapsed(), "parsing ...finished");
     let t = std::time::Instant::now();
     let model = model::check(&files, &mut diags, opts);
@@ -116,6 +137,8 @@ fn check_loaded(
         diags,
         model,
         files,
+        ppddl_files,
+        ppddl,
     }
 }
 

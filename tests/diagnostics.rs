@@ -36,7 +36,7 @@ fn run(path: &Path) -> (Vec<Code>, String) {
 
 #[test]
 fn each_error_file_fires_its_code_and_nothing_else() {
-    insta::glob!("data/err/*.rddl", |path| {
+    insta::glob!("data/err/*.*", |path| {
         let stem = path.file_stem().unwrap().to_string_lossy().to_string();
         let code_str = stem.split('-').next().unwrap();
         let want = Code::from_str(code_str)
@@ -55,7 +55,7 @@ fn each_error_file_fires_its_code_and_nothing_else() {
 
 #[test]
 fn ok_files_are_clean() {
-    insta::glob!("data/ok/*.rddl", |path| {
+    insta::glob!("data/ok/*.*", |path| {
         let (codes, rendered) = run(path);
         assert!(codes.is_empty(), "{}:\n{rendered}", path.display());
     });

@@ -111,3 +111,25 @@ fn known_bad_file_fails_at_line_33() {
     let short = relplan::diag::short(errs[0], &sources);
     assert!(short.contains("`07`"), "{short}");
 }
+
+/// Every folder of the corpus, checked as one set (as `rddl-check DIR`
+/// does): no errors but the known-bad file's, no warnings, and every
+/// problem resolved against a domain.
+#[test]
+fn corpus_checks_clean_by_folder() {
+    let sets = relplan::lint::collect_sets(&[PathBuf::from(CORPUS)]).unwrap();
+    assert!(sets.len() >= 20);
+    let mut problems = 0;
+    for set in sets {
+        let r = relplan::lint::check_files(&set, &relplan::model::CheckOptions::default()).unwrap();
+        for d in &r.diags.items {
+            let short = relplan::diag::short(d, &r.sources);
+            assert!(
+                short.contains(KNOWN_BAD) && short.contains(":33:4:"),
+                "{short}"
+            );
+        }
+        problems += r.ppddl.problems.len();
+    }
+    assert!(problems >= 280, "only {problems} problems resolved");
+}

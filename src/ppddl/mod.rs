@@ -12,6 +12,7 @@
 //! is re-parsed and checked by the RDDL front end before anyone uses it.
 
 pub mod ast;
+pub mod check;
 pub mod parser;
 pub mod printer;
 

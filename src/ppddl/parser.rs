@@ -145,10 +145,10 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         kw_domain | kw_problem => "`domain` or `problem`",
         domain | problem => "`(define ...)`",
         requirements | types | constants | predicates | functions | action => {
-            "a domain section (`:requirements`, `:types`, `:constants`, `:predicates`, `:functions`, `:action`) or `)`"
+            "a domain section (`:requirements`, `:types`, `:constants`, `:predicates`, `:functions`, `:action`)"
         }
         objects | init | goal | goal_reward | metric | horizon | discount => {
-            "a problem section (`:objects`, `:init`, `:goal`, `:goal-reward`, `:metric`) or `)`"
+            "a problem section (`:objects`, `:init`, `:goal`, `:goal-reward`, `:metric`)"
         }
         parameters | precondition | effect => "`:parameters`, `:precondition`, `:effect` or `)`",
         kw_pdomain => "`(:domain NAME)`",
@@ -174,25 +174,72 @@ fn syntax_error(
     file: FileId,
     full: &str,
     base: usize,
-    _chunk: &str,
+    chunk: &str,
     err: pest::error::Error<Rule>,
 ) -> Diagnostic {
-    let pos = match err.location {
+    let mut pos = match err.location {
         pest::error::InputLocation::Pos(p) => p,
         pest::error::InputLocation::Span((p, _)) => p,
     };
-    let rules: Vec<Rule> = match &err.variant {
+    let mut rules: Vec<Rule> = match &err.variant {
         pest::error::ErrorVariant::ParsingError { positives, .. } => positives.clone(),
         _ => Vec::new(),
     };
-    let mut words: Vec<&str> = Vec::new();
+    // pest's error names rules only; re-parsing with error detail on also
+    // gives the literal tokens (`)`) and the true farthest position.
+    pest::set_error_detail(true);
+    let detailed = PpddlParser::parse(Rule::file, chunk).err();
+    pest::set_error_detail(false);
+    let mut literal: Vec<String> = Vec::new();
+    if let Some(attempts) = detailed.as_ref().and_then(|e| e.parse_attempts()) {
+        let wanted: Vec<String> = attempts
+            .expected_tokens()
+            .iter()
+            .map(|t| t.to_string())
+            .filter(|t| {
+                !(t.trim().is_empty()
+                    || t == "\u{feff}"
+                    || t == ";"
+                    || t.contains("..")
+                    || t == "BUILTIN_RULE")
+            })
+            .collect();
+        if attempts.max_position >= pos && !wanted.is_empty() {
+            if attempts.max_position > pos {
+                rules.clear();
+            }
+            pos = attempts.max_position;
+            literal = wanted;
+        }
+    }
+    let mut words: Vec<String> = Vec::new();
+    for t in &literal {
+        // Keyword literals are spelled as the grammar's case-insensitive strings.
+        let w = if t == ")" || t == "(" {
+            format!("`{t}`")
+        } else {
+            continue;
+        };
+        if !words.contains(&w) {
+            words.push(w);
+        }
+    }
+    let mut named: Vec<String> = Vec::new();
     for r in &rules {
         if let Some(w) = rule_words(*r) {
-            if !words.contains(&w) {
-                words.push(w);
+            let w = w.to_string();
+            if !named.contains(&w) {
+                named.push(w);
             }
         }
     }
+    if !named.is_empty() {
+        // Every rule named starts with `(`; saying so adds nothing.
+        words.retain(|w| w != "`(`");
+    }
+    // Rules first, then the closing parenthesis.
+    named.extend(words);
+    let mut words = named;
     let abs = base + pos;
     let n = token_len(full, abs);
     let found = if abs >= full.len() {

@@ -1,0 +1,20 @@
+; Two lights; switching one on fails with probability 1/5.
+(define (domain lights)
+  (:requirements :typing :probabilistic-effects :conditional-effects :rewards)
+  (:types light)
+  (:constants main - light)
+  (:predicates (on ?l - light) (wired ?a ?b - light))
+  (:action switch
+    :parameters (?l - light)
+    :precondition (not (on ?l))
+    :effect (and (decrease (reward) 1)
+                 (probabilistic 4/5 (and (on ?l)
+                                         (forall (?m - light) (when (wired ?l ?m) (on ?m))))))))
+
+(define (problem two)
+  (:domain lights)
+  (:objects l1 - light)
+  (:init (wired main l1))
+  (:goal (forall (?l - light) (on ?l)))
+  (:goal-reward 10)
+  (:metric maximize (reward)))
