@@ -62,12 +62,20 @@ pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, Loa
             message: msg,
         });
     }
-    let names: Vec<&str> = report
+    let mut names: Vec<&str> = report
         .model
         .instances
         .iter()
         .map(|i| i.name.as_str())
         .collect();
+    let n_rddl = names.len();
+    names.extend(
+        report
+            .ppddl
+            .problems
+            .iter()
+            .map(|p| p.problem.name.name.as_str()),
+    );
     let index = match instance {
         Some(n) => names.iter().position(|x| *x == n).ok_or_else(|| {
             usage(format!(
@@ -87,6 +95,51 @@ pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, Loa
             }
         },
     };
+    if index >= n_rddl {
+        let m = &report.ppddl.problems[index - n_rddl];
+        let (_, rddl) = ppddl_to_rddl(m, &Default::default(), &report.sources)?;
+        return ground_report(&rddl, 0);
+    }
+    ground_report(&report, index)
+}
+
+/// Translates a checked PPDDL problem to RDDL and checks the result with
+/// the RDDL front end: the translation's text and its checked report.
+pub fn ppddl_to_rddl(
+    m: &crate::ppddl::check::ProblemModel,
+    opts: &crate::ppddl::to_rddl::Options,
+    sources: &crate::source::SourceMap,
+) -> Result<(crate::ppddl::to_rddl::Translation, lint::SetReport), LoadError> {
+    let tr = crate::ppddl::to_rddl::translate(m, opts).map_err(|e| {
+        let f = sources.get(e.span.file);
+        let (line, col) = f.line_col(e.span.lo as usize);
+        LoadError {
+            code: lint::EXIT_ERRORS,
+            message: format!(
+                "{}:{line}:{col}: error: cannot translate problem `{}` to RDDL: {}\n  help: {}",
+                f.name, m.problem.name.name, e.message, e.help
+            ),
+        }
+    })?;
+    let name = format!("{}.rddl (translated from PPDDL)", tr.instance_name);
+    let text = tr.text();
+    let rddl = lint::check_texts(&[(&name, &text)], &CheckOptions { warnings: false });
+    if rddl.diags.has_errors() {
+        let mut msg = String::new();
+        for d in rddl.diags.items.iter().filter(|d| d.is_error()) {
+            msg.push_str(&diag::render(d, &rddl.sources, false));
+            msg.push('\n');
+        }
+        msg.push_str("internal error: the RDDL translation of this PPDDL problem does not check; please report it");
+        return Err(LoadError {
+            code: lint::EXIT_ERRORS,
+            message: msg,
+        });
+    }
+    Ok((tr, rddl))
+}
+
+fn ground_report(report: &lint::SetReport, index: usize) -> Result<GroundTask, LoadError> {
     let t = std::time::Instant::now();
     let task = ground::ground(&report.model, index).map_err(|ds| {
         let mut msg = String::new();
@@ -102,4 +155,93 @@ pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, Loa
     })?;
     tracing::debug!(instance = %task.instance, state = task.state.len(), actions = task.actions.len(), elapsed = ?t.elapsed(), "grounding ...finished");
     Ok(task)
+}
+
+/// The files `relplan convert --to rddl` writes: for every PPDDL problem
+/// of the set (or the one named), an RDDL domain file `<domain>.rddl` and
+/// an instance file `<problem>.rddl` (non-fluents and instance), each
+/// checked by the RDDL front end. Problems whose copies of a domain differ
+/// get domains of their own, named `<domain>__<problem>`.
+pub fn convert_to_rddl(
+    paths: &[PathBuf],
+    instance: Option<&str>,
+    opts: &crate::ppddl::to_rddl::Options,
+) -> Result<Vec<(String, String)>, LoadError> {
+    let files = files(paths)?;
+    let report = lint::check_files(&files, &CheckOptions { warnings: false })
+        .map_err(|e| usage(e.to_string()))?;
+    if report.diags.has_errors() {
+        let mut msg = String::new();
+        for d in report.diags.items.iter().filter(|d| d.is_error()) {
+            msg.push_str(&diag::render(d, &report.sources, false));
+            msg.push('\n');
+        }
+        msg.push_str(&format!(
+            "cannot convert: {} error(s) in the input",
+            report.diags.error_count()
+        ));
+        return Err(LoadError {
+            code: lint::EXIT_ERRORS,
+            message: msg,
+        });
+    }
+    let problems: Vec<_> = report
+        .ppddl
+        .problems
+        .iter()
+        .filter(|p| instance.is_none_or(|n| p.problem.name.name == n))
+        .collect();
+    if problems.is_empty() {
+        let names: Vec<&str> = report
+            .ppddl
+            .problems
+            .iter()
+            .map(|p| p.problem.name.name.as_str())
+            .collect();
+        return Err(usage(match instance {
+            Some(n) => format!(
+                "no PPDDL problem `{n}` in the files; they have: {}",
+                names.join(", ")
+            ),
+            None => "the files have no PPDDL problem".into(),
+        }));
+    }
+    let mut out: Vec<(String, String)> = Vec::new();
+    let mut domains: std::collections::HashMap<String, String> = std::collections::HashMap::new();
+    for m in problems {
+        let (mut tr, _) = ppddl_to_rddl(m, opts, &report.sources)?;
+        if let Some(prev) = domains.get(&tr.domain_name) {
+            if *prev != tr.domain_text {
+                let mut o = opts.clone();
+                o.domain_name = Some(format!("{}__{}", tr.domain_name, m.problem.name.name));
+                tr = ppddl_to_rddl(m, &o, &report.sources)?.0;
+            }
+        }
+        if !domains.contains_key(&tr.domain_name) {
+            domains.insert(tr.domain_name.clone(), tr.domain_text.clone());
+            out.push((format!("{}.rddl", tr.domain_name), tr.domain_text.clone()));
+        }
+        out.push((
+            format!("{}.rddl", tr.instance_name),
+            tr.instance_text.clone(),
+        ));
+    }
+    Ok(out)
+}
+
+/// The file `relplan convert --to ppddl` writes for the RDDL instance of
+/// the set: `<instance>.ppddl`, grounded (see `ppddl::from_rddl`).
+pub fn convert_to_ppddl(
+    paths: &[PathBuf],
+    instance: Option<&str>,
+) -> Result<Vec<(String, String)>, LoadError> {
+    let task = load(paths, instance)?;
+    let text = crate::ppddl::from_rddl::translate(&task).map_err(|e| LoadError {
+        code: lint::EXIT_ERRORS,
+        message: format!(
+            "error: cannot convert instance `{}` to PPDDL: {e}",
+            task.instance
+        ),
+    })?;
+    Ok(vec![(format!("{}.ppddl", task.instance), text)])
 }

@@ -133,3 +133,366 @@ fn corpus_checks_clean_by_folder() {
     }
     assert!(problems >= 280, "only {problems} problems resolved");
 }
+
+// ---------------------------------------------------------------- semantics
+
+use relplan::ground::GroundTask;
+use relplan::ppddl::check::ProblemModel;
+use relplan::ppddl::semantics::{GAction, Semantics, State};
+use relplan::ppddl::to_rddl::Translation;
+use relplan::sim::Simulator;
+use std::collections::{BTreeMap, HashMap};
+
+/// Ground actions of a problem, before any pruning: the product of the
+/// parameters' object counts, summed over schemas.
+fn ground_action_count(m: &ProblemModel) -> usize {
+    m.domain
+        .actions
+        .iter()
+        .map(|a| {
+            a.param_groups()
+                .iter()
+                .flat_map(|g| g.names.iter().map(move |_| g))
+                .map(|g| m.objects_of(&m.type_set(g)).len())
+                .product::<usize>()
+        })
+        .sum()
+}
+
+/// A problem, its translation and the grounded translation, with the maps
+/// between PPDDL atoms/actions and RDDL fluent indices.
+struct Pair<'m> {
+    sem: Semantics<'m>,
+    tr: Translation,
+    task: GroundTask,
+    state_index: HashMap<String, usize>,
+    action_index: HashMap<String, usize>,
+}
+
+impl<'m> Pair<'m> {
+    fn new(m: &'m ProblemModel, sources: &SourceMap) -> Pair<'m> {
+        let (tr, rddl) = relplan::load::ppddl_to_rddl(m, &Default::default(), sources)
+            .unwrap_or_else(|e| panic!("{}: {}", m.problem.name.name, e.message));
+        let task = relplan::ground::ground(&rddl.model, 0)
+            .unwrap_or_else(|_| panic!("{}: does not ground", m.problem.name.name));
+        let state_index = task
+            .state
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (f.name.clone(), i))
+            .collect();
+        let action_index = task
+            .actions
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (f.name.clone(), i))
+            .collect();
+        Pair {
+            sem: Semantics::new(m),
+            tr,
+            task,
+            state_index,
+            action_index,
+        }
+    }
+
+    fn pred(&self) -> impl Fn(&str) -> String + '_ {
+        |p: &str| self.tr.predicates[p].clone()
+    }
+
+    fn act(&self) -> impl Fn(&str) -> String + '_ {
+        |a: &str| self.tr.actions[a].clone()
+    }
+
+    /// The RDDL state of a PPDDL state (not yet at the goal).
+    fn rddl_state(&self, s: &State) -> Vec<f64> {
+        let mut v = vec![0.0; self.task.state.len()];
+        let rename = self.pred();
+        for a in s {
+            if let Some(&i) = self.state_index.get(&self.sem.atom_name(a, &rename)) {
+                v[i] = 1.0;
+            }
+        }
+        v
+    }
+
+    fn rddl_action(&self, a: &GAction) -> Option<Vec<f64>> {
+        let name = self.sem.action_name(a, &self.act());
+        let i = *self.action_index.get(&name)?;
+        let mut v: Vec<f64> = self.task.actions.iter().map(|f| f.default).collect();
+        v[i] = 1.0;
+        Some(v)
+    }
+
+    /// PPDDL's exact distribution over (RDDL next state, reward), goal
+    /// reward and `goal-reached` included.
+    fn ppddl_distribution(
+        &self,
+        s: &State,
+        a: &GAction,
+        limit: usize,
+    ) -> Option<BTreeMap<(Vec<u8>, i64), f64>> {
+        let outs = self.sem.outcomes(a, s, limit)?;
+        let mut d = BTreeMap::new();
+        for o in outs {
+            let (key, _) = self.ppddl_key(s, &o);
+            *d.entry(key).or_insert(0.0) += o.prob;
+        }
+        Some(d)
+    }
+
+    fn ppddl_key(
+        &self,
+        s: &State,
+        o: &relplan::ppddl::semantics::Outcome,
+    ) -> ((Vec<u8>, i64), State) {
+        let next = o.apply(s);
+        // What changes must be a state fluent of the translation.
+        let rename = self.pred();
+        for x in next.symmetric_difference(s) {
+            let n = self.sem.atom_name(x, &rename);
+            assert!(
+                self.state_index.contains_key(&n),
+                "{n} changes but is not a state fluent of the translation"
+            );
+        }
+        let mut v = self.rddl_state(&next);
+        let mut reward = o.reward;
+        if let Some(g) = &self.tr.goal_fluent {
+            if self.sem.goal_holds(&next) {
+                v[self.state_index[g]] = 1.0;
+                reward += self.tr.goal_reward;
+            }
+        }
+        (
+            (
+                v.iter().map(|&x| x as u8).collect(),
+                (reward * 1e6).round() as i64,
+            ),
+            next,
+        )
+    }
+
+    /// The translation's exact distribution: the outcome draws of the
+    /// action's schema enumerated (with their probabilities), every other
+    /// draw sampled (they must not matter).
+    fn rddl_distribution(
+        &self,
+        sim: &mut Simulator,
+        s: &[f64],
+        a: &GAction,
+        rng: &mut relplan::sim::SimRng,
+        limit: usize,
+    ) -> Option<BTreeMap<(Vec<u8>, i64), f64>> {
+        let schema = &self.sem.m.domain.actions[a.schema].name.name;
+        let acts = self.rddl_action(a)?;
+        let sym: HashMap<&str, f64> = self
+            .task
+            .symbols
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.as_str(), i as f64))
+            .collect();
+        // (interm index, [(value, probability)]) of this schema's draws.
+        let mut draws: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
+        for (i, f) in self.task.interms.iter().enumerate() {
+            if let Some((_, _, probs)) = self
+                .tr
+                .outcome_fluents
+                .iter()
+                .find(|(n, act, _)| *n == f.fluent && act == schema)
+            {
+                let mut vals = vec![(sym["@none"], (1.0 - probs.iter().sum::<f64>()).max(0.0))];
+                for (k, p) in probs.iter().enumerate() {
+                    vals.push((sym[format!("@o{}", k + 1).as_str()], *p));
+                }
+                vals.retain(|(_, p)| *p > 0.0);
+                draws.push((i, vals));
+            }
+        }
+        let combos: usize = draws.iter().map(|(_, v)| v.len()).product();
+        if combos > limit {
+            return None;
+        }
+        let mut d = BTreeMap::new();
+        for c in 0..combos {
+            let mut given = Vec::new();
+            let mut p = 1.0;
+            let mut rest = c;
+            for (i, vals) in &draws {
+                let (v, q) = vals[rest % vals.len()];
+                rest /= vals.len();
+                given.push((*i, v));
+                p *= q;
+            }
+            let r = sim.step_with_interms(s, &acts, &given, rng).expect("step");
+            let key: Vec<u8> = sim.next.iter().map(|&x| x as u8).collect();
+            *d.entry((key, (r * 1e6).round() as i64)).or_insert(0.0) += p;
+        }
+        Some(d)
+    }
+}
+
+fn assert_same(
+    name: &str,
+    what: &str,
+    a: &BTreeMap<(Vec<u8>, i64), f64>,
+    b: &BTreeMap<(Vec<u8>, i64), f64>,
+) {
+    let keys: std::collections::BTreeSet<_> = a.keys().chain(b.keys()).collect();
+    for k in keys {
+        let (x, y) = (
+            a.get(k).copied().unwrap_or(0.0),
+            b.get(k).copied().unwrap_or(0.0),
+        );
+        assert!(
+            (x - y).abs() < 1e-9,
+            "{name}: {what}: outcome with reward {} has probability {x} in PPDDL, {y} in RDDL",
+            k.1 as f64 / 1e6
+        );
+    }
+}
+
+/// For sampled states and actions of every IPPC 2006/2008 problem (up to
+/// 200 000 ground actions, 100 objects and 100 000 instructions of grounded
+/// code), the next-state distribution (with rewards) of
+/// the PPDDL problem and of its RDDL translation are equal: exactly when
+/// both can be enumerated, else in every fluent's marginal and the mean
+/// reward, statistically. Inapplicable actions are illegal in the RDDL.
+#[test]
+fn translation_is_exact_on_sampled_states() {
+    use rand::{RngExt as _, SeedableRng as _};
+    let sets = relplan::lint::collect_sets(&[
+        PathBuf::from(CORPUS).join("ippc2006"),
+        PathBuf::from(CORPUS).join("ippc2008"),
+    ])
+    .unwrap();
+    let (mut exact, mut statistical, mut problems, mut skipped) = (0, 0, 0, Vec::new());
+    for set in sets {
+        let r = relplan::lint::check_files(&set, &relplan::model::CheckOptions { warnings: false })
+            .unwrap();
+        for m in &r.ppddl.problems {
+            let name = format!(
+                "{}/{}",
+                set[0].parent().unwrap().display(),
+                m.problem.name.name
+            );
+            if ground_action_count(m) > 200_000 || m.objects.len() > 100 {
+                skipped.push(name);
+                continue;
+            }
+            let t0 = std::time::Instant::now();
+            let pair = Pair::new(m, &r.sources);
+            let t_ground = t0.elapsed();
+            let ops: usize = pair
+                .task
+                .next_cpfs
+                .iter()
+                .chain(&pair.task.reward)
+                .map(|c| c.ops.len())
+                .sum();
+            if ops > 100_000 {
+                skipped.push(name);
+                continue;
+            }
+            problems += 1;
+            let mut sim = Simulator::new(&pair.task);
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+            let mut simrng = relplan::sim::rng(11);
+            let actions = pair.sem.ground_actions();
+            let mut s = pair.sem.initial_state();
+            let mut stat_here = 0;
+            // A random walk of applicable actions; at each of its first
+            // states, up to three applicable actions and one that is not.
+            for _step in 0..6 {
+                if pair.sem.goal_holds(&s) {
+                    break;
+                }
+                let applicable: Vec<&GAction> = actions
+                    .iter()
+                    .filter(|a| pair.sem.applicable(a, &s))
+                    .collect();
+                let rs = pair.rddl_state(&s);
+                if let Some(bad) = actions.iter().find(|a| !pair.sem.applicable(a, &s)) {
+                    if let Some(av) = pair.rddl_action(bad) {
+                        assert!(
+                            sim.check_actions(&rs, &av).is_err(),
+                            "{name}: {} is inapplicable in PPDDL but legal in RDDL",
+                            pair.sem.action_name(bad, &pair.act())
+                        );
+                    }
+                }
+                if applicable.is_empty() {
+                    break;
+                }
+                for _ in 0..3 {
+                    let a = applicable[rng.random_range(0..applicable.len())];
+                    let an = pair.sem.action_name(a, &pair.act());
+                    let av = pair.rddl_action(a).unwrap_or_else(|| {
+                        panic!("{name}: {an} is applicable but missing from the RDDL task")
+                    });
+                    assert!(
+                        sim.check_actions(&rs, &av).is_ok(),
+                        "{name}: {an} is applicable in PPDDL but illegal in RDDL"
+                    );
+                    let what = format!("{an} in state {}", s.len());
+                    match (
+                        pair.ppddl_distribution(&s, a, 4096),
+                        pair.rddl_distribution(&mut sim, &rs, a, &mut simrng, 4096),
+                    ) {
+                        (Some(p), Some(q)) => {
+                            assert_same(&name, &what, &p, &q);
+                            exact += 1;
+                        }
+                        _ if stat_here >= 3 => {}
+                        _ => {
+                            stat_here += 1;
+                            // Marginals of every fluent and the mean reward over n draws each.
+                            let n = 200;
+                            let mut pm = vec![0.0; pair.task.state.len()];
+                            let mut qm = vec![0.0; pair.task.state.len()];
+                            let (mut pr, mut qr) = (0.0, 0.0);
+                            for _ in 0..n {
+                                let o = pair.sem.sample(a, &s, &mut rng);
+                                let ((key, rew), _) = pair.ppddl_key(&s, &o);
+                                for (i, b) in key.iter().enumerate() {
+                                    pm[i] += *b as f64 / n as f64;
+                                }
+                                pr += rew as f64 / 1e6 / n as f64;
+                                let rw = sim.step(&rs, &av, &mut simrng).unwrap();
+                                for (i, b) in sim.next.iter().enumerate() {
+                                    qm[i] += b / n as f64;
+                                }
+                                qr += rw / n as f64;
+                            }
+                            for i in 0..pm.len() {
+                                let p = ((pm[i] + qm[i]) / 2.0).clamp(0.0, 1.0);
+                                let tol = 5.0 * (2.0 * p * (1.0 - p) / n as f64).sqrt() + 1e-6;
+                                assert!(
+                                    (pm[i] - qm[i]).abs() <= tol,
+                                    "{name}: {what}: P({}) is {} in PPDDL, {} in RDDL",
+                                    pair.task.state[i].name,
+                                    pm[i],
+                                    qm[i]
+                                );
+                            }
+                            assert!(
+                                (pr - qr).abs() <= 0.2 * (pr.abs() + 1.0),
+                                "{name}: {what}: mean reward {pr} vs {qr}"
+                            );
+                            statistical += 1;
+                        }
+                    }
+                }
+                let a = applicable[rng.random_range(0..applicable.len())];
+                s = pair.sem.sample(a, &s, &mut rng).apply(&s);
+            }
+            if std::env::var_os("RELPLAN_TEST_VERBOSE").is_some() {
+                eprintln!("{name}: ground {t_ground:?}, total {:?}", t0.elapsed());
+            }
+        }
+    }
+    eprintln!("{problems} problems: {exact} exact comparisons, {statistical} statistical; skipped (too many ground actions): {skipped:?}");
+    assert!(problems >= 250, "only {problems} problems compared");
+    assert!(exact > 1000);
+}

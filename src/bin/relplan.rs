@@ -79,6 +79,40 @@ enum Command {
     },
     /// Measure the speed of relplan against the reference tools' figures.
     Bench(BenchArgs),
+    /// Translate PPDDL problems to RDDL (or RDDL instances to PPDDL).
+    ///
+    /// The output is checked by the front end of its language before it is
+    /// written. Without -o, everything goes to standard output.
+    #[command(
+        after_help = "Examples:\n  relplan convert ../shared/corpus/ppddl/ippc2008/triangle-tireworld --instance triangle-tire-1 --to rddl -o out/\n  relplan convert ../shared/corpus/rddl/ippc2011/sysadmin/mdp/domain.rddl ../shared/corpus/rddl/ippc2011/sysadmin/mdp/instance1.rddl --to ppddl"
+    )]
+    Convert(ConvertArgs),
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum Language {
+    Rddl,
+    Ppddl,
+}
+
+#[derive(clap::Args, Debug)]
+struct ConvertArgs {
+    /// Input files or directories.
+    #[arg(required = true, value_name = "FILES")]
+    files: Vec<PathBuf>,
+    /// The problem or instance to convert (default: every PPDDL problem; for
+    /// --to ppddl, the only RDDL instance).
+    #[arg(long)]
+    instance: Option<String>,
+    /// The language to write.
+    #[arg(long)]
+    to: Language,
+    /// Write the files into this directory (created if needed).
+    #[arg(short, long, value_name = "DIR")]
+    output: Option<PathBuf>,
+    /// Horizon of translated PPDDL problems (PPDDL has none; mdpsim's turn limit).
+    #[arg(long, default_value_t = 100)]
+    horizon: u64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -406,6 +440,53 @@ fn run(cli: Cli) -> Result<i32> {
             Ok(lint::run_check(&args, &mut out))
         }
         Command::Fmt(args) => fmt(args),
+        Command::Convert(args) => {
+            let files: Vec<(String, String)> = match args.to {
+                Language::Rddl => {
+                    let opts = relplan::ppddl::to_rddl::Options {
+                        horizon: args.horizon,
+                        ..Default::default()
+                    };
+                    match relplan::load::convert_to_rddl(
+                        &args.files,
+                        args.instance.as_deref(),
+                        &opts,
+                    ) {
+                        Ok(f) => f,
+                        Err(e) => return Ok(report_load_error(e)),
+                    }
+                }
+                Language::Ppddl => {
+                    match relplan::load::convert_to_ppddl(&args.files, args.instance.as_deref()) {
+                        Ok(f) => f,
+                        Err(e) => return Ok(report_load_error(e)),
+                    }
+                }
+            };
+            match &args.output {
+                Some(dir) => {
+                    std::fs::create_dir_all(dir)
+                        .with_context(|| format!("creating {}", dir.display()))?;
+                    for (name, text) in &files {
+                        write_output(Some(&dir.join(name)), text)?;
+                    }
+                    eprintln!(
+                        "wrote {} file{} to {}",
+                        files.len(),
+                        if files.len() == 1 { "" } else { "s" },
+                        dir.display()
+                    );
+                }
+                None => {
+                    let mut all = String::new();
+                    for (name, text) in &files {
+                        all.push_str(&format!("// ---- {name}\n{text}\n"));
+                    }
+                    write_output(None, &all)?;
+                }
+            }
+            Ok(0)
+        }
         Command::Ground(args) => {
             let task = match relplan::load::load(&args.task.files, args.task.instance.as_deref()) {
                 Ok(t) => t,

@@ -13,8 +13,11 @@
 
 pub mod ast;
 pub mod check;
+pub mod from_rddl;
 pub mod parser;
 pub mod printer;
+pub mod semantics;
+pub mod to_rddl;
 
 pub use parser::parse_file;
 

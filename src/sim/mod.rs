@@ -459,6 +459,48 @@ impl<'t> Simulator<'t> {
         self.step_loaded(rng, Mode::Sample)
     }
 
+    /// Like [`Self::step`], with some interm fluents given instead of
+    /// computed (`(index in task.interms, value)`): the conditional
+    /// next-state distribution given those interms, for tests that
+    /// enumerate random interm fluents.
+    pub fn step_with_interms<R: Rng + ?Sized>(
+        &mut self,
+        state: &[f64],
+        actions: &[f64],
+        given: &[(usize, f64)],
+        rng: &mut R,
+    ) -> Result<f64, SimError> {
+        let lay = self.lay;
+        self.vals[..lay.actions].copy_from_slice(state);
+        self.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        self.interms_loaded(rng, Mode::Sample, given)?;
+        self.after_interms(rng, Mode::Sample)
+    }
+
+    fn interms_loaded<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        mode: Mode,
+        given: &[(usize, f64)],
+    ) -> Result<(), SimError> {
+        let lay = self.lay;
+        for (j, k) in self.interm_k.clone().enumerate() {
+            let v = match given.iter().find(|(i, _)| *i == j) {
+                Some(&(_, v)) => v,
+                None => kernel_value(
+                    &self.kernels[k],
+                    &self.vals,
+                    lay,
+                    &mut self.stack,
+                    rng,
+                    mode,
+                )?,
+            };
+            self.vals[lay.interm + j] = v;
+        }
+        Ok(())
+    }
+
     fn step_loaded<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
         let lay = self.lay;
         for (j, k) in self.interm_k.clone().enumerate() {
@@ -472,6 +514,11 @@ impl<'t> Simulator<'t> {
             )?;
             self.vals[lay.interm + j] = v;
         }
+        self.after_interms(rng, mode)
+    }
+
+    fn after_interms<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
+        let lay = self.lay;
         // Next values are computed in order; a cpf reads the current state
         // and the next values computed before it.
         for &i in &self.task.next_order {
@@ -523,6 +570,19 @@ impl<'t> Simulator<'t> {
 
     /// Puts a state and actions (noop when `None`) in the value buffer, with
     /// interm values zero and next values equal to the state.
+    /// The value of code on a state and actions, with a Bernoulli leaf
+    /// read as its probability (the probability that a boolean cpf of
+    /// exact form is true). `None` when the code fails or reads interm or
+    /// next values (which are not loaded).
+    pub fn probability(&mut self, ops: &[Op], state: &[f64], actions: &[f64]) -> Option<f64> {
+        if ops.iter().any(|o| matches!(o, Op::Interm(_) | Op::Next(_))) {
+            return None;
+        }
+        self.load(state, Some(actions));
+        let ctx = Ctx::of(&self.vals, self.lay);
+        eval(ops, &ctx, &mut self.stack, &mut rng(0), Mode::Probability).ok()
+    }
+
     fn load(&mut self, state: &[f64], actions: Option<&[f64]>) {
         let lay = self.lay;
         self.vals[..lay.actions].copy_from_slice(state);
