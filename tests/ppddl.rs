@@ -496,3 +496,264 @@ fn translation_is_exact_on_sampled_states() {
     assert!(problems >= 250, "only {problems} problems compared");
     assert!(exact > 1000);
 }
+
+// ---------------------------------------------------------------- RDDL to PPDDL
+
+/// A PPDDL text parsed and checked, its one problem resolved.
+fn ppddl_problem(name: &str, text: &str) -> ProblemModel {
+    let r = relplan::lint::check_texts(&[(name, text)], &relplan::model::CheckOptions::default());
+    let msgs: Vec<String> = r
+        .diags
+        .items
+        .iter()
+        .map(|d| relplan::diag::short(d, &r.sources))
+        .collect();
+    assert!(msgs.is_empty(), "{name}: {}", msgs.join("\n"));
+    assert_eq!(r.ppddl.problems.len(), 1, "{name}");
+    r.ppddl.problems.into_iter().next().unwrap()
+}
+
+/// Each atom's probability of being true after `a` in `s`, and the expected reward.
+fn marginals(sem: &Semantics, s: &State, a: &GAction, names: &[String]) -> (Vec<f64>, f64) {
+    let outs = sem.outcomes(a, s, 1 << 16).expect("few outcomes");
+    let id = |p: &str| p.to_string();
+    let mut m = vec![0.0; names.len()];
+    let mut r = 0.0;
+    for o in outs {
+        let next = o.apply(s);
+        let true_names: std::collections::HashSet<String> =
+            next.iter().map(|x| sem.atom_name(x, &id)).collect();
+        for (i, n) in names.iter().enumerate() {
+            if true_names.contains(n) {
+                m[i] += o.prob;
+            }
+        }
+        r += o.prob * o.reward;
+    }
+    (m, r)
+}
+
+fn ppddl_state(sem: &Semantics, names: &[String], v: &[f64]) -> State {
+    let mut s = State::new();
+    for (n, x) in names.iter().zip(v) {
+        if *x != 0.0 {
+            let p = sem.m.pred_index[n];
+            s.insert((p, Vec::new()));
+        }
+    }
+    s
+}
+
+/// `convert --to ppddl` on every IPPC 2011 instance 1: the PPDDL checks
+/// clean, has rddlsim's names, and on states of random runs its
+/// next-state marginals and rewards equal the RDDL simulator's exact ones
+/// (to the six decimals written) and those of rddlsim's own translation
+/// (`rddlsim-translations`), for every action both have.
+#[test]
+fn rddl_to_ppddl_matches_rddl_and_rddlsim() {
+    use rand::{RngExt as _, SeedableRng as _};
+    let pairs = [
+        ("crossingtraffic", "crossing_traffic_inst_mdp__1"),
+        ("elevators", "elevators_inst_mdp__1"),
+        ("gameoflife", "game_of_life_inst_mdp__1"),
+        ("navigation", "navigation_inst_mdp__1"),
+        ("cooperativerecon", "recon_inst_mdp__1"),
+        ("skillteaching", "skill_teaching_inst_mdp__1"),
+        ("sysadmin", "sysadmin_inst_mdp__1"),
+        ("traffic", "traffic_inst_mdp__1"),
+    ];
+    for (dir, inst) in pairs {
+        let base = Path::new("../shared/corpus/rddl/ippc2011")
+            .join(dir)
+            .join("mdp");
+        let task = relplan::load::load(
+            &[base.join("domain.rddl"), base.join("instance1.rddl")],
+            None,
+        )
+        .unwrap();
+        let text = relplan::ppddl::from_rddl::translate(&task).unwrap();
+        for line in text.lines() {
+            for w in line.split(|c: char| c == ' ' || c == '(' || c == ')') {
+                if w.starts_with("0.") || w.starts_with("1.") {
+                    assert!(w.len() <= 8, "{inst}: long decimal {w}");
+                }
+            }
+        }
+        let ours = ppddl_problem(&format!("{inst}.ppddl"), &text);
+        let theirs_text = std::fs::read_to_string(
+            Path::new(CORPUS)
+                .join("rddlsim-translations")
+                .join(format!("{inst}.ppddl")),
+        )
+        .unwrap();
+        let theirs = ppddl_problem(&format!("rddlsim/{inst}.ppddl"), &theirs_text);
+        let (so, st) = (Semantics::new(&ours), Semantics::new(&theirs));
+        let names: Vec<String> = task
+            .state
+            .iter()
+            .map(|f| {
+                let n = f.fluent.replace('-', "_");
+                let n = if f.args.is_empty() {
+                    n
+                } else {
+                    format!("{n}__{}", f.args.join("_").replace('-', "_"))
+                };
+                // PDDL names are case-insensitive; the parser lowercases them.
+                n.to_lowercase()
+            })
+            .collect();
+        let mut pnames: Vec<&String> = ours.preds.iter().map(|p| &p.name).collect();
+        let mut tnames: Vec<&String> = theirs.preds.iter().map(|p| &p.name).collect();
+        pnames.sort();
+        tnames.sort();
+        assert_eq!(pnames, tnames, "{inst}: predicates differ from rddlsim's");
+        let act_names = |m: &ProblemModel| -> Vec<String> {
+            m.domain
+                .actions
+                .iter()
+                .map(|a| a.name.name.clone())
+                .collect()
+        };
+        let (oa, ta) = (act_names(&ours), act_names(&theirs));
+        let common: Vec<&String> = oa.iter().filter(|a| ta.contains(a)).collect();
+        assert!(
+            common.len() * 2 >= ta.len(),
+            "{inst}: few actions in common with rddlsim: ours {oa:?}, theirs {ta:?}"
+        );
+        let mut sim = Simulator::new(&task);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        let mut simrng = relplan::sim::rng(5);
+        let mut state = task.init.clone();
+        let noop: Vec<f64> = task.actions.iter().map(|a| a.default).collect();
+        let mut compared = 0;
+        for _ in 0..12 {
+            let s_o = ppddl_state(&so, &names, &state);
+            let s_t = ppddl_state(&st, &names, &state);
+            for _ in 0..3 {
+                let ai = rng.random_range(0..ours.domain.actions.len());
+                let aname = &oa[ai];
+                // The RDDL action set this PPDDL action stands for.
+                let mut acts = noop.clone();
+                if aname != "noop" {
+                    for part in aname.split("___") {
+                        let i = task
+                            .actions
+                            .iter()
+                            .position(|f| {
+                                let n = f.fluent.replace('-', "_");
+                                let full = if f.args.is_empty() {
+                                    n
+                                } else {
+                                    format!("{n}__{}", f.args.join("_").replace('-', "_"))
+                                };
+                                full.to_lowercase() == *part
+                            })
+                            .unwrap_or_else(|| panic!("{inst}: action {part} unknown"));
+                        acts[i] = 1.0;
+                    }
+                }
+                let ga = GAction {
+                    schema: ai,
+                    args: vec![],
+                };
+                let legal_rddl = sim.check_actions(&state, &acts).is_ok();
+                assert_eq!(
+                    so.applicable(&ga, &s_o),
+                    legal_rddl,
+                    "{inst}: {aname}: applicability differs from the RDDL constraints"
+                );
+                if !legal_rddl {
+                    continue;
+                }
+                let exact = sim
+                    .next_state_probabilities(&state, &acts)
+                    .expect("exact form");
+                let reward = sim.step(&state, &acts, &mut simrng).unwrap();
+                let (m, r) = marginals(&so, &s_o, &ga, &names);
+                for i in 0..names.len() {
+                    assert!(
+                        (m[i] - exact[i]).abs() < 2e-6,
+                        "{inst}: {aname}: P({}) = {} in PPDDL, {} in RDDL",
+                        names[i],
+                        m[i],
+                        exact[i]
+                    );
+                }
+                assert!(
+                    (r - reward).abs() < 1e-5 * (1.0 + reward.abs()),
+                    "{inst}: {aname}: reward {r} vs {reward}"
+                );
+                if let Some(ti) = ta.iter().position(|x| x == aname) {
+                    let gt = GAction {
+                        schema: ti,
+                        args: vec![],
+                    };
+                    assert!(st.applicable(&gt, &s_t));
+                    let (mt, rt) = marginals(&st, &s_t, &gt, &names);
+                    for i in 0..names.len() {
+                        assert!(
+                            (m[i] - mt[i]).abs() < 2e-6,
+                            "{inst}: {aname}: P({}) = {} ours, {} rddlsim's",
+                            names[i],
+                            m[i],
+                            mt[i]
+                        );
+                    }
+                    assert!(
+                        (r - rt).abs() < 1e-5 * (1.0 + rt.abs()),
+                        "{inst}: {aname}: reward {r} ours, {rt} rddlsim's"
+                    );
+                    compared += 1;
+                }
+            }
+            // Move on with a random legal single action (or noop).
+            let mut next_acts = noop.clone();
+            let k = rng.random_range(0..=task.actions.len());
+            if k < task.actions.len() {
+                next_acts[k] = 1.0;
+            }
+            if sim.check_actions(&state, &next_acts).is_err() {
+                next_acts = noop.clone();
+            }
+            sim.step(&state, &next_acts, &mut simrng).unwrap();
+            state = sim.next.clone();
+        }
+        assert!(
+            compared >= 5,
+            "{inst}: only {compared} comparisons with rddlsim's translation"
+        );
+    }
+}
+
+/// What PPDDL cannot express is refused with the reason.
+#[test]
+fn rddl_to_ppddl_refuses_what_ppddl_cannot_say() {
+    let refuse = |files: &[PathBuf], why: &str| {
+        let task = relplan::load::load(files, None).unwrap();
+        let e = relplan::ppddl::from_rddl::translate(&task).unwrap_err();
+        assert!(e.contains(why), "{}: {e}", files[0].display());
+    };
+    let b = Path::new("../shared/corpus/rddl/ippc2011/elevators/pomdp");
+    refuse(&[b.join("domain.rddl"), b.join("instance1.rddl")], "POMDP");
+    let dir = std::env::temp_dir().join(format!("relplan-refuse-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let counter = dir.join("counter.rddl");
+    std::fs::write(
+        &counter,
+        "domain counter { pvariables { n : { state-fluent, int, default = 0 }; inc : { action-fluent, bool, default = false }; };
+           cpfs { n' = n + inc; }; reward = n; }
+         instance c { domain = counter; max-nondef-actions = 1; horizon = 5; discount = 1.0; }",
+    )
+    .unwrap();
+    refuse(&[counter], "non-boolean");
+    let normal = dir.join("normal.rddl");
+    std::fs::write(
+        &normal,
+        "domain noisy { pvariables { p : { state-fluent, bool, default = false }; a : { action-fluent, bool, default = false }; };
+           cpfs { p' = if (a) then Bernoulli(0.5) else Bernoulli(0.1); }; reward = Normal(0.0, 1.0); }
+         instance c { domain = noisy; max-nondef-actions = 1; horizon = 5; discount = 1.0; }",
+    )
+    .unwrap();
+    refuse(&[normal], "the reward is random");
+    let _ = std::fs::remove_dir_all(&dir);
+}

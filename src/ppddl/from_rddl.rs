@@ -22,19 +22,19 @@ use std::fmt::Write as _;
 
 /// Most parents a cpf, reward term or constraint may have (rows are
 /// written out, 2^parents of them).
-pub const MAX_PARENTS: usize = 12;
+pub const MAX_PARENTS: usize = 16;
 /// Most PPDDL actions (legal action sets) written.
 pub const MAX_ACTIONS: usize = 4096;
 
-fn name_of(task: &GroundTask, f: &crate::ground::Fluent) -> String {
-    let _ = task;
-    let mut s = f.fluent.clone();
+fn name_of(f: &crate::ground::Fluent) -> String {
+    // rddlsim's spelling: `-` becomes `_`, arguments follow `__`.
+    let mut s = f.fluent.replace('-', "_");
     if !f.args.is_empty() {
         s.push_str("__");
         let args: Vec<String> = f
             .args
             .iter()
-            .map(|a| a.trim_start_matches('@').to_string())
+            .map(|a| a.trim_start_matches('@').replace('-', "_"))
             .collect();
         s.push_str(&args.join("_"));
     }
@@ -107,7 +107,7 @@ fn conj(task: &GroundTask, parents: &[usize], row: usize) -> String {
         .iter()
         .enumerate()
         .map(|(b, &i)| {
-            let n = name_of(task, &task.state[i]);
+            let n = name_of(&task.state[i]);
             if (row >> b) & 1 == 1 {
                 format!("({n})")
             } else {
@@ -191,7 +191,7 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
         .iter()
         .map(|c| state_parents(&[&c.code]))
         .collect::<Result<_, _>>()?;
-    let domain = format!("{}_mdp", task.domain.replace('-', "_"));
+    let domain = task.domain.clone();
     let mut d = String::new();
     let _ = writeln!(
         d,
@@ -202,7 +202,7 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
     let _ = writeln!(d, "  (:requirements :adl :probabilistic-effects :rewards)");
     let _ = writeln!(d, "  (:predicates");
     for f in &task.state {
-        let _ = writeln!(d, "    ({})", name_of(task, f));
+        let _ = writeln!(d, "    ({})", name_of(f));
     }
     let _ = writeln!(d, "  )");
     let noop: Vec<f64> = task.actions.iter().map(|a| a.default).collect();
@@ -216,7 +216,7 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
             "noop".to_string()
         } else {
             set.iter()
-                .map(|&a| name_of(task, &task.actions[a]))
+                .map(|&a| name_of(&task.actions[a]))
                 .collect::<Vec<_>>()
                 .join("___")
         };
@@ -259,7 +259,7 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
         }
         let _ = writeln!(d, "    :effect (and");
         for (i, (c, ps)) in task.next_cpfs.iter().zip(&next_parents).enumerate() {
-            let f = name_of(task, &task.state[i]);
+            let f = name_of(&task.state[i]);
             for row in 0..(1usize << ps.len()) {
                 for (b, &j) in ps.iter().enumerate() {
                     state[j] = ((row >> b) & 1) as f64;
@@ -318,12 +318,12 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
     }
     let _ = writeln!(d, ")");
     let _ = writeln!(d);
-    let _ = writeln!(d, "(define (problem {})", task.instance.replace('-', "_"));
+    let _ = writeln!(d, "(define (problem {})", task.instance);
     let _ = writeln!(d, "  (:domain {domain})");
     let _ = writeln!(d, "  (:init");
     for (f, v) in task.state.iter().zip(&task.init) {
         if *v != 0.0 {
-            let _ = writeln!(d, "    ({})", name_of(task, f));
+            let _ = writeln!(d, "    ({})", name_of(f));
         }
     }
     let _ = writeln!(d, "  )");
