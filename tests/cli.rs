@@ -298,3 +298,126 @@ fn plan_prints_json_and_reports_what_it_cannot_do() {
     assert_eq!(o.status.code(), Some(11));
     assert!(String::from_utf8_lossy(&o.stderr).contains("too large"));
 }
+
+/// `relplan convert` both ways through files on disk, and PPDDL problems
+/// run by `simulate` and `plan` like RDDL instances.
+#[test]
+fn convert_and_run_ppddl() {
+    let dir = std::env::temp_dir().join(format!("relplan-convert-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let tw = Path::new("../shared/corpus/ppddl/ippc2008/triangle-tireworld");
+    let (dom, prob) = (tw.join("domain.pddl"), tw.join("p01.pddl"));
+    let out = relplan(&["convert", p(&dom), p(&prob), "--to", "rddl", "-o", p(&dir)]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let domain = dir.join("triangle-tire.rddl");
+    let instance = dir.join("p01.rddl");
+    assert!(domain.exists() && instance.exists());
+    // The RDDL written checks clean (warnings too) and simulates.
+    assert_eq!(
+        rddl_check(&["--deny-warnings", p(&domain), p(&instance)])
+            .status
+            .code(),
+        Some(0)
+    );
+    let sim = relplan(&[
+        "simulate",
+        p(&domain),
+        p(&instance),
+        "--policy",
+        "random",
+        "--rounds",
+        "50",
+        "--json",
+    ]);
+    assert_eq!(sim.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&sim)).unwrap();
+    let mean = v["mean"].as_f64().unwrap();
+    // The goal pays 100 once; nothing else does.
+    assert!((0.0..=100.0).contains(&mean), "{mean}");
+    // The PPDDL itself, directly.
+    let sim = relplan(&[
+        "simulate",
+        p(&dom),
+        p(&prob),
+        "--instance",
+        "p01",
+        "--policy",
+        "noop",
+        "--rounds",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(
+        sim.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&sim)).unwrap();
+    assert_eq!(v["mean"].as_f64(), Some(0.0));
+    let plan = relplan(&[
+        "plan",
+        p(&dom),
+        p(&prob),
+        "--instance",
+        "p01",
+        "--planner",
+        "uct",
+        "--rounds",
+        "3",
+        "--time-per-decision",
+        "0.02",
+        "--json",
+    ]);
+    assert_eq!(
+        plan.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&plan.stderr)
+    );
+    // The translation draws outcomes in interm fluents: no way back to
+    // PPDDL, and the refusal says why.
+    let out = relplan(&["convert", p(&domain), p(&instance), "--to", "ppddl"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interm fluents"));
+    // RDDL that PPDDL can express goes through, and checks.
+    let sa = Path::new("../shared/corpus/rddl/ippc2011/sysadmin/mdp");
+    let out = relplan(&[
+        "convert",
+        p(&sa.join("domain.rddl")),
+        p(&sa.join("instance1.rddl")),
+        "--to",
+        "ppddl",
+        "-o",
+        p(&dir),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let back = dir.join("sysadmin_inst_mdp__1.ppddl");
+    assert_eq!(
+        rddl_check(&["--deny-warnings", p(&back)]).status.code(),
+        Some(0)
+    );
+    // A problem that is not there is a usage error, naming the ones that are.
+    let out = relplan(&[
+        "convert",
+        p(&dom),
+        p(&prob),
+        "--to",
+        "rddl",
+        "--instance",
+        "p02",
+    ]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("p01"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

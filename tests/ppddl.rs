@@ -757,3 +757,125 @@ fn rddl_to_ppddl_refuses_what_ppddl_cannot_say() {
     refuse(&[normal], "the reward is random");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// mdpsim's random client (anchors.md: uniform over applicable actions,
+/// 100-turn limit, 200 rounds) against the same client on the RDDL
+/// translation in our simulator: the rate of reaching the goal agrees
+/// within four standard errors of the difference.
+#[test]
+fn random_client_reaches_the_goal_as_often_as_under_mdpsim() {
+    use rand::{RngExt as _, SeedableRng as _};
+    let anchors = std::fs::read_to_string("../shared/reference/anchors.md").unwrap();
+    let rate = |key: &str| -> f64 {
+        let line = anchors
+            .lines()
+            .find(|l| l.contains(key))
+            .unwrap_or_else(|| panic!("no anchor for {key}"));
+        // "... p01: goal reached in 117 of 200 rounds" / "... p01: 4 of 200": the pair before "of".
+        let i = line.find(" of ").unwrap();
+        let before: Vec<f64> = line[..i]
+            .split(|c: char| !c.is_ascii_digit())
+            .filter(|w| !w.is_empty())
+            .map(|w| w.parse().unwrap())
+            .collect();
+        let after: Vec<f64> = line[i + 4..]
+            .split(|c: char| !c.is_ascii_digit())
+            .filter(|w| !w.is_empty())
+            .map(|w| w.parse().unwrap())
+            .collect();
+        before.last().unwrap() / after.first().unwrap()
+    };
+    let cases = [
+        (
+            "ippc2008/triangle-tireworld",
+            "p01.pddl",
+            "triangle-tireworld p01",
+        ),
+        (
+            "ippc2008/ex-blocksworld",
+            "p01.pddl",
+            "exploding-blocksworld p01",
+        ),
+    ];
+    for (dir, file, key) in cases {
+        let theirs = rate(key);
+        let d = Path::new(CORPUS).join(dir);
+        let r = relplan::lint::check_files(
+            &[d.join("domain.pddl"), d.join(file)],
+            &relplan::model::CheckOptions::default(),
+        )
+        .unwrap();
+        let m = &r.ppddl.problems[0];
+        let (tr, rddl) = relplan::load::ppddl_to_rddl(m, &Default::default(), &r.sources).unwrap();
+        let task = relplan::ground::ground(&rddl.model, 0).unwrap();
+        let goal = task
+            .state
+            .iter()
+            .position(|f| Some(&f.name) == tr.goal_fluent.as_ref())
+            .unwrap();
+        let mut sim = Simulator::new(&task);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        let mut simrng = relplan::sim::rng(11);
+        let noop: Vec<f64> = task.actions.iter().map(|a| a.default).collect();
+        let rounds = 2000;
+        let mut goals = 0;
+        for _ in 0..rounds {
+            let mut s = task.init.clone();
+            for _ in 0..100 {
+                let legal: Vec<usize> = (0..task.actions.len())
+                    .filter(|&i| {
+                        let mut a = noop.clone();
+                        a[i] = 1.0;
+                        sim.check_actions(&s, &a).is_ok()
+                    })
+                    .collect();
+                if legal.is_empty() || s[goal] != 0.0 {
+                    break;
+                }
+                let mut a = noop.clone();
+                a[legal[rng.random_range(0..legal.len())]] = 1.0;
+                sim.step(&s, &a, &mut simrng).unwrap();
+                s = sim.next.clone();
+            }
+            if s[goal] != 0.0 {
+                goals += 1;
+            }
+        }
+        let ours = goals as f64 / rounds as f64;
+        let p = (ours + theirs) / 2.0;
+        let se = (p * (1.0 - p) * (1.0 / 200.0 + 1.0 / rounds as f64)).sqrt();
+        eprintln!("{key}: goal rate {ours:.3} (mdpsim {theirs:.3}, se {se:.3})");
+        assert!(
+            (ours - theirs).abs() <= 4.0 * se + 1e-9,
+            "{key}: goal rate {ours} vs mdpsim's {theirs}"
+        );
+    }
+}
+
+/// The tree of a few corpus files as one-line S-expressions, and one file
+/// as the printer lays it out (review changes with `cargo insta review`).
+#[test]
+fn sexpr_and_printer_snapshots() {
+    for (name, rel) in [
+        (
+            "triangle_tireworld_domain",
+            "ippc2008/triangle-tireworld/domain.pddl",
+        ),
+        ("ex_blocksworld_p01", "ippc2008/ex-blocksworld/p01.pddl"),
+        ("sysadmin_slp_domain", "ippc2008/sysAdmin-SLP/domain.pddl"),
+        ("elevators_p01", "ippc2006/elevators/p01.pddl"),
+    ] {
+        let text = std::fs::read_to_string(Path::new(CORPUS).join(rel)).unwrap();
+        let (f, diags, _) = parse_text(rel, &text);
+        assert!(!diags.has_errors());
+        insta::assert_snapshot!(format!("ppddl_sexpr_{name}"), printer::sexpr(&f));
+    }
+    let text =
+        std::fs::read_to_string(Path::new(CORPUS).join("ippc2008/rectangle-tireworld/domain.pddl"))
+            .unwrap();
+    let (f, _, _) = parse_text("rect", &text);
+    insta::assert_snapshot!(
+        "ppddl_printed_rectangle_tireworld_domain",
+        printer::print_file(&f)
+    );
+}

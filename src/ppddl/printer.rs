@@ -8,7 +8,7 @@ use super::ast::*;
 enum Sx {
     Tok(String),
     List(Vec<Sx>),
-    Field(&'static str, Box<Sx>),
+    Field(String, Box<Sx>),
 }
 
 fn tok(s: impl Into<String>) -> Sx {
@@ -104,8 +104,8 @@ fn eff(e: &Effect) -> Sx {
         EffectKind::Prob(outs) => {
             let mut v = vec![tok("probabilistic")];
             for (q, o) in outs {
-                v.push(tok(&q.text));
-                v.push(eff(o));
+                // A probability and its outcome stay together on a line.
+                v.push(Sx::Field(q.text.clone(), Box::new(eff(o))));
             }
             list(v)
         }
@@ -152,15 +152,15 @@ fn domain(d: &Domain) -> Sx {
     for a in &d.actions {
         let mut items = vec![tok(":action"), tok(&a.name.name)];
         if let Some(p) = &a.params {
-            items.push(Sx::Field(":parameters", Box::new(typed_list(p))));
+            items.push(Sx::Field(":parameters".into(), Box::new(typed_list(p))));
         }
         if let Some(p) = &a.precondition {
             let body = p.as_ref().map(gd).unwrap_or_else(|| list(vec![]));
-            items.push(Sx::Field(":precondition", Box::new(body)));
+            items.push(Sx::Field(":precondition".into(), Box::new(body)));
         }
         if let Some(e) = &a.effect {
             let body = e.as_ref().map(eff).unwrap_or_else(|| list(vec![]));
-            items.push(Sx::Field(":effect", Box::new(body)));
+            items.push(Sx::Field(":effect".into(), Box::new(body)));
         }
         v.push(list(items));
     }
@@ -255,34 +255,50 @@ fn pretty(s: &Sx, indent: usize, col: usize, out: &mut String) {
         Sx::Field(k, v) => {
             out.push_str(k);
             out.push(' ');
-            pretty(v, indent + 2, col + k.len() + 1, out);
+            pretty(v, indent, col + k.len() + 1, out);
         }
         Sx::List(xs) => {
             out.push('(');
-            // The head, and a name right after it, stay on the first line.
-            let mut i = 0;
             let mut c = col + 1;
-            while i < xs.len()
-                && matches!(xs[i], Sx::Tok(_))
-                && (i < 2 || c + flat_len(&xs[i]) < WIDTH)
-            {
-                if i > 0 {
-                    out.push(' ');
-                    c += 1;
-                }
-                flat(&xs[i], out);
-                c += flat_len(&xs[i]);
-                i += 1;
-                if i >= 2 && !matches!(xs.first(), Some(Sx::Tok(t)) if t.starts_with(':')) {
-                    break;
+            let mut i = 0;
+            // The head stays on the first line, with a name or a short
+            // header list (`(domain d)`) right after it.
+            if let Some(Sx::Tok(t)) = xs.first() {
+                out.push_str(t);
+                c += t.len();
+                i = 1;
+                if let Some(x) = xs.get(1) {
+                    let short_list = matches!(x, Sx::List(v) if v.iter().all(|y| matches!(y, Sx::Tok(_))) && v.len() <= 3);
+                    if matches!(x, Sx::Tok(_)) || short_list {
+                        out.push(' ');
+                        flat(x, out);
+                        c += 1 + flat_len(x);
+                        i = 2;
+                    }
                 }
             }
-            for x in &xs[i..] {
-                out.push('\n');
-                for _ in 0..indent + 2 {
-                    out.push(' ');
+            let rest = &xs[i..];
+            if rest.iter().all(|x| matches!(x, Sx::Tok(_))) {
+                // Tokens only (requirements, objects): fill the lines.
+                for x in rest {
+                    let n = flat_len(x);
+                    if c + 1 + n > WIDTH {
+                        out.push('\n');
+                        out.extend(std::iter::repeat_n(' ', indent + 2));
+                        c = indent + 2;
+                    } else {
+                        out.push(' ');
+                        c += 1;
+                    }
+                    flat(x, out);
+                    c += n;
                 }
-                pretty(x, indent + 2, indent + 2, out);
+            } else {
+                for x in rest {
+                    out.push('\n');
+                    out.extend(std::iter::repeat_n(' ', indent + 2));
+                    pretty(x, indent + 2, indent + 2, out);
+                }
             }
             out.push(')');
         }
