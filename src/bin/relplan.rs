@@ -334,6 +334,16 @@ enum BenchWhat {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// The PPDDL front end on the corpus (goal: under 0.5 s), and with
+    /// --ground every IPPC 2008 problem translated to RDDL and grounded.
+    Ppddl {
+        #[arg(long, default_value = "../shared/corpus/ppddl")]
+        corpus: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        #[arg(long)]
+        ground: bool,
+    },
     /// Simulator steps per second (noop and random) on six IPPC 2011 domains,
     /// with the ratio to rddlsim's and pyRDDLGym's figures.
     Sim {
@@ -556,6 +566,19 @@ fn run(cli: Cli) -> Result<i32> {
             what: BenchWhat::Frontend { corpus, repeat },
         }) => {
             let report = relplan::bench::frontend(&corpus, repeat.max(1))
+                .with_context(|| format!("benchmarking the corpus at {}", corpus.display()))?;
+            print!("{report}");
+            Ok(0)
+        }
+        Command::Bench(BenchArgs {
+            what:
+                BenchWhat::Ppddl {
+                    corpus,
+                    repeat,
+                    ground,
+                },
+        }) => {
+            let report = relplan::bench::ppddl(&corpus, repeat, ground)
                 .with_context(|| format!("benchmarking the corpus at {}", corpus.display()))?;
             print!("{report}");
             Ok(0)
