@@ -733,9 +733,9 @@ pub fn ppddl(corpus: &Path, repeat: usize, ground: bool) -> std::io::Result<Stri
                         .iter()
                         .flat_map(|g| g.names.iter().map(move |_| g))
                         .map(|g| m.objects_of(&m.type_set(g)).len())
-                        .product::<usize>()
+                        .fold(1usize, |a, b| a.saturating_mul(b))
                 })
-                .sum();
+                .fold(0usize, |a, b| a.saturating_add(b));
             if n_actions > PPDDL_GROUND_LIMIT {
                 skipped.push(format!("{name} ({n_actions} ground actions)"));
                 // Converting still works; only grounding is skipped.

@@ -154,9 +154,9 @@ fn ground_action_count(m: &ProblemModel) -> usize {
                 .iter()
                 .flat_map(|g| g.names.iter().map(move |_| g))
                 .map(|g| m.objects_of(&m.type_set(g)).len())
-                .product::<usize>()
+                .fold(1usize, |a, b| a.saturating_mul(b))
         })
-        .sum()
+        .fold(0usize, |a, b| a.saturating_add(b))
 }
 
 /// A problem, its translation and the grounded translation, with the maps
@@ -310,7 +310,10 @@ impl<'m> Pair<'m> {
                 draws.push((i, vals));
             }
         }
-        let combos: usize = draws.iter().map(|(_, v)| v.len()).product();
+        let combos: usize = draws
+            .iter()
+            .map(|(_, v)| v.len())
+            .fold(1usize, |a, b| a.saturating_mul(b));
         if combos > limit {
             return None;
         }

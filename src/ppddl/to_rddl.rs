@@ -830,7 +830,7 @@ impl Tr<'_> {
             .iter()
             .flat_map(|g| g.names.iter().map(move |_| g))
             .map(|g| self.m.objects_of(&self.m.type_set(g)).len())
-            .product();
+            .fold(1usize, |a, b| a.saturating_mul(b));
         if params.is_empty()
             || groundings < ANY_ACTION_MIN
             || vs.len() != params.len()
