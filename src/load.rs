@@ -123,7 +123,7 @@ pub fn ppddl_to_rddl(
     })?;
     let name = format!("{}.rddl (translated from PPDDL)", tr.instance_name);
     let text = tr.text();
-    let rddl = lint::check_texts(&[(&name, &text)], &CheckOptions { warnings: false });
+    let rddl = lint::check_texts(&[(&name, &text)], &CheckOptions { warnings: true });
     if rddl.diags.has_errors() {
         let mut msg = String::new();
         for d in rddl.diags.items.iter().filter(|d| d.is_error()) {

@@ -882,3 +882,39 @@ fn sexpr_and_printer_snapshots() {
         printer::print_file(&f)
     );
 }
+
+/// Every IPPC 2008 problem converts to RDDL that the RDDL front end checks
+/// clean; the ones `translation_is_exact_on_sampled_states` leaves out for
+/// their object count ground here too. (Rectangle-tireworld p13-p15, with
+/// 800 000 to 65 million ground actions, are grounded by
+/// `relplan bench ppddl --ground`; p15 does not fit in memory.)
+#[test]
+fn every_ippc2008_problem_converts() {
+    let sets = relplan::lint::collect_sets(&[PathBuf::from(CORPUS).join("ippc2008")]).unwrap();
+    let (mut converted, mut grounded) = (0, 0);
+    for set in sets {
+        let r = relplan::lint::check_files(&set, &relplan::model::CheckOptions::default()).unwrap();
+        assert!(!r.diags.has_errors());
+        for m in &r.ppddl.problems {
+            let (_, rddl) = relplan::load::ppddl_to_rddl(m, &Default::default(), &r.sources)
+                .unwrap_or_else(|e| panic!("{}: {}", m.problem.name.name, e.message));
+            // Warnings too: the translation declares nothing it does not use.
+            let warnings: Vec<String> = rddl
+                .diags
+                .items
+                .iter()
+                .map(|d| relplan::diag::short(d, &rddl.sources))
+                .collect();
+            assert!(warnings.is_empty(), "{}: {warnings:?}", m.problem.name.name);
+            converted += 1;
+            if m.objects.len() > 100 && ground_action_count(m) <= 200_000 {
+                let task = relplan::ground::ground(&rddl.model, 0)
+                    .unwrap_or_else(|_| panic!("{} does not ground", m.problem.name.name));
+                assert!(!task.state.is_empty());
+                grounded += 1;
+            }
+        }
+    }
+    assert_eq!(converted, 145);
+    assert!(grounded >= 5, "{grounded}");
+}
