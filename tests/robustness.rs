@@ -201,3 +201,153 @@ fn the_known_broken_inputs_get_errors_with_positions() {
         assert!(codes.contains(&code), "{name}: {codes:?}");
     }
 }
+
+// ---------------------------------------------------------------- PPDDL
+
+static PPDDL_CORPUS: LazyLock<Vec<String>> = LazyLock::new(|| {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/ppddl");
+    let sets = collect_sets(&[root]).expect("corpus");
+    // Small files (a domain and a problem in one, mostly), two per folder.
+    sets.iter()
+        .flat_map(|s| {
+            s.iter()
+                .filter(|p| {
+                    std::fs::metadata(p)
+                        .map(|m| m.len() < 12_000)
+                        .unwrap_or(false)
+                })
+                .take(2)
+        })
+        .map(|p| String::from_utf8_lossy(&std::fs::read(p).unwrap()).into_owned())
+        .collect()
+});
+
+const PPDDL_TOKENS: &[&str] = &[
+    "(",
+    ")",
+    "(and ",
+    "(or ",
+    "(not ",
+    "(forall (?z - t) ",
+    "(exists (?z) ",
+    "(when ",
+    "(probabilistic ",
+    "0.5 ",
+    "1/0 ",
+    "-3 ",
+    ".7 ",
+    "1e999 ",
+    "?x ",
+    "?undefined ",
+    "- ",
+    "(either a b) ",
+    ":effect ",
+    ":precondition ",
+    ":parameters ",
+    "(:action a ",
+    "(:goal ",
+    "(:goal-reward 5)",
+    "(increase (reward) 1)",
+    "(= ?x ?y)",
+    "(define (problem q) (:domain d))",
+    "\0",
+    "é",
+    ";",
+    "\n",
+    "object ",
+];
+
+/// Checks a PPDDL text; when it parses, printing round-trips; every problem
+/// that checks is translated, and a translation that checks is grounded.
+fn exercise_ppddl(text: &str) {
+    let r = check_texts(&[("fuzz.pddl", text)], &CheckOptions::default());
+    for d in &r.diags.items {
+        assert!(
+            d.span.lo <= d.span.hi && d.span.hi as usize <= text.len(),
+            "span out of the file: {d:?}"
+        );
+        let _ = relplan::diag::render(d, &r.sources, false);
+    }
+    let mut diags = Diagnostics::new();
+    let f = relplan::ppddl::parse_file(FileId(0), text, &mut diags);
+    if !diags.has_errors() {
+        let printed = relplan::ppddl::printer::print_file(&f);
+        let mut d2 = Diagnostics::new();
+        let back = relplan::ppddl::parse_file(FileId(0), &printed, &mut d2);
+        assert!(!d2.has_errors(), "printed text does not parse:\n{printed}");
+        assert_eq!(
+            relplan::ppddl::ast::shape(&back),
+            relplan::ppddl::ast::shape(&f)
+        );
+    }
+    for m in &r.ppddl.problems {
+        if let Ok((_, rddl)) = relplan::load::ppddl_to_rddl(m, &Default::default(), &r.sources) {
+            let _ = relplan::ground::ground(&rddl.model, 0);
+        }
+    }
+}
+
+fn ppddl_mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        (any::<usize>(), 1usize..40).prop_map(|(p, n)| Mutation::Delete(p, n)),
+        (any::<usize>(), prop::sample::select(PPDDL_TOKENS))
+            .prop_map(|(p, t)| Mutation::Insert(p, t)),
+        (any::<usize>(), 1usize..200).prop_map(|(p, n)| Mutation::Duplicate(p, n)),
+        any::<usize>().prop_map(Mutation::Truncate),
+        (any::<usize>(), any::<u8>()).prop_map(|(p, b)| Mutation::Byte(p, b)),
+    ]
+}
+
+proptest! {
+    // Bounded: 200 cases of at most 6 mutations each.
+    #![proptest_config(ProptestConfig { cases: 200, max_shrink_iters: 1000, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_ppddl_files_never_panic(
+        idx in any::<prop::sample::Index>(),
+        muts in prop::collection::vec(ppddl_mutation(), 1..6),
+    ) {
+        let text = &PPDDL_CORPUS[idx.index(PPDDL_CORPUS.len())];
+        let mutated = apply(text, &muts);
+        exercise_ppddl(&mutated);
+    }
+}
+
+#[test]
+fn deep_and_odd_ppddl_gets_errors_not_panics() {
+    assert!(
+        PPDDL_CORPUS.len() >= 20,
+        "only {} small PPDDL files",
+        PPDDL_CORPUS.len()
+    );
+    // Unmutated, they translate and ground.
+    for t in PPDDL_CORPUS.iter().take(5) {
+        exercise_ppddl(t);
+    }
+    let deep = format!(
+        "(define (domain d) (:predicates (p)) (:action a :effect {}(p){}))",
+        "(and ".repeat(5000),
+        ")".repeat(5000)
+    );
+    let unclosed = "(define (domain d) (:predicates (p)".to_string();
+    let stray = ")))(define".to_string();
+    let empty = String::new();
+    for (name, text) in [
+        ("deep", deep),
+        ("unclosed", unclosed),
+        ("stray", stray),
+        ("empty", empty),
+    ] {
+        let codes = with_big_stack(move || {
+            exercise_ppddl(&text);
+            let r = check_texts(&[("t.pddl", &text)], &CheckOptions::default());
+            r.diags
+                .items
+                .iter()
+                .map(|d| d.code.as_str())
+                .collect::<Vec<_>>()
+        });
+        if name != "empty" {
+            assert!(!codes.is_empty(), "{name}: no diagnostic");
+        }
+    }
+}
