@@ -594,9 +594,29 @@ impl Scope<'_> {
                     );
                 }
             }
-            EffectKind::Increase(f, _) | EffectKind::Decrease(f, _) => self.fluent(f, diags),
+            EffectKind::Increase(f, q) | EffectKind::Decrease(f, q) => {
+                self.fluent(f, diags);
+                finite(q, "an amount", diags);
+            }
         }
     }
+}
+
+/// A number that must be finite.
+fn finite(q: &Quantity, what: &str, diags: &mut Diagnostics) -> bool {
+    if q.value.is_finite() {
+        return true;
+    }
+    diags.push(
+        Diagnostic::new(
+            Code::InstanceValue,
+            q.span,
+            format!("{what} must be a finite number, found {}", q.text),
+        )
+        .with_label("not a finite number")
+        .with_help("write a decimal or a fraction with a non-zero denominator"),
+    );
+    false
 }
 
 fn constants_map(info: &DomainInfo) -> HashMap<String, usize> {
@@ -717,6 +737,36 @@ fn check_problem(
     }
     if let Some(Some(g)) = &p.goal {
         scope.gd(g, diags);
+    }
+    if let Some(q) = &p.goal_reward {
+        finite(q, "the goal reward", diags);
+    }
+    if let Some(q) = &p.horizon {
+        if finite(q, "the horizon", diags) && (q.value < 1.0 || q.value.fract() != 0.0) {
+            diags.push(
+                Diagnostic::new(
+                    Code::InstanceValue,
+                    q.span,
+                    format!(
+                        "the horizon must be a positive whole number, found {}",
+                        q.text
+                    ),
+                )
+                .with_label("not a number of steps"),
+            );
+        }
+    }
+    if let Some(q) = &p.discount {
+        if finite(q, "the discount", diags) && !(0.0..=1.0).contains(&q.value) {
+            diags.push(
+                Diagnostic::new(
+                    Code::InstanceValue,
+                    q.span,
+                    format!("the discount must be in [0, 1], found {}", q.text),
+                )
+                .with_label("out of range"),
+            );
+        }
     }
     if let Some(m) = &p.metric {
         let n = &m.fluent.name.name;

@@ -1,0 +1,15 @@
+(define (domain lights)
+  (:requirements :typing :rewards)
+  (:types light)
+  (:predicates (on ?l - light))
+  (:action switch
+    :parameters (?l - light)
+    :precondition (not (on ?l))
+    :effect (on ?l)))
+
+(define (problem two)
+  (:domain lights)
+  (:objects l1 l2 - light)
+  (:init)
+  (:goal (and (on l1) (on l2)))
+  (:goal-reward 1/0))
