@@ -724,18 +724,7 @@ pub fn ppddl(corpus: &Path, repeat: usize, ground: bool) -> std::io::Result<Stri
                     .unwrap_or_default(),
                 m.problem.name.name
             );
-            let n_actions: usize = m
-                .domain
-                .actions
-                .iter()
-                .map(|a| {
-                    a.param_groups()
-                        .iter()
-                        .flat_map(|g| g.names.iter().map(move |_| g))
-                        .map(|g| m.objects_of(&m.type_set(g)).len())
-                        .fold(1usize, |a, b| a.saturating_mul(b))
-                })
-                .fold(0usize, |a, b| a.saturating_add(b));
+            let n_actions = m.ground_action_count();
             if n_actions > PPDDL_GROUND_LIMIT {
                 skipped.push(format!("{name} ({n_actions} ground actions)"));
                 // Converting still works; only grounding is skipped.

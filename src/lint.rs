@@ -162,7 +162,7 @@ pub enum Color {
 /// Options of `rddl-check` and `relplan check`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct CheckArgs {
-    /// RDDL files and directories. Files named together form one set;
+    /// RDDL and PPDDL files and directories. Files named together form one set;
     /// each folder found under a directory forms a set of its own.
     #[arg(required_unless_present = "explain", value_name = "PATH")]
     pub paths: Vec<PathBuf>,

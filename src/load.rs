@@ -37,7 +37,7 @@ pub fn files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, LoadError> {
     let sets = lint::collect_sets(paths).map_err(|e| usage(e.to_string()))?;
     let files: Vec<PathBuf> = sets.into_iter().flatten().collect();
     if files.is_empty() {
-        return Err(usage("no RDDL files given".into()));
+        return Err(usage("no RDDL or PPDDL files given".into()));
     }
     Ok(files)
 }

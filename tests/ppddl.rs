@@ -143,20 +143,9 @@ use relplan::ppddl::to_rddl::Translation;
 use relplan::sim::Simulator;
 use std::collections::{BTreeMap, HashMap};
 
-/// Ground actions of a problem, before any pruning: the product of the
-/// parameters' object counts, summed over schemas.
+/// Ground actions of a problem, before any pruning.
 fn ground_action_count(m: &ProblemModel) -> usize {
-    m.domain
-        .actions
-        .iter()
-        .map(|a| {
-            a.param_groups()
-                .iter()
-                .flat_map(|g| g.names.iter().map(move |_| g))
-                .map(|g| m.objects_of(&m.type_set(g)).len())
-                .fold(1usize, |a, b| a.saturating_mul(b))
-        })
-        .fold(0usize, |a, b| a.saturating_add(b))
+    m.ground_action_count()
 }
 
 /// A problem, its translation and the grounded translation, with the maps

@@ -2,7 +2,7 @@
 
 use clap::Parser;
 
-/// Check RDDL files: syntax, names, types, arities and instance values, with
+/// Check RDDL and PPDDL (`.pddl`, `.ppddl`) files: syntax, names, types, arities and values, with
 /// every problem reported rustc-style.
 ///
 /// Exit status: 0 clean, 1 warnings with --deny-warnings, 2 errors, 3 usage or I/O error.
@@ -10,7 +10,7 @@ use clap::Parser;
 #[command(
     name = "rddl-check",
     version,
-    after_help = "Examples:\n  rddl-check domains/\n  rddl-check --format json domain.rddl instance1.rddl\n  rddl-check --deny-warnings ../shared/corpus/rddl"
+    after_help = "Examples:\n  rddl-check domains/\n  rddl-check --format json domain.rddl instance1.rddl\n  rddl-check --deny-warnings ../shared/corpus/rddl\n  rddl-check ../shared/corpus/ppddl/ippc2008/triangle-tireworld"
 )]
 struct Cli {
     #[command(flatten)]

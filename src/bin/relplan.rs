@@ -26,7 +26,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Check RDDL files (the same as `rddl-check`).
+    /// Check RDDL and PPDDL files (the same as `rddl-check`).
     ///
     /// Exit status: 0 clean, 1 warnings with --deny-warnings, 2 errors, 3 usage or I/O error.
     #[command(

@@ -96,6 +96,24 @@ impl ProblemModel {
         type_set_of(&self.types, g)
     }
 
+    /// The groundings of action schema `a` (saturating).
+    pub fn groundings(&self, a: &Action) -> usize {
+        a.param_groups()
+            .iter()
+            .flat_map(|g| g.names.iter().map(move |_| g))
+            .map(|g| self.objects_of(&self.type_set(g)).len())
+            .fold(1usize, |x, y| x.saturating_mul(y))
+    }
+
+    /// Ground actions of the problem before any pruning (saturating).
+    pub fn ground_action_count(&self) -> usize {
+        self.domain
+            .actions
+            .iter()
+            .map(|a| self.groundings(a))
+            .fold(0usize, |x, y| x.saturating_add(y))
+    }
+
     /// The goal reward paid once when the goal is reached.
     pub fn goal_reward(&self) -> Option<f64> {
         self.problem.goal_reward.as_ref().map(|q| q.value)

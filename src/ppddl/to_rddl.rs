@@ -825,12 +825,7 @@ impl Tr<'_> {
             .flat_map(|g| g.names.iter())
             .map(|v| v.name.as_str())
             .collect();
-        let groundings: usize = a
-            .param_groups()
-            .iter()
-            .flat_map(|g| g.names.iter().map(move |_| g))
-            .map(|g| self.m.objects_of(&self.m.type_set(g)).len())
-            .fold(1usize, |a, b| a.saturating_mul(b));
+        let groundings = self.m.groundings(a);
         if params.is_empty()
             || groundings < ANY_ACTION_MIN
             || vs.len() != params.len()
