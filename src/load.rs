@@ -42,8 +42,9 @@ pub fn files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, LoadError> {
     Ok(files)
 }
 
-/// Checks the files and grounds the named instance (or the only one).
-pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, LoadError> {
+/// Reads and checks the files as one set; errors are rendered into the
+/// message ("cannot `verb`: N error(s) in the input").
+fn checked(paths: &[PathBuf], verb: &str) -> Result<lint::SetReport, LoadError> {
     let files = files(paths)?;
     let report = lint::check_files(&files, &CheckOptions { warnings: false })
         .map_err(|e| usage(e.to_string()))?;
@@ -54,7 +55,7 @@ pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, Loa
             msg.push('\n');
         }
         msg.push_str(&format!(
-            "cannot ground: {} error(s) in the input",
+            "cannot {verb}: {} error(s) in the input",
             report.diags.error_count()
         ));
         return Err(LoadError {
@@ -62,6 +63,12 @@ pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, Loa
             message: msg,
         });
     }
+    Ok(report)
+}
+
+/// Checks the files and grounds the named instance (or the only one).
+pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, LoadError> {
+    let report = checked(paths, "ground")?;
     let mut names: Vec<&str> = report
         .model
         .instances
@@ -167,24 +174,7 @@ pub fn convert_to_rddl(
     instance: Option<&str>,
     opts: &crate::ppddl::to_rddl::Options,
 ) -> Result<Vec<(String, String)>, LoadError> {
-    let files = files(paths)?;
-    let report = lint::check_files(&files, &CheckOptions { warnings: false })
-        .map_err(|e| usage(e.to_string()))?;
-    if report.diags.has_errors() {
-        let mut msg = String::new();
-        for d in report.diags.items.iter().filter(|d| d.is_error()) {
-            msg.push_str(&diag::render(d, &report.sources, false));
-            msg.push('\n');
-        }
-        msg.push_str(&format!(
-            "cannot convert: {} error(s) in the input",
-            report.diags.error_count()
-        ));
-        return Err(LoadError {
-            code: lint::EXIT_ERRORS,
-            message: msg,
-        });
-    }
+    let report = checked(paths, "convert")?;
     let problems: Vec<_> = report
         .ppddl
         .problems
