@@ -907,3 +907,26 @@ fn every_ippc2008_problem_converts() {
     assert_eq!(converted, 145);
     assert!(grounded >= 5, "{grounded}");
 }
+
+/// `(:metric minimize (reward))`: the reward is a cost, so the RDDL reward
+/// (which planners maximise) is its negation; `maximize` keeps the sign.
+#[test]
+fn minimized_reward_changes_sign() {
+    for (metric, sign) in [("maximize", 1.0), ("minimize", -1.0)] {
+        let text = format!(
+            "(define (domain d) (:requirements :rewards) (:predicates (p))
+               (:action a :effect (and (p) (increase (reward) 3))))
+             (define (problem q) (:domain d) (:init) (:metric {metric} (reward)))"
+        );
+        let m = ppddl_problem("m.pddl", &text);
+        let sources = SourceMap::new();
+        let (_, rddl) = relplan::load::ppddl_to_rddl(&m, &Default::default(), &sources).unwrap();
+        let task = relplan::ground::ground(&rddl.model, 0).unwrap();
+        let mut sim = Simulator::new(&task);
+        let act = vec![1.0; task.actions.len()];
+        let r = sim
+            .step(&task.init, &act, &mut relplan::sim::rng(1))
+            .unwrap();
+        assert_eq!(r, 3.0 * sign, "{metric}");
+    }
+}

@@ -1171,6 +1171,18 @@ impl Tr<'_> {
         } else {
             terms.join("\n    + ")
         };
+        // `(:metric minimize (reward))` makes the reward a cost: RDDL
+        // maximises, so the sum changes sign.
+        let minimize = m
+            .problem
+            .metric
+            .as_ref()
+            .is_some_and(|mt| !mt.maximize && mt.fluent.name.name == "reward");
+        let sum = if minimize && sum != "0.0" {
+            format!("-[{sum}]")
+        } else {
+            sum
+        };
         let reward = match guard {
             Some(g) => format!("if ({g}) then 0.0\n    else [{sum}]"),
             None => sum,
