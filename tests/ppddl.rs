@@ -143,11 +143,6 @@ use relplan::ppddl::to_rddl::Translation;
 use relplan::sim::Simulator;
 use std::collections::{BTreeMap, HashMap};
 
-/// Ground actions of a problem, before any pruning.
-fn ground_action_count(m: &ProblemModel) -> usize {
-    m.ground_action_count()
-}
-
 /// A problem, its translation and the grounded translation, with the maps
 /// between PPDDL atoms/actions and RDDL fluent indices.
 struct Pair<'m> {
@@ -369,7 +364,7 @@ fn translation_is_exact_on_sampled_states() {
                 set[0].parent().unwrap().display(),
                 m.problem.name.name
             );
-            if ground_action_count(m) > 200_000 || m.objects.len() > 100 {
+            if m.ground_action_count() > 200_000 || m.objects.len() > 100 {
                 skipped.push(name);
                 continue;
             }
@@ -896,7 +891,7 @@ fn every_ippc2008_problem_converts() {
                 .collect();
             assert!(warnings.is_empty(), "{}: {warnings:?}", m.problem.name.name);
             converted += 1;
-            if m.objects.len() > 100 && ground_action_count(m) <= 200_000 {
+            if m.objects.len() > 100 && m.ground_action_count() <= 200_000 {
                 let task = relplan::ground::ground(&rddl.model, 0)
                     .unwrap_or_else(|_| panic!("{} does not ground", m.problem.name.name));
                 assert!(!task.state.is_empty());

@@ -135,8 +135,6 @@ fn type_set_of(types: &TypeTable, g: &Typed) -> Vec<usize> {
 #[derive(Default)]
 pub struct PpddlModel {
     pub problems: Vec<ProblemModel>,
-    /// Domains that checked without errors, whether or not a problem uses them.
-    pub domains: Vec<String>,
 }
 
 struct DomainInfo {
@@ -183,9 +181,6 @@ pub fn check(files: &[(FileId, PddlFile)], diags: &mut Diagnostics) -> PpddlMode
             let info = domain_info(d, diags);
             check_domain_body(d, &info, diags);
             let ok = diags.error_count() == before;
-            if ok {
-                out.domains.push(d.name.name.clone());
-            }
             infos.push((*fid, d, ok.then_some(info)));
         }
     }
@@ -210,10 +205,12 @@ pub fn check(files: &[(FileId, PddlFile)], diags: &mut Diagnostics) -> PpddlMode
                     ),
                 )
                 .with_label("unknown domain");
-                diag = match crate::model::suggest(name, known.iter().copied()) {
-                    Some(s) => diag.with_help(format!("did you mean `{s}`?")),
-                    None => diag.with_help("check the domain file together with the problem file"),
-                };
+                diag = with_suggestion(
+                    diag,
+                    name,
+                    known.iter().copied(),
+                    "check the domain file together with the problem file",
+                );
                 diags.push(diag);
                 continue;
             };
@@ -229,6 +226,19 @@ pub fn check(files: &[(FileId, PddlFile)], diags: &mut Diagnostics) -> PpddlMode
     out
 }
 
+/// "did you mean" help when a close name exists, else `fallback`.
+fn with_suggestion<'a>(
+    d: Diagnostic,
+    name: &str,
+    candidates: impl Iterator<Item = &'a str>,
+    fallback: &str,
+) -> Diagnostic {
+    match crate::model::suggest(name, candidates) {
+        Some(s) => d.with_help(format!("did you mean `{s}`?")),
+        None => d.with_help(fallback),
+    }
+}
+
 fn undefined_type(name: &Ident, types: &TypeTable) -> Diagnostic {
     let mut d = Diagnostic::new(
         Code::UndefinedType,
@@ -236,10 +246,12 @@ fn undefined_type(name: &Ident, types: &TypeTable) -> Diagnostic {
         format!("type `{}` is not declared", name.name),
     )
     .with_label("undefined type");
-    d = match crate::model::suggest(&name.name, types.names.iter().map(|s| s.as_str())) {
-        Some(s) => d.with_help(format!("did you mean `{s}`?")),
-        None => d.with_help("declare it in the domain's `(:types ...)`"),
-    };
+    d = with_suggestion(
+        d,
+        &name.name,
+        types.names.iter().map(|s| s.as_str()),
+        "declare it in the domain's `(:types ...)`",
+    );
     d
 }
 
@@ -262,11 +274,6 @@ fn domain_info(d: &Domain, diags: &mut Diagnostics) -> DomainInfo {
     for g in d.types.iter().flatten() {
         for n in &g.names {
             types.add(&n.name);
-        }
-        if let Some(TypeSpec::Name(t)) = &g.ty {
-            if t.name == "object" {
-                continue;
-            }
         }
     }
     // Parents may be declared only as parents (`a - b` with `b` never listed):
@@ -407,13 +414,12 @@ impl Scope<'_> {
                         format!("variable `{}` is not bound here", v.name),
                     )
                     .with_label("unbound variable");
-                    d = match crate::model::suggest(
+                    d = with_suggestion(
+                        d,
                         &v.name,
                         self.vars.iter().map(|(n, _)| n.as_str()),
-                    ) {
-                        Some(s) => d.with_help(format!("did you mean `{s}`?")),
-                        None => d.with_help("bind it in `:parameters`, `forall` or `exists`"),
-                    };
+                        "bind it in `:parameters`, `forall` or `exists`",
+                    );
                     diags.push(d);
                     None
                 }
@@ -427,10 +433,7 @@ impl Scope<'_> {
                         format!("object `{}` is not declared", c.name),
                     )
                     .with_label("undefined object");
-                    d = match crate::model::suggest(&c.name, self.objects.keys().map(|s| s.as_str())) {
-                        Some(s) => d.with_help(format!("did you mean `{s}`?")),
-                        None => d.with_help("declare it in `(:constants ...)` of the domain or `(:objects ...)` of the problem"),
-                    };
+                    d = with_suggestion(d, &c.name, self.objects.keys().map(|s| s.as_str()), "declare it in `(:constants ...)` of the domain or `(:objects ...)` of the problem");
                     diags.push(d);
                     None
                 }
@@ -446,13 +449,12 @@ impl Scope<'_> {
                 format!("predicate `{}` is not declared", a.pred.name),
             )
             .with_label("undefined predicate");
-            d = match crate::model::suggest(
+            d = with_suggestion(
+                d,
                 &a.pred.name,
                 self.info.preds.iter().map(|p| p.name.as_str()),
-            ) {
-                Some(s) => d.with_help(format!("did you mean `{s}`?")),
-                None => d.with_help("declare it in the domain's `(:predicates ...)`"),
-            };
+                "declare it in the domain's `(:predicates ...)`",
+            );
             diags.push(d);
             for t in &a.args {
                 self.term_type(t, diags);

@@ -181,6 +181,12 @@ struct Occurrence {
     conds: Vec<Cond>,
 }
 
+#[derive(Clone, Copy)]
+enum Aggregate {
+    Exists,
+    Sum,
+}
+
 /// One conjunct of an effect's condition, with the quantified variables it
 /// reads.
 struct Conj {
@@ -974,31 +980,59 @@ impl Tr<'_> {
             .filter(|(v, _)| !env.contains_key(v))
             .cloned()
             .collect();
+        let parts = self.factors(o, &vars, conj, Aggregate::Exists);
+        format!("({})", parts.join(" ^ "))
+    }
+
+    /// The conjuncts grouped by the quantified variables they share, each
+    /// group under its own `exists` (conjoined) or `sum` (multiplied), a
+    /// group that only says "some grounding of the action runs" as
+    /// `<action>__any`, and a variable no conjunct reads as
+    /// `exists_{?v} true` or `sum_{?v} 1`. The first part holds the
+    /// conjuncts without quantified variables, conjoined.
+    fn factors(
+        &mut self,
+        o: &Occurrence,
+        vars: &[(String, usize)],
+        conj: Vec<Conj>,
+        agg: Aggregate,
+    ) -> Vec<String> {
         let unread: Vec<(String, usize)> = vars
             .iter()
             .filter(|(v, _)| !conj.iter().any(|c| c.vars.contains(v)))
             .cloned()
             .collect();
-        let mut parts = Vec::new();
-        for (i, (vs, cs)) in Self::components(&vars, conj).into_iter().enumerate() {
+        let (kw, unit) = match agg {
+            Aggregate::Exists => ("exists", "true"),
+            Aggregate::Sum => ("sum", "1"),
+        };
+        let mut out = Vec::new();
+        for (i, (vs, cs)) in Self::components(vars, conj).into_iter().enumerate() {
+            let texts = |cs: Vec<Conj>| {
+                cs.into_iter()
+                    .map(|c| c.text)
+                    .collect::<Vec<_>>()
+                    .join(" ^ ")
+            };
             if i == 0 {
-                parts.extend(cs.into_iter().map(|c| c.text));
+                if !cs.is_empty() {
+                    out.push(format!("({})", texts(cs)));
+                }
             } else if let Some(any) = self.any_action(o, &vs, &cs) {
-                parts.push(any);
+                // At most one grounding runs: as a sum, 0 or 1.
+                out.push(any);
             } else {
-                let texts: Vec<String> = cs.into_iter().map(|c| c.text).collect();
-                parts.push(format!(
-                    "[exists_{{{}}} ({})]",
+                out.push(format!(
+                    "[{kw}_{{{}}} ({})]",
                     self.bound_list(&vs),
-                    texts.join(" ^ ")
+                    texts(cs)
                 ));
             }
         }
-        // Variables no conjunct reads still need an object to exist.
         for (v, t) in &unread {
-            parts.push(format!("[exists_{{{v} : {}}} true]", self.ty(*t)));
+            out.push(format!("[{kw}_{{{v} : {}}} {unit}]", self.ty(*t)));
         }
-        format!("({})", parts.join(" ^ "))
+        out
     }
 
     /// A reward change as a sum over its variables, factored into a
@@ -1006,35 +1040,7 @@ impl Tr<'_> {
     fn reward_term(&mut self, o: &Occurrence) -> String {
         let env = HashMap::new();
         let conj = self.occurrence_conjuncts(o, &env, Vec::new());
-        let unread: Vec<(String, usize)> = o
-            .vars
-            .iter()
-            .filter(|(v, _)| !conj.iter().any(|c| c.vars.contains(v)))
-            .cloned()
-            .collect();
-        let mut factors = Vec::new();
-        for (i, (vs, cs)) in Self::components(&o.vars, conj).into_iter().enumerate() {
-            if i == 0 {
-                if !cs.is_empty() {
-                    let texts: Vec<String> = cs.into_iter().map(|c| c.text).collect();
-                    factors.push(format!("({})", texts.join(" ^ ")));
-                }
-            } else if let Some(any) = self.any_action(o, &vs, &cs) {
-                // At most one grounding runs: the sum is 0 or 1.
-                factors.push(any);
-            } else {
-                let texts: Vec<String> = cs.into_iter().map(|c| c.text).collect();
-                factors.push(format!(
-                    "[sum_{{{}}} ({})]",
-                    self.bound_list(&vs),
-                    texts.join(" ^ ")
-                ));
-            }
-        }
-        // Variables no conjunct reads count every object of their type.
-        for (v, t) in &unread {
-            factors.push(format!("[sum_{{{v} : {}}} 1]", self.ty(*t)));
-        }
+        let mut factors = self.factors(o, &o.vars, conj, Aggregate::Sum);
         let amount = if o.amount < 0.0 {
             format!("({})", real(o.amount))
         } else {
@@ -1397,7 +1403,6 @@ impl Tr<'_> {
                 )
             })
             .collect();
-        let _ = &mut self.names;
         Ok(Translation {
             domain_name: dname,
             instance_name: iname,

@@ -502,18 +502,7 @@ impl<'t> Simulator<'t> {
     }
 
     fn step_loaded<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
-        let lay = self.lay;
-        for (j, k) in self.interm_k.clone().enumerate() {
-            let v = kernel_value(
-                &self.kernels[k],
-                &self.vals,
-                lay,
-                &mut self.stack,
-                rng,
-                mode,
-            )?;
-            self.vals[lay.interm + j] = v;
-        }
+        self.interms_loaded(rng, mode, &[])?;
         self.after_interms(rng, mode)
     }
 
