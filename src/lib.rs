@@ -10,6 +10,7 @@
 
 pub mod bench;
 pub mod diag;
+pub mod domains;
 pub mod ground;
 pub mod lint;
 pub mod load;

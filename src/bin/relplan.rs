@@ -87,6 +87,47 @@ enum Command {
         after_help = "Examples:\n  relplan convert ../shared/corpus/ppddl/ippc2008/triangle-tireworld --instance triangle-tire-1 --to rddl -o out/\n  relplan convert ../shared/corpus/rddl/ippc2011/sysadmin/mdp/domain.rddl ../shared/corpus/rddl/ippc2011/sysadmin/mdp/instance1.rddl --to ppddl"
     )]
     Convert(ConvertArgs),
+    /// Generate instances of the bundled domains (domains/), of any size.
+    ///
+    /// Prints one instance (RDDL non-fluents and instance blocks, or a PPDDL
+    /// problem) for the domain files in domains/<DOMAIN>/. With --bundled,
+    /// rewrites every generated file of domains/ instead.
+    #[command(
+        after_help = "Examples:\n  relplan generate triangle-tireworld --size 12 -o domains/triangle-tireworld/instance12.rddl\n  relplan generate exploding-blocksworld --size 7 --seed 3 --to ppddl\n  relplan generate cranfield --variant exp5\n  relplan generate --bundled domains"
+    )]
+    Generate(GenerateArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct GenerateArgs {
+    /// The domain (see --list).
+    #[arg(required_unless_present_any = ["bundled", "list"])]
+    domain: Option<String>,
+    /// The instance's size (what it counts depends on the domain; see --list).
+    #[arg(long, default_value_t = 3)]
+    size: usize,
+    /// Seed of domains whose layouts are random.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// A variant of the domain (see --list).
+    #[arg(long)]
+    variant: Option<String>,
+    /// The language to write.
+    #[arg(long, value_enum, default_value = "rddl")]
+    to: Language,
+    /// Write the PPDDL domain file of triangle-tireworld (its flat-tire
+    /// probability depends on --variant) instead of a problem.
+    #[arg(long)]
+    domain_file: bool,
+    /// Write to this file instead of standard output.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Rewrite every generated file below DIR (the bundled domains/ folder).
+    #[arg(long, value_name = "DIR", conflicts_with = "domain")]
+    bundled: Option<PathBuf>,
+    /// List the domains, what --size means for each, and their variants.
+    #[arg(long)]
+    list: bool,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -497,6 +538,7 @@ fn run(cli: Cli) -> Result<i32> {
             }
             Ok(0)
         }
+        Command::Generate(args) => generate(args),
         Command::Ground(args) => {
             let task = match relplan::load::load(&args.task.files, args.task.instance.as_deref()) {
                 Ok(t) => t,
@@ -681,6 +723,65 @@ fn report_load_error(e: relplan::load::LoadError) -> i32 {
 
 /// Writes a finished result: to a file through a temporary one and a
 /// rename (a crash never leaves half a file), or to standard output.
+fn generate(args: GenerateArgs) -> Result<i32> {
+    use relplan::domains;
+    if args.list {
+        let mut out = String::new();
+        for (d, size) in domains::GENERATORS {
+            out.push_str(&format!("{d:<22} --size: {size}\n"));
+        }
+        out.push_str("variants: triangle-tireworld ippc|vmin; cranfield det|noisy|exp4-peg|exp4-separator|exp5; table-clearing ch4|ch5\n");
+        write_output(None, &out)?;
+        return Ok(0);
+    }
+    if let Some(dir) = &args.bundled {
+        let files = domains::bundled();
+        for f in &files {
+            let path = dir.join(&f.path);
+            if let Some(parent) = path.parent() {
+                std::fs::create_dir_all(parent)
+                    .with_context(|| format!("creating {}", parent.display()))?;
+            }
+            write_output(Some(&path), &f.text)?;
+        }
+        eprintln!("wrote {} files below {}", files.len(), dir.display());
+        return Ok(0);
+    }
+    let domain = args.domain.as_deref().unwrap_or_default();
+    let params = domains::Params {
+        size: args.size,
+        seed: args.seed,
+        variant: args.variant.clone(),
+    };
+    let text = if args.domain_file {
+        if domain != "triangle-tireworld" || args.to != Language::Ppddl {
+            eprintln!("error: --domain-file is for triangle-tireworld --to ppddl (the other domain files are written by hand, in domains/)");
+            return Ok(lint::EXIT_USAGE);
+        }
+        match domains::tireworld::Spec::from_params(&params) {
+            Ok(s) => domains::tireworld::ppddl_domain(&s),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(lint::EXIT_USAGE);
+            }
+        }
+    } else {
+        let to = match args.to {
+            Language::Rddl => "rddl",
+            Language::Ppddl => "ppddl",
+        };
+        match domains::generate(domain, to, &params) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(lint::EXIT_USAGE);
+            }
+        }
+    };
+    write_output(args.output.as_deref(), &text)?;
+    Ok(0)
+}
+
 fn write_output(path: Option<&std::path::Path>, text: &str) -> Result<()> {
     match path {
         Some(p) => {

@@ -55,18 +55,18 @@ pub struct ValueIteration {
 impl ValueIteration {
     pub fn solve(task: &GroundTask, limits: &Limits) -> Result<ValueIteration, PlanError> {
         check_actions_boolean(task, "value iteration")?;
-        if !task.is_boolean() || !exact_form(task) {
+        if !task.is_boolean() {
             return Err(PlanError::Unsupported(
-                "value iteration needs boolean state fluents whose cpfs sample only at their \
-                 leaves (so that next-state distributions factor)"
-                    .into(),
+                "value iteration needs boolean state fluents".into(),
             ));
         }
-        if !reward_is_deterministic(task) {
-            return Err(PlanError::Unsupported(
-                "value iteration needs a reward that is a function of the state and actions".into(),
-            ));
-        }
+        // Next-state distributions that factor into one Bernoulli per fluent
+        // are expanded from those; any other step (draws shared through
+        // interm fluents, Discrete) is enumerated path by path.
+        let factored = exact_form(task);
+        // A reward that reads the next state or a draw is taken outcome by
+        // outcome from the enumeration.
+        let factored = factored && reward_is_deterministic(task);
         let horizon = task.horizon.ok_or_else(|| {
             PlanError::Unsupported("value iteration needs a finite horizon".into())
         })?;
@@ -81,7 +81,8 @@ impl ValueIteration {
         // choices[s]: the legal actions of state s; outcomes in one array.
         let mut choices: Vec<std::ops::Range<u32>> = Vec::new();
         let mut all_choices: Vec<Choice> = Vec::new();
-        let mut outcomes: Vec<(u32, f64)> = Vec::new();
+        // (next state, probability, the outcome's own reward)
+        let mut outcomes: Vec<(u32, f64, f64)> = Vec::new();
         let mut act = task.noop();
         let mut r = rng(0);
         let mut s = 0usize;
@@ -96,6 +97,46 @@ impl ValueIteration {
                 let legal = space.legal(&mut sim, &coder, &state);
                 for &a in legal.iter() {
                     space.write(a, &mut act);
+                    let o_start = outcomes.len() as u32;
+                    if !factored {
+                        let paths = 1usize << limits.max_uncertain.min(40);
+                        let outs = sim.outcomes(&state, &act, paths).ok_or_else(|| {
+                            PlanError::TooLarge(format!(
+                                "a step has more than {paths} outcomes, or draws from a continuous distribution"
+                            ))
+                        })?;
+                        for o in outs {
+                            let key = coder.key(&o.next);
+                            let id = match index.get(&key) {
+                                Some(&id) => id,
+                                None => {
+                                    if states.len() >= limits.max_states {
+                                        return Err(PlanError::TooLarge(format!(
+                                            "more than {} reachable states",
+                                            limits.max_states
+                                        )));
+                                    }
+                                    let id = states.len() as u32;
+                                    states.push(o.next.into());
+                                    index.insert(key, id);
+                                    id
+                                }
+                            };
+                            outcomes.push((id, o.prob, o.reward));
+                        }
+                        if outcomes.len() > limits.max_transitions {
+                            return Err(PlanError::TooLarge(format!(
+                                "more than {} transitions",
+                                limits.max_transitions
+                            )));
+                        }
+                        all_choices.push(Choice {
+                            action: a,
+                            reward: 0.0,
+                            outcomes: o_start..outcomes.len() as u32,
+                        });
+                        continue;
+                    }
                     let reward = sim.step(&state, &act, &mut r)?;
                     let p = sim
                         .next_state_probabilities(&state, &act)
@@ -114,7 +155,6 @@ impl ValueIteration {
                             limits.max_uncertain
                         )));
                     }
-                    let o_start = outcomes.len() as u32;
                     for mask in 0u64..(1u64 << uncertain.len()) {
                         let mut prob = 1.0;
                         for (bit, &(i, p)) in uncertain.iter().enumerate() {
@@ -138,7 +178,7 @@ impl ValueIteration {
                                 id
                             }
                         };
-                        outcomes.push((id, prob));
+                        outcomes.push((id, prob, 0.0));
                         if outcomes.len() > limits.max_transitions {
                             return Err(PlanError::TooLarge(format!(
                                 "more than {} transitions",
@@ -169,9 +209,9 @@ impl ValueIteration {
                 for c in &all_choices[choices[s].start as usize..choices[s].end as usize] {
                     let future: f64 = outcomes[c.outcomes.start as usize..c.outcomes.end as usize]
                         .iter()
-                        .map(|&(s2, p)| p * prev[s2 as usize])
+                        .map(|&(s2, p, r)| p * (r + g * prev[s2 as usize]))
                         .sum();
-                    let q = c.reward + g * future;
+                    let q = c.reward + future;
                     // Ties keep the earlier action (noop first).
                     if q > best + 1e-9 {
                         best = q;

@@ -151,6 +151,57 @@ enum Mode {
     /// mode is not a useful point): the determinization of planners'
     /// heuristics.
     MostLikely,
+    /// Every discrete draw (Bernoulli, Discrete) takes the value the
+    /// enumeration in [`BRANCHES`] chooses, and multiplies the path's
+    /// probability; continuous draws make the step unenumerable.
+    Enumerate,
+}
+
+/// One outcome of a step, from [`Simulator::outcomes`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    pub prob: f64,
+    pub next: Vec<f64>,
+    pub reward: f64,
+}
+
+/// The choices of one path of an exact enumeration of a step's outcomes
+/// ([`Simulator::outcomes`]): the choices to replay, and those made.
+#[derive(Default)]
+struct Branches {
+    script: Vec<usize>,
+    /// (choice, number of alternatives with positive probability).
+    taken: Vec<(usize, usize)>,
+    prob: f64,
+    enumerable: bool,
+}
+
+thread_local! {
+    /// The enumeration in progress on this thread. Only
+    /// [`Simulator::outcomes`] sets it up; the interpreter reads it in
+    /// [`Mode::Enumerate`] alone, so sampling never touches it.
+    static BRANCHES: std::cell::RefCell<Branches> = std::cell::RefCell::default();
+}
+
+/// Chooses among alternatives of the given probabilities (summing to
+/// `total`), following the enumeration's script; returns the index.
+fn branch(probs: &[f64], total: f64) -> usize {
+    BRANCHES.with(|b| {
+        let mut b = b.borrow_mut();
+        let alts: Vec<usize> = (0..probs.len()).filter(|&i| probs[i] > 0.0).collect();
+        if alts.is_empty() {
+            return 0;
+        }
+        let k = b.taken.len();
+        let c = b.script.get(k).copied().unwrap_or(0).min(alts.len() - 1);
+        b.taken.push((c, alts.len()));
+        b.prob *= probs[alts[c]] / total;
+        alts[c]
+    })
+}
+
+fn unenumerable() {
+    BRANCHES.with(|b| b.borrow_mut().enumerable = false);
 }
 
 struct Ctx<'a> {
@@ -198,6 +249,14 @@ fn table_value<R: Rng + ?Sized>(
         v
     } else if mode == Mode::MostLikely {
         b(v >= 0.5)
+    } else if mode == Mode::Enumerate {
+        if v <= 0.0 {
+            0.0
+        } else if v >= 1.0 {
+            1.0
+        } else {
+            b(branch(&[1.0 - v, v], 1.0) == 1)
+        }
     } else if v <= 0.0 {
         0.0
     } else if v >= 1.0 {
@@ -672,6 +731,75 @@ impl<'t> Simulator<'t> {
         Ok(())
     }
 
+    /// The exact distribution of the step from `state` under `actions`:
+    /// every (next state, reward) with its probability, equal ones merged,
+    /// in order of first appearance. Every discrete draw of the step (in
+    /// interm fluents, next-state cpfs and the reward, wherever it sits in
+    /// an expression) is enumerated, so draws that several fluents share
+    /// through an interm fluent stay correlated. `None` when the step draws
+    /// from a continuous distribution, or has more than `limit` paths
+    /// (choice sequences) before merging.
+    pub fn outcomes(
+        &mut self,
+        state: &[f64],
+        actions: &[f64],
+        limit: usize,
+    ) -> Option<Vec<Outcome>> {
+        let mut out: Vec<Outcome> = Vec::new();
+        let mut seen: rustc_hash::FxHashMap<(Vec<u64>, u64), usize> = Default::default();
+        let mut script: Vec<usize> = Vec::new();
+        let mut r = rng(0);
+        for _ in 0..limit {
+            BRANCHES.with(|b| {
+                *b.borrow_mut() = Branches {
+                    script: std::mem::take(&mut script),
+                    taken: Vec::new(),
+                    prob: 1.0,
+                    enumerable: true,
+                }
+            });
+            self.load(state, Some(actions));
+            let reward = self.step_loaded(&mut r, Mode::Enumerate);
+            let b = BRANCHES.with(|b| std::mem::take(&mut *b.borrow_mut()));
+            let reward = reward.ok()?;
+            if !b.enumerable {
+                return None;
+            }
+            if b.prob > 0.0 {
+                let key = (
+                    self.next.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    reward.to_bits(),
+                );
+                match seen.get(&key) {
+                    Some(&i) => out[i].prob += b.prob,
+                    None => {
+                        seen.insert(key, out.len());
+                        out.push(Outcome {
+                            prob: b.prob,
+                            next: self.next.clone(),
+                            reward,
+                        });
+                    }
+                }
+            }
+            // The next path: advance the last choice that has alternatives
+            // left, and drop the choices after it.
+            let mut taken = b.taken;
+            while let Some(&(c, n)) = taken.last() {
+                if c + 1 < n {
+                    break;
+                }
+                taken.pop();
+            }
+            match taken.last_mut() {
+                None => return Some(out),
+                Some(last) => last.0 += 1,
+            }
+            script = taken.into_iter().map(|(c, _)| c).collect();
+        }
+        None
+    }
+
     /// The exact probability that each next-state fluent is true, for
     /// boolean tasks whose cpfs sample only at their leaves (an if-then-else
     /// of deterministic conditions ending in Bernoulli, KronDelta or a
@@ -1023,7 +1151,10 @@ fn b(x: bool) -> f64 {
 /// the mode is not a useful point) in the determinization.
 #[inline]
 fn draw<D: Distribution<f64>, R: Rng + ?Sized>(mode: Mode, point: f64, d: &D, rng: &mut R) -> f64 {
-    if mode == Mode::MostLikely {
+    if mode == Mode::Enumerate {
+        unenumerable();
+        point
+    } else if mode == Mode::MostLikely {
         point
     } else {
         d.sample(rng)
@@ -1139,6 +1270,13 @@ fn eval<R: Rng + ?Sized>(
                     stack.push(p.clamp(0.0, 1.0));
                 } else if mode == Mode::MostLikely {
                     stack.push(b(p >= 0.5));
+                } else if mode == Mode::Enumerate {
+                    let p = p.clamp(0.0, 1.0);
+                    stack.push(if p == 0.0 || p == 1.0 {
+                        p
+                    } else {
+                        b(branch(&[1.0 - p, p], 1.0) == 1)
+                    });
                 } else {
                     if !(0.0..=1.0).contains(&p) {
                         return Err(bad(
@@ -1167,6 +1305,9 @@ fn eval<R: Rng + ?Sized>(
                         "Uniform",
                         format!("lower bound {lo} is above upper bound {hi}"),
                     ));
+                }
+                if lo != hi && mode == Mode::Enumerate {
+                    unenumerable();
                 }
                 stack.push(if lo == hi {
                     lo
@@ -1220,7 +1361,10 @@ fn eval<R: Rng + ?Sized>(
                 }
                 let d = rand_distr::Binomial::new(n as u64, p)
                     .map_err(|e| bad("Binomial", e.to_string()))?;
-                stack.push(if mode == Mode::MostLikely {
+                if mode == Mode::Enumerate {
+                    unenumerable();
+                }
+                stack.push(if mode != Mode::Sample {
                     ((n.floor() + 1.0) * p).floor().min(n.floor())
                 } else {
                     d.sample(rng) as f64
@@ -1230,7 +1374,10 @@ fn eval<R: Rng + ?Sized>(
                 let p = pop!();
                 let d =
                     rand_distr::Geometric::new(p).map_err(|e| bad("Geometric", e.to_string()))?;
-                stack.push(if mode == Mode::MostLikely {
+                if mode == Mode::Enumerate {
+                    unenumerable();
+                }
+                stack.push(if mode != Mode::Sample {
                     1.0
                 } else {
                     d.sample(rng) as f64 + 1.0
@@ -1254,6 +1401,15 @@ fn eval<R: Rng + ?Sized>(
                         "Discrete",
                         format!("probabilities add up to {total}, not 1"),
                     ));
+                }
+                if mode == Mode::Enumerate {
+                    let probs: Vec<f64> = stack[base..].chunks(2).map(|c| c[1]).collect();
+                    let k = branch(&probs, total);
+                    let pick = stack[base + 2 * k];
+                    stack.truncate(base);
+                    stack.push(pick);
+                    pc += 1;
+                    continue;
                 }
                 if mode == Mode::MostLikely {
                     let mut best = (0.0, f64::NEG_INFINITY);
