@@ -141,7 +141,14 @@ fn help_points_at_examples() {
 fn ground_writes_a_task_file_and_dbn_draws_dot() {
     let dom = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
     let out = std::env::temp_dir().join(format!("relplan-task-{}.json", std::process::id()));
-    let o = relplan(&["ground", p(&dom), "-o", p(&out)]);
+    let o = relplan(&[
+        "ground",
+        p(&dom),
+        "--instance",
+        "triangle_tireworld_1",
+        "-o",
+        p(&out),
+    ]);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -154,10 +161,16 @@ fn ground_writes_a_task_file_and_dbn_draws_dot() {
     assert_eq!(v["instance"], "triangle_tireworld_1");
     assert_eq!(v["horizon"], 40);
     let _ = std::fs::remove_file(&out);
-    let o = relplan(&["dbn", p(&dom), "--dot"]);
+    let o = relplan(&[
+        "dbn",
+        p(&dom),
+        "--instance",
+        "triangle_tireworld_1",
+        "--dot",
+    ]);
     let dot = stdout(&o);
     assert!(dot.starts_with("digraph dbn {"), "{dot}");
-    assert!(dot.contains("vehicle-at(a13)'"));
+    assert!(dot.contains("vehicle-at(l-1-3)'"));
     assert!(dot.contains(" -> "));
 }
 
@@ -167,6 +180,8 @@ fn simulate_prints_json_with_the_documented_fields() {
     let o = relplan(&[
         "simulate",
         p(&dom),
+        "--instance",
+        "triangle_tireworld_1",
         "--policy",
         "random",
         "--rounds",
@@ -199,6 +214,8 @@ fn simulate_prints_json_with_the_documented_fields() {
     let again = relplan(&[
         "simulate",
         p(&dom),
+        "--instance",
+        "triangle_tireworld_1",
         "--policy",
         "random",
         "--rounds",
@@ -211,9 +228,16 @@ fn simulate_prints_json_with_the_documented_fields() {
     assert_eq!(v["returns"], w["returns"]);
     // Errors: an unknown policy, files with errors, an ambiguous instance.
     assert_eq!(
-        relplan(&["simulate", p(&dom), "--policy", "smart"])
-            .status
-            .code(),
+        relplan(&[
+            "simulate",
+            p(&dom),
+            "--instance",
+            "triangle_tireworld_1",
+            "--policy",
+            "smart"
+        ])
+        .status
+        .code(),
         Some(3)
     );
     let bad = data("err/E0102-undefined-fluent.rddl");
@@ -243,6 +267,8 @@ fn plan_prints_json_and_reports_what_it_cannot_do() {
     let args = &[
         "plan",
         p(&tw),
+        "--instance",
+        "triangle_tireworld_1",
         "--planner",
         "uct",
         "--rounds",
@@ -274,15 +300,29 @@ fn plan_prints_json_and_reports_what_it_cannot_do() {
     assert_eq!(v["returns"], w["returns"]);
     // Usage errors and planners that cannot run.
     assert_eq!(
-        relplan(&["plan", p(&tw), "--planner", "prost"])
-            .status
-            .code(),
+        relplan(&[
+            "plan",
+            p(&tw),
+            "--instance",
+            "triangle_tireworld_1",
+            "--planner",
+            "prost"
+        ])
+        .status
+        .code(),
         Some(3)
     );
     assert_eq!(
-        relplan(&["plan", p(&tw), "--time-per-decision", "0"])
-            .status
-            .code(),
+        relplan(&[
+            "plan",
+            p(&tw),
+            "--instance",
+            "triangle_tireworld_1",
+            "--time-per-decision",
+            "0"
+        ])
+        .status
+        .code(),
         Some(3),
         "no budget at all"
     );

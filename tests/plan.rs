@@ -36,7 +36,10 @@ fn sysadmin4() -> GroundTask {
 }
 
 fn tireworld() -> GroundTask {
-    load(&[root().join("domains/triangle-tireworld")], None)
+    load(
+        &[root().join("domains/triangle-tireworld")],
+        Some("triangle_tireworld_1"),
+    )
 }
 
 /// Our triangle tireworld with a short horizon (the search tests run many
@@ -409,11 +412,11 @@ fn reward_locks_are_found_and_sound() {
     let mut done = task.init.clone();
     done[idx("goal-reward-received")] = 1.0;
     assert_eq!(sim.reward_lock(&done), Some(0.0));
-    // A flat tire at a21 after its spare was used: nothing can be done, and
+    // A flat tire at l-1-2, which has no spare: nothing can be done, and
     // every step costs 1.
     let mut stuck = task.init.clone();
-    stuck[idx("vehicle-at(a11)")] = 0.0;
-    stuck[idx("vehicle-at(a12)")] = 1.0;
+    stuck[idx("vehicle-at(l-1-1)")] = 0.0;
+    stuck[idx("vehicle-at(l-1-2)")] = 1.0;
     stuck[idx("not-flattire")] = 0.0;
     assert_eq!(sim.reward_lock(&stuck), Some(-1.0));
     // Soundness: random walks from the locked states earn the lock's reward

@@ -295,8 +295,8 @@ fn illegal_actions_name_the_violated_constraint() {
     let task = ground::ground(&r.model, 0).unwrap();
     let mut sim = Simulator::new(&task);
     let mut acts = task.noop();
-    // The car is at a11: moving from a12 is illegal.
-    acts[task.action_index("move-car(a12, a13)").unwrap()] = 1.0;
+    // The car is at l-1-1: moving from l-1-2 is illegal.
+    acts[task.action_index("move-car(l-1-2, l-1-3)").unwrap()] = 1.0;
     match sim.check_actions(&task.init, &acts) {
         Err(Violation::Constraint { text, .. }) => {
             assert!(text.contains("move-car(?from, ?to) =>"), "{text}")
@@ -305,13 +305,13 @@ fn illegal_actions_name_the_violated_constraint() {
     }
     // Two actions at once break max-nondef-actions = 1.
     let mut acts = task.noop();
-    acts[task.action_index("move-car(a11, a12)").unwrap()] = 1.0;
-    acts[task.action_index("move-car(a11, a21)").unwrap()] = 1.0;
+    acts[task.action_index("move-car(l-1-1, l-1-2)").unwrap()] = 1.0;
+    acts[task.action_index("move-car(l-1-1, l-2-1)").unwrap()] = 1.0;
     assert_eq!(
         sim.check_actions(&task.init, &acts),
         Err(Violation::TooManyActions { set: 2, max: 1 })
     );
-    // Noop and the two moves out of a11 are the legal choices of the random policy.
+    // Noop and the two moves out of l-1-1 are the legal choices of the random policy.
     let cands = RandomBool::candidates(&mut sim, &task.init);
     assert_eq!(cands.len(), 3);
 }

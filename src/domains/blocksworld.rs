@@ -64,7 +64,11 @@ pub enum GoalAtom {
 
 /// The initial layout and the goal of a problem.
 pub fn problem(spec: &Spec) -> (Layout, Vec<GoalAtom>) {
-    let mut rng = Lcg::new(spec.seed.wrapping_mul(1000).wrapping_add(spec.blocks as u64));
+    let mut rng = Lcg::new(
+        spec.seed
+            .wrapping_mul(1000)
+            .wrapping_add(spec.blocks as u64),
+    );
     let init = layout(spec.blocks, &mut rng);
     loop {
         let target = layout(spec.blocks, &mut rng);
@@ -115,7 +119,10 @@ fn comment(spec: &Spec, to: &str, init: &Layout) -> Vec<String> {
 }
 
 fn name(spec: &Spec, sep: char) -> String {
-    format!("exploding{sep}blocksworld{sep}{}{sep}s{}", spec.blocks, spec.seed)
+    format!(
+        "exploding{sep}blocksworld{sep}{}{sep}s{}",
+        spec.blocks, spec.seed
+    )
 }
 
 pub fn rddl(spec: &Spec) -> String {

@@ -59,7 +59,10 @@ impl Variant {
 }
 
 pub fn rddl(v: Variant) -> String {
-    let mut nf = vec!["SQUARE(square-peg1)".to_string(), "SQUARE(square-peg2)".into()];
+    let mut nf = vec![
+        "SQUARE(square-peg1)".to_string(),
+        "SQUARE(square-peg2)".into(),
+    ];
     if v.success_prob() != 1.0 {
         nf.push(format!("SUCCESS-PROB = {}", real(v.success_prob())));
     }

@@ -53,7 +53,10 @@ pub const GENERATORS: &[(&str, &str)] = &[
         "crossing-traffic",
         "the grid's width and height (the road has size - 2 lanes)",
     ),
-    ("elevators", "the number of floors (one elevator below 6, else two)"),
+    (
+        "elevators",
+        "the number of floors (one elevator below 6, else two)",
+    ),
     (
         "cranfield",
         "unused; --variant chooses base, det, exp4-peg, exp4-separator or exp5",

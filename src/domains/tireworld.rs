@@ -215,7 +215,9 @@ pub fn ppddl_domain(spec: &Spec) -> String {
 "#,
         generated = generated_by(&format!(
             "triangle-tireworld --to ppddl --domain-file{}",
-            spec.variant.map(|v| format!(" --variant {v}")).unwrap_or_default()
+            spec.variant
+                .map(|v| format!(" --variant {v}"))
+                .unwrap_or_default()
         ))
     )
 }
