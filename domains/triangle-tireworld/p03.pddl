@@ -66,7 +66,6 @@
    (spare-in l-2-5)
    (spare-in l-2-6)
    (spare-in l-3-1)
-   (spare-in l-3-3)
    (spare-in l-3-5)
    (spare-in l-4-1)
    (spare-in l-4-2)

@@ -6,9 +6,9 @@
 //! reach the corner `l-1-m`. Odd rows run east (`l-i-j` to `l-i-(j+1)`) and
 //! south (`l-i-j` to `l-(i+1)-j`); even rows run north-east (`l-i-j` to
 //! `l-(i-1)-(j+1)`) and, from odd columns, south; odd rows below the first
-//! run north-east from odd columns. Spares lie everywhere on even rows and on
-//! the odd columns of odd rows below the first, so the short way along row 1
-//! has none and the long way down and back up has them all.
+//! run north-east from odd columns. Spares lie everywhere on even rows and at
+//! both ends of odd rows below the first, so the short way along row 1 has
+//! none and the long way down and back up has them all.
 
 use super::{generated_by, real, Bundled, GenError, Params, PpddlProblem, RddlInstance};
 use std::fmt::Write;
@@ -109,9 +109,10 @@ pub fn roads(spec: &Spec) -> Vec<((usize, usize), (usize, usize))> {
 
 /// The locations with a spare tire.
 pub fn spares(spec: &Spec) -> Vec<(usize, usize)> {
+    let m = spec.side();
     locations(spec)
         .into_iter()
-        .filter(|&(i, j)| i % 2 == 0 || (i >= 3 && j % 2 == 1))
+        .filter(|&(i, j)| i % 2 == 0 || (i >= 3 && (j == 1 || j == m + 1 - i)))
         .collect()
 }
 
