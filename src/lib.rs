@@ -6,7 +6,8 @@
 //! (the grounded task and its DBN) → [`sim`] (steps, baselines, runs) →
 //! [`plan`] (THTS/UCT, value iteration) and [`protocol`] (rddlsim's
 //! competition messages, used by the `server/` and `client/` crates).
-//! [`lint`] is the driver behind `rddl-check`.
+//! [`lint`] is the driver behind `rddl-check`; [`domains`] generates the
+//! instances of the bundled domains.
 
 pub mod bench;
 pub mod diag;

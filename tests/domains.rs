@@ -46,8 +46,8 @@ fn bundled_files_are_what_the_generators_write() {
     let mut listed = BTreeSet::new();
     for f in &bundled {
         let path = root().join("domains").join(&f.path);
-        let on_disk = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let on_disk =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(
             on_disk == f.text,
             "{} differs from its generator's output: run `relplan generate --bundled domains`",
@@ -64,10 +64,7 @@ fn bundled_files_are_what_the_generators_write() {
             if name.starts_with("domain") || !lint::is_checked(&p) {
                 continue;
             }
-            let rel = format!(
-                "{}/{name}",
-                dir.file_name().unwrap().to_string_lossy()
-            );
+            let rel = format!("{}/{name}", dir.file_name().unwrap().to_string_lossy());
             assert!(listed.contains(&rel), "{rel} is not generated");
         }
     }
@@ -93,7 +90,11 @@ fn every_domain_checks_clean_has_a_readme_and_every_instance_simulates_legally()
     }
     let mut instances = 0;
     for dir in &dirs {
-        assert!(dir.join("README.md").is_file(), "{} has no README", dir.display());
+        assert!(
+            dir.join("README.md").is_file(),
+            "{} has no README",
+            dir.display()
+        );
         let files = relplan::load::files(std::slice::from_ref(dir)).unwrap();
         let report = lint::check_files(&files, &CheckOptions { warnings: true }).unwrap();
         assert!(
@@ -218,8 +219,14 @@ fn tireworld_flat_tire_probability_is_a_non_fluent() {
     }
     // Horizons grow with the triangle: the long way round is 2(m - 1)
     // moves, each of which may need a load and a change.
-    assert_eq!(task("triangle-tireworld", "triangle_tireworld_10").horizon, Some(120));
-    assert_eq!(task("triangle-tireworld", "triangle_tireworld_2").horizon, Some(40));
+    assert_eq!(
+        task("triangle-tireworld", "triangle_tireworld_10").horizon,
+        Some(120)
+    );
+    assert_eq!(
+        task("triangle-tireworld", "triangle_tireworld_2").horizon,
+        Some(40)
+    );
 }
 
 /// An RDDL encoding and a PPDDL encoding of the same domain, stepped side
@@ -355,8 +362,18 @@ fn encodings_agree(domain: &str, rddl: &str, ppddl: &str, max_states: usize) {
 
 #[test]
 fn tireworld_rddl_and_ppddl_agree() {
-    encodings_agree("triangle-tireworld", "triangle_tireworld_1", "triangle-tireworld-p1", 5000);
-    encodings_agree("triangle-tireworld", "triangle_tireworld_2", "triangle-tireworld-p2", 3000);
+    encodings_agree(
+        "triangle-tireworld",
+        "triangle_tireworld_1",
+        "triangle-tireworld-p1",
+        5000,
+    );
+    encodings_agree(
+        "triangle-tireworld",
+        "triangle_tireworld_2",
+        "triangle-tireworld-p2",
+        3000,
+    );
     encodings_agree(
         "triangle-tireworld",
         "triangle_tireworld_vmin_2",
@@ -409,7 +426,10 @@ fn an_explosion_destroys_what_is_beneath() {
     };
     let prob = |outs: &[relplan::sim::Outcome], f: &str| -> f64 {
         let i = index(&t, f);
-        outs.iter().filter(|o| o.next[i] != 0.0).map(|o| o.prob).sum()
+        outs.iter()
+            .filter(|o| o.next[i] != 0.0)
+            .map(|o| o.prob)
+            .sum()
     };
     // On a block: detonates with 0.1, destroying that block and nothing else.
     let outs = sim.outcomes(&s, &put("put-on-block(b1, b2)"), 100).unwrap();
@@ -446,10 +466,22 @@ fn exploding_blocksworld_sizes_include_ippc_2008_problem_5() {
     let objects = &objects[..objects.find('-').unwrap()];
     let n = objects.split_whitespace().count();
     assert_eq!(n, 7);
-    let t = task("exploding-blocksworld", &format!("exploding_blocksworld_{n}_s1"));
-    assert_eq!(t.state.iter().filter(|f| f.name.starts_with("clear(")).count(), n);
+    let t = task(
+        "exploding-blocksworld",
+        &format!("exploding_blocksworld_{n}_s1"),
+    );
+    assert_eq!(
+        t.state
+            .iter()
+            .filter(|f| f.name.starts_with("clear("))
+            .count(),
+        n
+    );
     for n in 3..=10 {
-        task("exploding-blocksworld", &format!("exploding_blocksworld_{n}_s1"));
+        task(
+            "exploding-blocksworld",
+            &format!("exploding_blocksworld_{n}_s1"),
+        );
     }
 }
 
@@ -480,8 +512,7 @@ fn operator_form(path: &Path) -> (usize, usize, usize, usize) {
         .pvariables
         .iter()
         .filter(|p| {
-            p.range.name == "bool"
-                && matches!(p.kind, FluentKind::State | FluentKind::NonFluent)
+            p.range.name == "bool" && matches!(p.kind, FluentKind::State | FluentKind::NonFluent)
         })
         .count();
     // A conjunction of literals: fluents, negated fluents, existentials over
@@ -579,7 +610,14 @@ fn cars_enter_at_the_east_end_and_move_west() {
             .map(|(f, _)| f.name.as_str())
             .collect();
         if (o.prob - 0.3).abs() < 1e-12 {
-            assert_eq!(on, ["robot-at(x4, y1)", "obstacle-at(x3, y2)", "obstacle-at(x4, y3)"]);
+            assert_eq!(
+                on,
+                [
+                    "robot-at(x4, y1)",
+                    "obstacle-at(x3, y2)",
+                    "obstacle-at(x4, y3)"
+                ]
+            );
         } else {
             assert!((o.prob - 0.7).abs() < 1e-12);
             assert_eq!(on, ["robot-at(x4, y1)", "obstacle-at(x3, y2)"]);
@@ -615,10 +653,16 @@ fn people_arrive_on_each_floor_and_ride_to_the_end() {
     assert_eq!(outs.len(), 16);
     let marg = |outs: &[relplan::sim::Outcome], f: &str| -> f64 {
         let i = index(&t, f);
-        outs.iter().filter(|o| o.next[i] != 0.0).map(|o| o.prob).sum()
+        outs.iter()
+            .filter(|o| o.next[i] != 0.0)
+            .map(|o| o.prob)
+            .sum()
     };
     for (f, p) in [
-        ("person-waiting-up(f0)", domains::elevators::ARRIVE_GROUND_UP),
+        (
+            "person-waiting-up(f0)",
+            domains::elevators::ARRIVE_GROUND_UP,
+        ),
         ("person-waiting-up(f1)", domains::elevators::ARRIVE_UP),
         ("person-waiting-up(f2)", 0.0),
         ("person-waiting-down(f0)", 0.0),
@@ -641,7 +685,11 @@ fn people_arrive_on_each_floor_and_ride_to_the_end() {
     assert_eq!(marg(&outs, "person-waiting-up(f0)"), 0.0);
     // Riding up: close, move, move; at the top floor they get out.
     let mut s = outs[0].next.clone();
-    for a in ["close-door(e0)", "move-current-dir(e0)", "move-current-dir(e0)"] {
+    for a in [
+        "close-door(e0)",
+        "move-current-dir(e0)",
+        "move-current-dir(e0)",
+    ] {
         let mut act = t.noop();
         act[t.action_index(a).unwrap()] = 1.0;
         sim.step_checked(&s, &act, &mut rng(2)).unwrap();
@@ -683,7 +731,8 @@ fn cranfield_optimal_values_follow_from_the_assembly_order() {
     // constraints allow, every try is one action, so this is the optimum.
     let t = task("cranfield", "cranfield_noisy");
     let vi = ValueIteration::solve(&t, &Limits::default()).unwrap();
-    let choose = |n: u64, k: u64| -> f64 { (0..k).map(|i| (n - i) as f64 / (i + 1) as f64).product() };
+    let choose =
+        |n: u64, k: u64| -> f64 { (0..k).map(|i| (n - i) as f64 / (i + 1) as f64).product() };
     let (mut v, mut done) = (0.0, 0.0);
     for big_t in 8..=29u64 {
         let p = choose(big_t - 1, 7) * 0.6f64.powi(8) * 0.4f64.powi(big_t as i32 - 8);
@@ -720,11 +769,19 @@ fn table_clearing_rewards_follow_the_thesis() {
     // three piles at once would give 5 - 0.05 - 3 = 1.95.
     let t = task("table-clearing", "table_clearing_ch4_3");
     let vi = ValueIteration::solve(&t, &Limits::default()).unwrap();
-    assert!((vi.initial_value(40) - 3.85).abs() < 1e-9, "{}", vi.initial_value(40));
+    assert!(
+        (vi.initial_value(40) - 3.85).abs() < 1e-9,
+        "{}",
+        vi.initial_value(40)
+    );
     // Four: plate2 on plate1 first, one more action: 3.8.
     let t4 = task("table-clearing", "table_clearing_ch4_4");
     let vi = ValueIteration::solve(&t4, &Limits::default()).unwrap();
-    assert!((vi.initial_value(40) - 3.8).abs() < 1e-9, "{}", vi.initial_value(40));
+    assert!(
+        (vi.initial_value(40) - 3.8).abs() < 1e-9,
+        "{}",
+        vi.initial_value(40)
+    );
     // A plate on a cup is unstable: carried, it falls with probability 0.5
     // and breaks, costing 5 on the next step and leaving the table
     // uncleared for good.
@@ -768,7 +825,10 @@ fn other_agents_bring_and_take_tableware() {
     assert_eq!(outs.len(), 16);
     let marg = |f: &str| -> f64 {
         let i = index(&t, f);
-        outs.iter().filter(|o| o.next[i] != 0.0).map(|o| o.prob).sum()
+        outs.iter()
+            .filter(|o| o.next[i] != 0.0)
+            .map(|o| o.prob)
+            .sum()
     };
     assert!((marg("away(cutlery1)") - 0.7).abs() < 1e-12);
     assert!((marg("on-table(plate2)") - 0.3).abs() < 1e-12);
@@ -788,7 +848,12 @@ fn wiping_and_grouping_have_the_documented_outcomes() {
     let mut sim = Simulator::new(&t);
     // Both areas dirty, area1 medium, area2 small, nothing else.
     let mut s = vec![0.0; t.state.len()];
-    for f in ["dirty(area1)", "dirty(area2)", "medium(area1)", "small(area2)"] {
+    for f in [
+        "dirty(area1)",
+        "dirty(area2)",
+        "medium(area1)",
+        "small(area2)",
+    ] {
         s[index(&t, f)] = 1.0;
     }
     let act = |name: &str| {
@@ -821,10 +886,29 @@ fn wiping_and_grouping_have_the_documented_outcomes() {
     let d = dist(sim.outcomes(&s, &act("wipe(area1)"), 100).unwrap());
     let want = BTreeMap::from([
         (v(&["dirty(area2)", "medium(area1)", "small(area2)"]), 0.6),
-        (v(&["dirty(area1)", "dirty(area2)", "small(area1)", "small(area2)"]), 0.3),
-        (v(&["dirty(area1)", "dirty(area2)", "medium(area1)", "small(area2)"]), 0.1),
+        (
+            v(&[
+                "dirty(area1)",
+                "dirty(area2)",
+                "small(area1)",
+                "small(area2)",
+            ]),
+            0.3,
+        ),
+        (
+            v(&[
+                "dirty(area1)",
+                "dirty(area2)",
+                "medium(area1)",
+                "small(area2)",
+            ]),
+            0.1,
+        ),
     ]);
-    assert_eq!(d.keys().collect::<Vec<_>>(), want.keys().collect::<Vec<_>>());
+    assert_eq!(
+        d.keys().collect::<Vec<_>>(),
+        want.keys().collect::<Vec<_>>()
+    );
     for (k, p) in &want {
         assert!((d[k] - p).abs() < 1e-12, "{k:?}");
     }
@@ -846,9 +930,18 @@ fn wiping_and_grouping_have_the_documented_outcomes() {
     let (areas, pairs) = domains::cleaning::layout(&domains::cleaning::Spec { areas: 4, seed: 1 });
     assert_eq!(areas.len(), 4);
     let pairs: BTreeSet<(usize, usize)> = pairs.into_iter().collect();
-    let want: BTreeSet<(usize, usize)> = [(0, 1), (1, 0), (0, 2), (2, 0), (1, 3), (3, 1), (2, 3), (3, 2)]
-        .into_iter()
-        .collect();
+    let want: BTreeSet<(usize, usize)> = [
+        (0, 1),
+        (1, 0),
+        (0, 2),
+        (2, 0),
+        (1, 3),
+        (3, 1),
+        (2, 3),
+        (3, 2),
+    ]
+    .into_iter()
+    .collect();
     assert_eq!(pairs, want);
     // Value iteration solves the small layouts, and beats doing nothing.
     let vi = ValueIteration::solve(&t, &Limits::default()).unwrap();
@@ -869,13 +962,24 @@ fn generate_writes_checked_instances_of_any_size() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    std::fs::copy(root().join("domains/triangle-tireworld/domain.rddl"), dir.join("domain.rddl"))
-        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::copy(
+        root().join("domains/triangle-tireworld/domain.rddl"),
+        dir.join("domain.rddl"),
+    )
+    .unwrap();
     let t = load(&[dir.clone()], None).unwrap();
     // m = 25 locations along a side: 325 in all.
     assert_eq!(
-        t.state.iter().filter(|f| f.name.starts_with("vehicle-at(")).count(),
+        t.state
+            .iter()
+            .filter(|f| f.name.starts_with("vehicle-at("))
+            .count(),
         325
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -886,14 +990,27 @@ fn generate_writes_checked_instances_of_any_size() {
         vec!["generate", "cranfield", "--variant", "exp9"],
         vec!["generate", "elevators", "--to", "ppddl"],
     ] {
-        let o = std::process::Command::new(exe).args(&args).output().unwrap();
+        let o = std::process::Command::new(exe)
+            .args(&args)
+            .output()
+            .unwrap();
         assert_eq!(o.status.code(), Some(3), "{args:?}");
-        assert!(String::from_utf8_lossy(&o.stderr).contains("error:"), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("error:"),
+            "{args:?}"
+        );
     }
     // The same seed gives the same layout, another seed another one.
     let gen = |seed: &str| {
         std::process::Command::new(exe)
-            .args(["generate", "exploding-blocksworld", "--size", "8", "--seed", seed])
+            .args([
+                "generate",
+                "exploding-blocksworld",
+                "--size",
+                "8",
+                "--seed",
+                seed,
+            ])
             .output()
             .unwrap()
             .stdout

@@ -43,23 +43,23 @@ enum Command {
     Fmt(FmtArgs),
     /// Ground an instance into a task file (JSON, documented in docs/ground-task.md).
     #[command(
-        after_help = "Examples:\n  relplan ground domains/triangle-tireworld -o task.json\n  relplan ground ../shared/corpus/rddl/ippc2011/sysadmin/mdp/domain.rddl ../shared/corpus/rddl/ippc2011/sysadmin/mdp/instance1.rddl --stats"
+        after_help = "Examples:\n  relplan ground domains/triangle-tireworld --instance triangle_tireworld_1 -o task.json\n  relplan ground ../shared/corpus/rddl/ippc2011/sysadmin/mdp/domain.rddl ../shared/corpus/rddl/ippc2011/sysadmin/mdp/instance1.rddl --stats"
     )]
     Ground(GroundArgs),
     /// Draw the dynamic Bayes net of an instance (Graphviz DOT).
     #[command(
-        after_help = "Examples:\n  relplan dbn domains/triangle-tireworld --dot | dot -Tsvg > dbn.svg"
+        after_help = "Examples:\n  relplan dbn domains/triangle-tireworld --instance triangle_tireworld_1 --dot | dot -Tsvg > dbn.svg"
     )]
     Dbn(DbnArgs),
     /// Simulate a baseline policy for a number of rounds.
     #[command(
-        after_help = "Examples:\n  relplan simulate domains/triangle-tireworld --policy random --rounds 1000 --seed 1\n  relplan simulate domains/triangle-tireworld --policy noop --json"
+        after_help = "Examples:\n  relplan simulate domains/triangle-tireworld --instance triangle_tireworld_2 --policy random --rounds 1000 --seed 1\n  relplan simulate domains/cranfield --instance cranfield_noisy --policy noop --json"
     )]
     Simulate(SimulateArgs),
     /// Plan and simulate in one process: a planner chooses every step's
     /// actions for a number of rounds; prints mean ± standard error.
     #[command(
-        after_help = "Examples:\n  relplan plan domains/triangle-tireworld --planner uct --rounds 10\n  relplan plan domains/triangle-tireworld --planner vi --rounds 100 --json\n  relplan plan FILES --planner uct --iterations 2000 --time-per-decision 0 --seed 3"
+        after_help = "Examples:\n  relplan plan domains/triangle-tireworld --instance triangle_tireworld_3 --planner uct --rounds 10\n  relplan plan domains/table-clearing --instance table_clearing_ch4_4 --planner vi --rounds 100 --json\n  relplan plan FILES --planner uct --iterations 2000 --time-per-decision 0 --seed 3"
     )]
     Plan(PlanArgs),
     /// Serve every instance of a directory over rddlsim's competition protocol.
@@ -980,10 +980,20 @@ fn serve(args: ServeArgs) -> Result<i32> {
         let running = server::start(cfg, catalog)
             .await
             .with_context(|| format!("binding {}:{}", args.bind, args.port))?;
+        // The handler is in place before the line that tells a supervisor
+        // the server is up (`ctrl_c()` would register it only when first
+        // polled, after the line).
+        #[cfg(unix)]
+        let mut interrupt =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())
+                .context("listening for Ctrl-C")?;
         eprintln!(
             "serving {} instance(s) on {} ({} rounds per session); Ctrl-C stops",
             count, running.addr, args.rounds
         );
+        #[cfg(unix)]
+        interrupt.recv().await;
+        #[cfg(not(unix))]
         let _ = tokio::signal::ctrl_c().await;
         let _ = writeln!(
             std::io::stderr(),
