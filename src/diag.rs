@@ -155,7 +155,7 @@ impl Code {
     pub fn explain(self) -> &'static str {
         use Code::*;
         match self {
-            Syntax => "The text does not follow the grammar (RDDL, or PPDDL for `.pddl` files). The message says what was expected at that point, in words; the help line names the usual cause (a missing `;`, `=` written for `==`, an unclosed bracket).",
+            Syntax => "The text does not follow the grammar (RDDL; PPDDL for `.pddl` files; NDR rules in libPRADA's format for `.rules` files). The message says what was expected at that point, in words; the help line names the usual cause (a missing `;`, `=` written for `==`, an unclosed bracket).",
             LiteralRange => "A number does not fit: integers are 64-bit, reals must be finite (write `pos-inf` or `neg-inf` for infinities).",
             DuplicateSection => "A section or field that a block may have only once (the reward, a horizon, a default) is given twice.",
             NestingTooDeep => "An expression is nested more deeply than the checker accepts (500 levels, or 20 000 operators in one chain). Split it with interm-fluents.",
@@ -175,7 +175,7 @@ impl Code {
             UnknownNonFluents => "An instance names a non-fluents block that is not in the files checked with it, or one that belongs to another domain.",
             InstanceValue => "A value in a non-fluents block or an init-state that does not fit its fluent, or a horizon, discount or max-nondef-actions out of range.",
             CyclicInterm => "Interm fluents whose cpfs depend on each other in a cycle, so that no order computes them.",
-            ProbabilityRange => "A constant probability outside [0, 1] (Bernoulli, Geometric, Binomial, Discrete), or constant Discrete probabilities that do not add up to 1.",
+            ProbabilityRange => "A constant probability outside [0, 1] (Bernoulli, Geometric, Binomial, Discrete), constant Discrete probabilities that do not add up to 1, or PPDDL or NDR outcome probabilities that are negative or add up to more than 1.",
             CyclicType => "Object types whose parents form a cycle.",
             WrongFluentKind => "A fluent of the wrong kind for its place: a cpf for an action or non-fluent, a non-fluent in an init-state, a state fluent in a non-fluents block.",
             Priming => "A prime in the wrong place: a state fluent's cpf must define `s'`, other cpfs are unprimed, and only state fluents have a next value.",

@@ -16,6 +16,7 @@ pub mod ground;
 pub mod lint;
 pub mod load;
 pub mod model;
+pub mod ndr;
 pub mod plan;
 pub mod ppddl;
 pub mod protocol;

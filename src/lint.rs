@@ -27,7 +27,7 @@ pub fn is_rddl(p: &Path) -> bool {
 
 /// Whether a path names a file the checker reads (RDDL or PPDDL).
 pub fn is_checked(p: &Path) -> bool {
-    is_rddl(p) || crate::ppddl::is_ppddl(p)
+    is_rddl(p) || crate::ppddl::is_ppddl(p) || crate::ndr::is_ndr(p)
 }
 
 /// Groups the paths into sets of files to check together.
@@ -70,6 +70,8 @@ pub struct SetReport {
     /// The PPDDL files of the set, and their problems resolved.
     pub ppddl_files: Vec<(crate::source::FileId, crate::ppddl::ast::PddlFile)>,
     pub ppddl: crate::ppddl::check::PpddlModel,
+    /// The NDR rule files of the set (`.rules`), parsed and checked.
+    pub ndr_files: Vec<(crate::source::FileId, crate::ndr::RuleFile)>,
 }
 
 /// Loads, parses and checks one set of files.
@@ -101,6 +103,17 @@ fn check_loaded(
     // Each pass is timed and logged, in the manner of PROST's parser
     // (`RELPLAN_LOG=debug`).
     let t = std::time::Instant::now();
+    let (ndr_ids, ids): (Vec<_>, Vec<_>) = ids
+        .iter()
+        .partition(|&&id| crate::ndr::is_ndr(Path::new(&sources.get(id).name)));
+    let ndr_files: Vec<_> = ndr_ids
+        .iter()
+        .map(|&id| {
+            let f = crate::ndr::parse_file(id, &sources.get(id).text, &mut diags);
+            crate::ndr::check::check(&f, &mut diags);
+            (id, f)
+        })
+        .collect();
     let (pddl_ids, rddl_ids): (Vec<_>, Vec<_>) = ids
         .iter()
         .partition(|&&id| crate::ppddl::is_ppddl(Path::new(&sources.get(id).name)));
@@ -138,6 +151,7 @@ fn check_loaded(
         model,
         files,
         ppddl_files,
+        ndr_files,
         ppddl,
     }
 }

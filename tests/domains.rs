@@ -55,13 +55,13 @@ fn bundled_files_are_what_the_generators_write() {
         );
         listed.insert(f.path.clone());
     }
-    // Every instance on disk comes from a generator (domain files and
-    // READMEs are written by hand).
+    // Every instance on disk comes from a generator (domain files, rule
+    // files and READMEs are written by hand).
     for dir in domain_dirs() {
         for e in std::fs::read_dir(&dir).unwrap() {
             let p = e.unwrap().path();
             let name = p.file_name().unwrap().to_string_lossy().to_string();
-            if name.starts_with("domain") || !lint::is_checked(&p) {
+            if name.starts_with("domain") || name.ends_with(".rules") || !lint::is_checked(&p) {
                 continue;
             }
             let rel = format!("{}/{name}", dir.file_name().unwrap().to_string_lossy());
@@ -1017,4 +1017,166 @@ fn generate_writes_checked_instances_of_any_size() {
     };
     assert_eq!(gen("5"), gen("5"));
     assert_ne!(gen("5"), gen("6"));
+}
+
+// ------------------------------------------------------------- NDR rules
+
+fn rules(path: &Path) -> relplan::ndr::RuleFile {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut diags = relplan::diag::Diagnostics::default();
+    let mut sources = relplan::source::SourceMap::new();
+    let id = sources.add(path.display().to_string(), text.clone());
+    let f = relplan::ndr::parse_file(id, &text, &mut diags);
+    relplan::ndr::check::check(&f, &mut diags);
+    assert!(diags.items.is_empty(), "{:?}", diags.items);
+    f
+}
+
+#[test]
+fn cleaning_rules_and_rddl_agree_on_every_state() {
+    // Every state of two near areas (each dirty or not, of one size, at
+    // most one of scattered and traversal: 18 each) and every action: the
+    // NDR rules' distribution equals the RDDL simulator's.
+    let f = rules(&root().join("domains/cleaning/cleaning.rules"));
+    let t = task("cleaning", "cleaning_2");
+    let mut sim = Simulator::new(&t);
+    let objects = vec!["area1".to_string(), "area2".to_string()];
+    let statics: Vec<(String, Vec<String>)> = vec![
+        ("near".into(), vec!["area1".into(), "area2".into()]),
+        ("near".into(), vec!["area2".into(), "area1".into()]),
+    ];
+    let parse = |name: &str| -> (String, Vec<String>) {
+        let (p, rest) = name.split_once('(').unwrap_or((name, ")"));
+        let args = rest
+            .trim_end_matches(')')
+            .split(", ")
+            .filter(|s| !s.is_empty())
+            .map(String::from)
+            .collect();
+        (p.to_string(), args)
+    };
+    let area_states: Vec<Vec<&str>> = {
+        let mut v = Vec::new();
+        for dirty in [false, true] {
+            for size in ["small", "medium", "big"] {
+                for extra in [None, Some("scattered"), Some("traversal")] {
+                    let mut s = vec![size];
+                    if dirty {
+                        s.push("dirty");
+                    }
+                    s.extend(extra);
+                    v.push(s);
+                }
+            }
+        }
+        v
+    };
+    let mut compared = 0;
+    for a1 in &area_states {
+        for a2 in &area_states {
+            let mut s = vec![0.0; t.state.len()];
+            for (area, fl) in [("area1", a1), ("area2", a2)] {
+                for f in fl.iter() {
+                    s[index(&t, &format!("{f}({area})"))] = 1.0;
+                }
+            }
+            let to_ndr = |v: &[f64]| -> relplan::ndr::semantics::NState {
+                let mut st: relplan::ndr::semantics::NState = t
+                    .state
+                    .iter()
+                    .zip(v)
+                    .filter(|(_, &x)| x != 0.0)
+                    .map(|(f, _)| parse(&f.name))
+                    .collect();
+                st.extend(statics.iter().cloned());
+                st
+            };
+            let ns = to_ndr(&s);
+            for a in t.actions.iter().map(|a| a.name.clone()) {
+                let mut acts = t.noop();
+                acts[t.action_index(&a).unwrap()] = 1.0;
+                let mut ours: BTreeMap<Vec<(String, Vec<String>)>, f64> = BTreeMap::new();
+                for o in sim.outcomes(&s, &acts, 100).unwrap() {
+                    *ours
+                        .entry(to_ndr(&o.next).into_iter().collect())
+                        .or_default() += o.prob;
+                }
+                let mut theirs: BTreeMap<Vec<(String, Vec<String>)>, f64> = BTreeMap::new();
+                for (p, n) in relplan::ndr::semantics::transition(&f, &ns, &parse(&a), &objects) {
+                    *theirs.entry(n.into_iter().collect()).or_default() += p;
+                }
+                assert_eq!(
+                    ours.keys().collect::<Vec<_>>(),
+                    theirs.keys().collect::<Vec<_>>(),
+                    "{a} in {a1:?} {a2:?}"
+                );
+                for (k, p) in &ours {
+                    assert!((p - theirs[k]).abs() < 1e-9, "{a}: {p} vs {}", theirs[k]);
+                }
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 18 * 18 * 6);
+}
+
+#[test]
+fn ndr_rules_print_as_libprada_writes_them_and_parse_back() {
+    for p in [
+        "domains/cleaning/cleaning.rules",
+        "tests/data/ok/blocks.rules",
+    ] {
+        let f = rules(&root().join(p));
+        let printed = relplan::ndr::print(&f);
+        let mut diags = relplan::diag::Diagnostics::default();
+        let mut sources = relplan::source::SourceMap::new();
+        let id = sources.add("printed", printed.clone());
+        let g = relplan::ndr::parse_file(id, &printed, &mut diags);
+        assert!(diags.items.is_empty());
+        assert_eq!(relplan::ndr::shape(&f), relplan::ndr::shape(&g), "{p}");
+        assert_eq!(printed, relplan::ndr::print(&g), "printing is idempotent");
+    }
+    let f = rules(&root().join("domains/cleaning/cleaning.rules"));
+    assert_eq!(f.rules.len(), 9);
+    assert!(f.rules[0].is_default());
+}
+
+#[test]
+fn a_rule_covers_only_with_a_unique_deictic_binding() {
+    // puton(X) needs block(X), clear(X) and exactly one Y with inhand(Y).
+    let f = rules(&root().join("tests/data/ok/blocks.rules"));
+    let atom = |p: &str, args: &[&str]| {
+        (
+            p.to_string(),
+            args.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+        )
+    };
+    let objects: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+    let mut s: relplan::ndr::semantics::NState = [
+        atom("block", &["a"]),
+        atom("clear", &["a"]),
+        atom("inhand", &["b"]),
+    ]
+    .into();
+    let act = atom("puton", &["a"]);
+    let out = relplan::ndr::semantics::transition(&f, &s, &act, &objects);
+    assert_eq!(out.len(), 2);
+    assert!((out[0].0 - 0.71).abs() < 1e-12);
+    assert!(out[0].1.contains(&atom("on", &["b", "a"])));
+    assert!(out[0].1.contains(&atom("upright", &["b"])));
+    assert!(!out[0].1.contains(&atom("inhand", &["b"])));
+    assert!((out[1].0 - 0.29).abs() < 1e-12);
+    assert_eq!(out[1].1, s, "noise changes nothing");
+    // Two objects in hand: no unique Y, so the default rule: no change.
+    s.insert(atom("inhand", &["c"]));
+    let out = relplan::ndr::semantics::transition(&f, &s, &act, &objects);
+    assert_eq!(out, vec![(1.0, s.clone())]);
+    // Y may not be X itself: with only a in hand, nothing covers.
+    let s: relplan::ndr::semantics::NState = [
+        atom("block", &["a"]),
+        atom("clear", &["a"]),
+        atom("inhand", &["a"]),
+    ]
+    .into();
+    assert!(relplan::ndr::semantics::covering(&f, &s, &act, &objects).is_empty());
 }

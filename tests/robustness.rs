@@ -351,3 +351,84 @@ fn deep_and_odd_ppddl_gets_errors_not_panics() {
         }
     }
 }
+
+// ------------------------------------------------------------- NDR rules
+
+const NDR_TOKENS: &[&str] = &[
+    "ACTION:",
+    "CONTEXT:",
+    "OUTCOMES:",
+    "--",
+    "<noise>",
+    "<no-change>",
+    "(",
+    ")",
+    "-",
+    "0.5",
+    "1e400",
+    "X",
+    "default()",
+    "\n",
+    " ",
+    ",",
+    "#",
+];
+
+/// Checks an NDR text; when it parses, printing round-trips, and every
+/// rule can be applied in a small state.
+fn exercise_ndr(text: &str) {
+    let r = check_texts(&[("fuzz.rules", text)], &CheckOptions::default());
+    for d in &r.diags.items {
+        assert!(
+            d.span.lo <= d.span.hi && d.span.hi as usize <= text.len(),
+            "span out of the file: {d:?}"
+        );
+        let _ = relplan::diag::render(d, &r.sources, false);
+    }
+    let mut diags = Diagnostics::new();
+    let f = relplan::ndr::parse_file(FileId(0), text, &mut diags);
+    if !diags.has_errors() {
+        let printed = relplan::ndr::print(&f);
+        let mut d2 = Diagnostics::new();
+        let back = relplan::ndr::parse_file(FileId(0), &printed, &mut d2);
+        assert!(!d2.has_errors(), "printed text does not parse:\n{printed}");
+        assert_eq!(relplan::ndr::shape(&back), relplan::ndr::shape(&f));
+    }
+    let objects: Vec<String> = vec!["area1".into(), "area2".into()];
+    let s: relplan::ndr::semantics::NState =
+        [("dirty".to_string(), vec!["area1".to_string()])].into();
+    for rule in &f.rules {
+        let args: Vec<String> = rule
+            .action
+            .args
+            .iter()
+            .map(|_| "area1".to_string())
+            .collect();
+        let _ = relplan::ndr::semantics::transition(
+            &f,
+            &s,
+            &(rule.action.name.clone(), args),
+            &objects,
+        );
+    }
+}
+
+proptest! {
+    // Bounded: 200 cases of at most 6 mutations each.
+    #![proptest_config(ProptestConfig { cases: 200, max_shrink_iters: 1000, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_ndr_files_never_panic(
+        muts in prop::collection::vec(prop_oneof![
+            (any::<usize>(), 1usize..40).prop_map(|(p, n)| Mutation::Delete(p, n)),
+            (any::<usize>(), prop::sample::select(NDR_TOKENS)).prop_map(|(p, t)| Mutation::Insert(p, t)),
+            (any::<usize>(), 1usize..200).prop_map(|(p, n)| Mutation::Duplicate(p, n)),
+            any::<usize>().prop_map(Mutation::Truncate),
+            (any::<usize>(), any::<u8>()).prop_map(|(p, b)| Mutation::Byte(p, b)),
+        ], 1..6),
+    ) {
+        let text = std::fs::read_to_string(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/domains/cleaning/cleaning.rules"),
+        ).unwrap();
+        exercise_ndr(&apply(&text, &muts));
+    }
+}
