@@ -315,3 +315,64 @@ fn illegal_actions_name_the_violated_constraint() {
     let cands = RandomBool::candidates(&mut sim, &task.init);
     assert_eq!(cands.len(), 3);
 }
+
+/// The legal-action enumeration checks only the constraints that read the
+/// action it adds; it must find exactly the sets that a full check of each
+/// set accepts, on states along random runs (single actions on Tireworld;
+/// pairs on Elevators with two elevators, whose constraints read several
+/// actions each).
+#[test]
+fn legal_action_enumeration_matches_checking_every_set() {
+    use relplan::sim::policy::Policy;
+    for (domain, inst) in [
+        ("triangle-tireworld", "triangle_tireworld_2"),
+        ("elevators", "elevators_6"),
+    ] {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("domains")
+            .join(domain);
+        let t = relplan::load::load(&[dir], Some(inst)).unwrap();
+        let mut sim = Simulator::new(&t);
+        let mut pol = RandomBool::new();
+        let mut r = relplan::sim::rng(3);
+        let mut s = t.init.clone();
+        let mut a = t.noop();
+        let max = t.max_nondef_actions.unwrap_or(1) as usize;
+        let n = t.actions.len();
+        let key = |x: &[f64]| -> Vec<usize> { (0..n).filter(|&i| x[i] != 0.0).collect() };
+        for step in 0..120 {
+            let mut ours: Vec<Vec<usize>> = RandomBool::candidates(&mut sim, &s)
+                .iter()
+                .map(|x| key(x))
+                .collect();
+            let mut brute: Vec<Vec<usize>> = Vec::new();
+            let mut sets: Vec<Vec<usize>> = vec![vec![]];
+            sets.extend((0..n).map(|i| vec![i]));
+            if max >= 2 {
+                for i in 0..n {
+                    for j in i + 1..n {
+                        sets.push(vec![i, j]);
+                    }
+                }
+            }
+            for set in sets {
+                let mut x = t.noop();
+                for &i in &set {
+                    x[i] = 1.0;
+                }
+                if set.is_empty() || sim.check_actions(&s, &x).is_ok() {
+                    brute.push(set);
+                }
+            }
+            ours.sort();
+            brute.sort();
+            assert_eq!(ours, brute, "{inst}, step {step}");
+            pol.act(&mut sim, &s, 10, &mut r, &mut a);
+            sim.step_checked(&s, &a, &mut r).unwrap();
+            s.copy_from_slice(&sim.next);
+            if step % 40 == 39 {
+                s = t.init.clone();
+            }
+        }
+    }
+}

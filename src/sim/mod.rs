@@ -134,6 +134,8 @@ pub struct Simulator<'t> {
     /// Per action, the precondition kernels that read it (made on the first
     /// reward-lock check).
     action_preconds: Option<Vec<Vec<usize>>>,
+    /// Per action, every precondition kernel that reads it (built on first use).
+    precond_readers: Option<Vec<Vec<usize>>>,
     /// Per action, the kernels its effect goes through (made on the first
     /// inertness check).
     effects: Option<Vec<Option<Vec<usize>>>>,
@@ -323,6 +325,7 @@ impl<'t> Simulator<'t> {
             invariant_k: 0..0,
             table_entries: 0,
             action_preconds: None,
+            precond_readers: None,
             effects: None,
             check_rng: rng(0),
         };
@@ -692,6 +695,66 @@ impl<'t> Simulator<'t> {
             }
         }
         true
+    }
+
+    /// Whether the preconditions hold after action `i` was switched on,
+    /// given that they held before it was: only the constraints that read
+    /// `i` can have changed, so only those are evaluated (the legal-action
+    /// enumerations call this once per candidate).
+    pub fn preconditions_hold_with(&mut self, i: usize) -> bool {
+        if self.precond_readers.is_none() {
+            self.precond_readers = Some(self.precondition_readers());
+        }
+        let readers = self.precond_readers.take().unwrap_or_default();
+        let mut ok = true;
+        for &k in readers.get(i).map_or(&[][..], |v| v.as_slice()) {
+            let v = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                self.lay,
+                &mut self.stack,
+                &mut self.check_rng,
+                Mode::Sample,
+            )
+            .unwrap_or(0.0);
+            if v == 0.0 {
+                ok = false;
+                break;
+            }
+        }
+        self.precond_readers = Some(readers);
+        ok
+    }
+
+    /// For each action, every precondition kernel (table or code) that
+    /// reads it.
+    fn precondition_readers(&self) -> Vec<Vec<usize>> {
+        let lay = self.lay;
+        let mut by = vec![Vec::new(); lay.interm - lay.actions];
+        for k in self.precond_k.clone() {
+            match &self.kernels[k] {
+                Kernel::Table { parents, .. } => {
+                    for &p in parents.iter() {
+                        let p = p as usize;
+                        if (lay.actions..lay.interm).contains(&p) {
+                            by[p - lay.actions].push(k);
+                        }
+                    }
+                }
+                Kernel::Code(code) => {
+                    for r in code.refs() {
+                        if let Op::Action(a) = r {
+                            by[a as usize].push(k);
+                        }
+                    }
+                }
+            }
+        }
+        for v in &mut by {
+            v.sort_unstable();
+            v.dedup();
+        }
+        by
     }
 
     /// Checks the state invariants.

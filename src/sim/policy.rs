@@ -92,6 +92,23 @@ impl RandomBool {
         visit: &mut dyn FnMut(&[usize]) -> bool,
         count: &mut u64,
     ) -> bool {
+        let legal = sim.preconditions_hold();
+        Self::walk_in(sim, cands, from, left, set, visit, count, legal)
+    }
+
+    /// `legal`: whether the actions switched on so far are legal; then a
+    /// candidate needs only the constraints that read it checked.
+    #[allow(clippy::too_many_arguments)]
+    fn walk_in(
+        sim: &mut Simulator,
+        cands: &[usize],
+        from: usize,
+        left: usize,
+        set: &mut Vec<usize>,
+        visit: &mut dyn FnMut(&[usize]) -> bool,
+        count: &mut u64,
+        legal: bool,
+    ) -> bool {
         if left == 0 {
             return true;
         }
@@ -99,12 +116,16 @@ impl RandomBool {
             let i = cands[k];
             sim.set_action(i, 1.0);
             set.push(i);
-            let ok = sim.preconditions_hold();
+            let ok = if legal {
+                sim.preconditions_hold_with(i)
+            } else {
+                sim.preconditions_hold()
+            };
             let go_on = !ok || {
                 *count += 1;
                 *count <= MAX_ACTION_SETS
                     && visit(set)
-                    && Self::walk(sim, cands, k + 1, left - 1, set, visit, count)
+                    && Self::walk_in(sim, cands, k + 1, left - 1, set, visit, count, true)
             };
             set.pop();
             sim.set_action(i, 0.0);
