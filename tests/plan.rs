@@ -450,3 +450,33 @@ fn planners_by_name() {
     }
     assert!(relplan::plan::by_name("prost", &task, &iterations(5)).is_err());
 }
+
+#[test]
+fn partial_bellman_backups_run_on_correlated_draws() {
+    // Table clearing: whether an object falls is drawn once, in an interm
+    // fluent that several next-state fluents read, so next states do not
+    // factor per fluent; outcome probabilities come from enumerating the
+    // step. Short horizon: the optimum (3.85: two stable put-ons, one
+    // pile carried, the goal reward) fits in 6 steps.
+    let mut t = load(
+        &[root().join("domains/table-clearing")],
+        Some("table_clearing_ch4_3"),
+    );
+    t.horizon = Some(6);
+    let vi = ValueIteration::solve(&t, &Limits::default()).unwrap();
+    let opt = vi.initial_value(6);
+    assert!((opt - 3.85).abs() < 1e-9, "{opt}");
+    for seed in 0..3 {
+        let cfg = Config {
+            backup: Backup::PartialBellman,
+            ..iterations(3000)
+        };
+        let (p, _) = decide(&t, cfg, seed);
+        assert!(p.notes.is_empty(), "{:?}", p.notes);
+        assert!(
+            (p.last.root_value - opt).abs() < 0.05,
+            "seed {seed}: root value {} against the optimum {opt}",
+            p.last.root_value
+        );
+    }
+}

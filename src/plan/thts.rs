@@ -15,7 +15,7 @@
 
 use super::actions::ActionSpace;
 use super::{check_actions_boolean, reward_is_deterministic, KeyCoder, PlanError, StateKey};
-use crate::ground::{Code, GroundTask};
+use crate::ground::{Code, GroundTask, Op};
 use crate::sim::policy::Policy;
 use crate::sim::{exact_form, SimRng, Simulator};
 use rand::RngExt;
@@ -230,6 +230,10 @@ pub struct Thts {
     /// Whether inert actions can be recognised (exact outcome
     /// probabilities and a deterministic reward).
     prune: bool,
+    /// Whether outcome probabilities come from `Simulator::outcomes` (the
+    /// step's draws are correlated through interm fluents, or Discrete)
+    /// rather than from the per-fluent product.
+    enumerate: bool,
     lock_checks: u64,
     lock_hits: u64,
     /// The last decision's figures.
@@ -242,15 +246,33 @@ pub struct Thts {
 /// Values closer than this are ties.
 const EPS: f64 = 1e-9;
 
+/// Paths (choice sequences) of one step that outcome enumeration follows
+/// before giving up on exact probabilities for a chance node.
+const ENUMERATION_LIMIT: usize = 1 << 12;
+
+/// Whether every draw of the task is discrete (Bernoulli or Discrete), so
+/// that `Simulator::outcomes` can enumerate any step.
+fn discrete_draws_only(task: &GroundTask) -> bool {
+    task.interm_cpfs
+        .iter()
+        .chain(&task.next_cpfs)
+        .chain(&task.reward)
+        .flat_map(|c| c.ops.iter())
+        .all(|o| !o.samples() || matches!(o, Op::Bernoulli | Op::Discrete(..)))
+}
+
 impl Thts {
     pub fn new(task: &GroundTask, mut cfg: Config) -> Result<Thts, PlanError> {
         check_actions_boolean(task, "THTS")?;
         let mut notes = Vec::new();
         let exact = task.is_boolean() && exact_form(task);
-        if cfg.backup == Backup::PartialBellman && !exact {
+        // Otherwise an outcome's probability can still be had exactly by
+        // enumerating the step's discrete draws.
+        let enumerate = !exact && task.is_boolean() && discrete_draws_only(task);
+        if cfg.backup == Backup::PartialBellman && !exact && !enumerate {
             notes.push(
                 "partial Bellman backups need exact outcome probabilities (boolean fluents \
-                 sampled at the leaves of their cpfs); using Monte-Carlo backups"
+                 and discrete draws only); using Monte-Carlo backups"
                     .to_string(),
             );
             cfg.backup = Backup::MonteCarlo;
@@ -278,6 +300,7 @@ impl Thts {
             locks: FxHashMap::default(),
             reasonable: FxHashMap::default(),
             prune: exact && reward_is_deterministic(task),
+            enumerate,
             lock_checks: 0,
             lock_hits: 0,
             last: DecisionStats::default(),
@@ -672,7 +695,15 @@ impl Thts {
                     o
                 }
                 None => {
-                    let prob = if pb {
+                    let prob = if pb && self.enumerate {
+                        // NaN when the step has too many paths: the chance
+                        // node then backs up Monte-Carlo means.
+                        let act = self.act_buf.clone();
+                        sim.outcomes(&state, &act, ENUMERATION_LIMIT)
+                            .map_or(f64::NAN, |outs| {
+                                outs.iter().filter(|o| o.next == next).map(|o| o.prob).sum()
+                            })
+                    } else if pb {
                         let act = self.act_buf.clone();
                         let p = sim
                             .next_state_probabilities(&state, &act)
@@ -736,6 +767,17 @@ impl Thts {
                 // Monte-Carlo returns prove nothing, except when every
                 // outcome is a solved leaf in a deterministic step; leave
                 // it unsolved.
+            }
+            Backup::PartialBellman
+                if self.tree.c[c as usize]
+                    .outcomes
+                    .iter()
+                    .any(|o| o.prob.is_nan()) =>
+            {
+                // An outcome whose probability could not be enumerated.
+                let cn = &mut self.tree.c[c as usize];
+                cn.visits += 1;
+                cn.value += (ret - cn.value) / cn.visits as f64;
             }
             Backup::PartialBellman => {
                 let (mut sum, mut mass, mut all) = (0.0, 0.0, true);
