@@ -18,19 +18,9 @@ pub struct Spec {
 
 impl Spec {
     pub fn from_params(p: &Params) -> Result<Spec, GenError> {
-        if !(2..=40).contains(&p.size) {
-            return Err(GenError(format!(
-                "exploding-blocksworld: {} blocks is out of range; from 2 to 40",
-                p.size
-            )));
-        }
-        if let Some(v) = &p.variant {
-            return Err(GenError(format!(
-                "exploding-blocksworld has no variants (got `{v}`)"
-            )));
-        }
+        p.no_variant("exploding-blocksworld")?;
         Ok(Spec {
-            blocks: p.size,
+            blocks: p.size_in("exploding-blocksworld", "blocks", 2..=40)?,
             seed: p.seed,
         })
     }

@@ -14,17 +14,9 @@ pub struct Spec {
 
 impl Spec {
     pub fn from_params(p: &Params) -> Result<Spec, GenError> {
-        if !(2..=40).contains(&p.size) {
-            return Err(GenError(format!(
-                "cleaning: {} areas is out of range; from 2 to 40",
-                p.size
-            )));
-        }
-        if let Some(v) = &p.variant {
-            return Err(GenError(format!("cleaning has no variants (got `{v}`)")));
-        }
+        p.no_variant("cleaning")?;
         Ok(Spec {
-            areas: p.size,
+            areas: p.size_in("cleaning", "areas", 2..=40)?,
             seed: p.seed,
         })
     }

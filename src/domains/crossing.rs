@@ -14,19 +14,9 @@ pub struct Spec {
 
 impl Spec {
     pub fn from_params(p: &Params) -> Result<Spec, GenError> {
-        if !(3..=30).contains(&p.size) {
-            return Err(GenError(format!(
-                "crossing-traffic: size {} is out of range; from 3 to 30",
-                p.size
-            )));
-        }
-        if let Some(v) = &p.variant {
-            return Err(GenError(format!(
-                "crossing-traffic has no variants (got `{v}`)"
-            )));
-        }
+        p.no_variant("crossing-traffic")?;
         Ok(Spec {
-            size: p.size,
+            size: p.size_in("crossing-traffic", "cells a side", 3..=30)?,
             input_rate: 0.3,
         })
     }

@@ -21,16 +21,8 @@ impl Spec {
     }
 
     pub fn from_params(p: &Params) -> Result<Spec, GenError> {
-        if !(2..=30).contains(&p.size) {
-            return Err(GenError(format!(
-                "elevators: {} floors is out of range; from 2 to 30",
-                p.size
-            )));
-        }
-        if let Some(v) = &p.variant {
-            return Err(GenError(format!("elevators has no variants (got `{v}`)")));
-        }
-        Ok(Spec::new(p.size))
+        p.no_variant("elevators")?;
+        Ok(Spec::new(p.size_in("elevators", "floors", 2..=30)?))
     }
 }
 

@@ -76,6 +76,35 @@ pub struct Params {
     pub variant: Option<String>,
 }
 
+impl Params {
+    /// The size, when it is in `range`; `what` says what it counts.
+    pub fn size_in(
+        &self,
+        domain: &str,
+        what: &str,
+        range: std::ops::RangeInclusive<usize>,
+    ) -> Result<usize, GenError> {
+        if range.contains(&self.size) {
+            Ok(self.size)
+        } else {
+            Err(GenError(format!(
+                "{domain}: {} {what} is out of range; from {} to {}",
+                self.size,
+                range.start(),
+                range.end()
+            )))
+        }
+    }
+
+    /// Refuses a variant for a domain that has none.
+    pub fn no_variant(&self, domain: &str) -> Result<(), GenError> {
+        match &self.variant {
+            Some(v) => Err(GenError(format!("{domain} has no variants (got `{v}`)"))),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Why a generator refused its parameters.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]

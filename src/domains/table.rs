@@ -25,12 +25,7 @@ pub const STABLE: &[(&str, &str)] = &[
 
 impl Spec {
     pub fn from_params(p: &Params) -> Result<Spec, GenError> {
-        if !(1..=30).contains(&p.size) {
-            return Err(GenError(format!(
-                "table-clearing: {} objects is out of range; from 1 to 30",
-                p.size
-            )));
-        }
+        let objects = p.size_in("table-clearing", "objects", 1..=30)?;
         let exogenous = match p.variant.as_deref() {
             None | Some("ch4") => false,
             Some("ch5") => true,
@@ -40,10 +35,7 @@ impl Spec {
                 )))
             }
         };
-        Ok(Spec {
-            objects: p.size,
-            exogenous,
-        })
+        Ok(Spec { objects, exogenous })
     }
 }
 

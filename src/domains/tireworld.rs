@@ -42,15 +42,10 @@ impl Spec {
     }
 
     pub fn from_params(p: &Params) -> Result<Spec, GenError> {
-        if !(1..=30).contains(&p.size) {
-            return Err(GenError(format!(
-                "triangle-tireworld: size {} is out of range; sizes run from 1 to 30",
-                p.size
-            )));
-        }
+        let size = p.size_in("triangle-tireworld", "as a size", 1..=30)?;
         match p.variant.as_deref() {
-            None | Some("ippc") => Ok(Spec::new(p.size)),
-            Some("vmin") => Ok(Spec::vmin(p.size)),
+            None | Some("ippc") => Ok(Spec::new(size)),
+            Some("vmin") => Ok(Spec::vmin(size)),
             Some(v) => Err(GenError(format!(
                 "triangle-tireworld: unknown variant `{v}`; the variants are ippc (flat-tire probability 0.5) and vmin (0.35)"
             ))),

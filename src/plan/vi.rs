@@ -29,6 +29,65 @@ impl Default for Limits {
     }
 }
 
+/// The states reached so far, numbered in order of discovery.
+struct Reached {
+    states: Vec<Box<[f64]>>,
+    index: FxHashMap<StateKey, u32>,
+}
+
+impl Reached {
+    /// The number of `next`, adding it if it is new.
+    fn id(&mut self, coder: &KeyCoder, next: &[f64], limits: &Limits) -> Result<u32, PlanError> {
+        let key = coder.key(next);
+        if let Some(&id) = self.index.get(&key) {
+            return Ok(id);
+        }
+        if self.states.len() >= limits.max_states {
+            return Err(PlanError::TooLarge(format!(
+                "more than {} reachable states",
+                limits.max_states
+            )));
+        }
+        let id = self.states.len() as u32;
+        self.states.push(next.into());
+        self.index.insert(key, id);
+        Ok(id)
+    }
+}
+
+/// Calls `f` on each next state of a step whose distribution is a product
+/// of one Bernoulli per fluent (`p`), with its probability.
+fn for_each_product(
+    p: &[f64],
+    limits: &Limits,
+    f: &mut dyn FnMut(&[f64], f64) -> Result<(), PlanError>,
+) -> Result<(), PlanError> {
+    let mut base: Vec<f64> = p.iter().map(|&p| (p >= 0.5) as u8 as f64).collect();
+    let uncertain: Vec<(usize, f64)> = p
+        .iter()
+        .enumerate()
+        .filter(|(_, &p)| p > 1e-12 && p < 1.0 - 1e-12)
+        .map(|(i, &p)| (i, p))
+        .collect();
+    if uncertain.len() > limits.max_uncertain {
+        return Err(PlanError::TooLarge(format!(
+            "{} fluents are uncertain after one step (limit {})",
+            uncertain.len(),
+            limits.max_uncertain
+        )));
+    }
+    for mask in 0u64..(1u64 << uncertain.len()) {
+        let mut prob = 1.0;
+        for (bit, &(i, p)) in uncertain.iter().enumerate() {
+            let on = (mask >> bit) & 1 == 1;
+            base[i] = on as u8 as f64;
+            prob *= if on { p } else { 1.0 - p };
+        }
+        f(&base, prob)?;
+    }
+    Ok(())
+}
+
 struct Choice {
     action: u32,
     reward: f64,
@@ -75,9 +134,11 @@ impl ValueIteration {
         let mut sim = Simulator::new(task);
         let mut space = ActionSpace::new(&sim);
         let coder = KeyCoder::new(task);
-        let mut states: Vec<Box<[f64]>> = vec![task.init.clone().into()];
-        let mut index: FxHashMap<StateKey, u32> = FxHashMap::default();
-        index.insert(coder.key(&task.init), 0);
+        let mut reached = Reached {
+            states: vec![task.init.clone().into()],
+            index: FxHashMap::default(),
+        };
+        reached.index.insert(coder.key(&task.init), 0);
         // choices[s]: the legal actions of state s; outcomes in one array.
         let mut choices: Vec<std::ops::Range<u32>> = Vec::new();
         let mut all_choices: Vec<Choice> = Vec::new();
@@ -86,8 +147,8 @@ impl ValueIteration {
         let mut act = task.noop();
         let mut r = rng(0);
         let mut s = 0usize;
-        while s < states.len() {
-            let state = states[s].clone();
+        while s < reached.states.len() {
+            let state = reached.states[s].clone();
             let start = all_choices.len() as u32;
             let terminal = task
                 .terminate_when
@@ -98,7 +159,25 @@ impl ValueIteration {
                 for &a in legal.iter() {
                     space.write(a, &mut act);
                     let o_start = outcomes.len() as u32;
-                    if !factored {
+                    // The reward the action earns whatever comes; with
+                    // enumeration each outcome carries its own.
+                    let reward = if factored {
+                        let reward = sim.step(&state, &act, &mut r)?;
+                        let p = sim
+                            .next_state_probabilities(&state, &act)
+                            .expect("exact form was checked");
+                        for_each_product(&p, limits, &mut |next, prob| {
+                            outcomes.push((reached.id(&coder, next, limits)?, prob, 0.0));
+                            if outcomes.len() > limits.max_transitions {
+                                return Err(PlanError::TooLarge(format!(
+                                    "more than {} transitions",
+                                    limits.max_transitions
+                                )));
+                            }
+                            Ok(())
+                        })?;
+                        reward
+                    } else {
                         let paths = 1usize << limits.max_uncertain.min(40);
                         let outs = sim.outcomes(&state, &act, paths).ok_or_else(|| {
                             PlanError::TooLarge(format!(
@@ -106,85 +185,15 @@ impl ValueIteration {
                             ))
                         })?;
                         for o in outs {
-                            let key = coder.key(&o.next);
-                            let id = match index.get(&key) {
-                                Some(&id) => id,
-                                None => {
-                                    if states.len() >= limits.max_states {
-                                        return Err(PlanError::TooLarge(format!(
-                                            "more than {} reachable states",
-                                            limits.max_states
-                                        )));
-                                    }
-                                    let id = states.len() as u32;
-                                    states.push(o.next.into());
-                                    index.insert(key, id);
-                                    id
-                                }
-                            };
-                            outcomes.push((id, o.prob, o.reward));
+                            outcomes.push((reached.id(&coder, &o.next, limits)?, o.prob, o.reward));
                         }
-                        if outcomes.len() > limits.max_transitions {
-                            return Err(PlanError::TooLarge(format!(
-                                "more than {} transitions",
-                                limits.max_transitions
-                            )));
-                        }
-                        all_choices.push(Choice {
-                            action: a,
-                            reward: 0.0,
-                            outcomes: o_start..outcomes.len() as u32,
-                        });
-                        continue;
-                    }
-                    let reward = sim.step(&state, &act, &mut r)?;
-                    let p = sim
-                        .next_state_probabilities(&state, &act)
-                        .expect("exact form was checked");
-                    let mut base: Vec<f64> = p.iter().map(|&p| (p >= 0.5) as u8 as f64).collect();
-                    let uncertain: Vec<(usize, f64)> = p
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, &p)| p > 1e-12 && p < 1.0 - 1e-12)
-                        .map(|(i, &p)| (i, p))
-                        .collect();
-                    if uncertain.len() > limits.max_uncertain {
+                        0.0
+                    };
+                    if outcomes.len() > limits.max_transitions {
                         return Err(PlanError::TooLarge(format!(
-                            "{} fluents are uncertain after one step (limit {})",
-                            uncertain.len(),
-                            limits.max_uncertain
+                            "more than {} transitions",
+                            limits.max_transitions
                         )));
-                    }
-                    for mask in 0u64..(1u64 << uncertain.len()) {
-                        let mut prob = 1.0;
-                        for (bit, &(i, p)) in uncertain.iter().enumerate() {
-                            let on = (mask >> bit) & 1 == 1;
-                            base[i] = on as u8 as f64;
-                            prob *= if on { p } else { 1.0 - p };
-                        }
-                        let key = coder.key(&base);
-                        let id = match index.get(&key) {
-                            Some(&id) => id,
-                            None => {
-                                if states.len() >= limits.max_states {
-                                    return Err(PlanError::TooLarge(format!(
-                                        "more than {} reachable states",
-                                        limits.max_states
-                                    )));
-                                }
-                                let id = states.len() as u32;
-                                states.push(base.clone().into());
-                                index.insert(key, id);
-                                id
-                            }
-                        };
-                        outcomes.push((id, prob, 0.0));
-                        if outcomes.len() > limits.max_transitions {
-                            return Err(PlanError::TooLarge(format!(
-                                "more than {} transitions",
-                                limits.max_transitions
-                            )));
-                        }
                     }
                     all_choices.push(Choice {
                         action: a,
@@ -196,7 +205,7 @@ impl ValueIteration {
             choices.push(start..all_choices.len() as u32);
             s += 1;
         }
-        let n = states.len();
+        let n = reached.states.len();
         let g = task.discount;
         let mut values = vec![vec![0.0; n]];
         let mut policy = Vec::with_capacity(horizon as usize);
@@ -226,7 +235,7 @@ impl ValueIteration {
         Ok(ValueIteration {
             coder,
             space,
-            index,
+            index: reached.index,
             horizon,
             values,
             policy,

@@ -133,7 +133,6 @@ pub struct Simulator<'t> {
     table_entries: usize,
     /// Per action, the precondition kernels that read it (made on the first
     /// reward-lock check).
-    action_preconds: Option<Vec<Vec<usize>>>,
     /// Per action, every precondition kernel that reads it (built on first use).
     precond_readers: Option<Vec<Vec<usize>>>,
     /// Per action, the kernels its effect goes through (made on the first
@@ -324,7 +323,6 @@ impl<'t> Simulator<'t> {
             precond_k: 0..0,
             invariant_k: 0..0,
             table_entries: 0,
-            action_preconds: None,
             precond_readers: None,
             effects: None,
             check_rng: rng(0),
@@ -680,7 +678,28 @@ impl<'t> Simulator<'t> {
     /// Whether the action preconditions and state-action constraints hold
     /// for the loaded state and actions.
     pub fn preconditions_hold(&mut self) -> bool {
-        for k in self.precond_k.clone() {
+        let ks = self.precond_k.clone();
+        self.kernels_hold(ks)
+    }
+
+    /// Whether the preconditions hold after action `i` was switched on,
+    /// given that they held before it was: only the constraints that read
+    /// `i` can have changed, so only those are evaluated (the legal-action
+    /// enumerations call this once per candidate).
+    pub fn preconditions_hold_with(&mut self, i: usize) -> bool {
+        if self.precond_readers.is_none() {
+            self.precond_readers = Some(self.precondition_readers());
+        }
+        let readers = self.precond_readers.take().unwrap_or_default();
+        let ok = self.kernels_hold(readers.get(i).into_iter().flatten().copied());
+        self.precond_readers = Some(readers);
+        ok
+    }
+
+    /// Whether every one of these (constraint) kernels is true on the loaded
+    /// values.
+    fn kernels_hold(&mut self, ks: impl Iterator<Item = usize>) -> bool {
+        for k in ks {
             let v = kernel_value(
                 &self.kernels[k],
                 &self.vals,
@@ -695,35 +714,6 @@ impl<'t> Simulator<'t> {
             }
         }
         true
-    }
-
-    /// Whether the preconditions hold after action `i` was switched on,
-    /// given that they held before it was: only the constraints that read
-    /// `i` can have changed, so only those are evaluated (the legal-action
-    /// enumerations call this once per candidate).
-    pub fn preconditions_hold_with(&mut self, i: usize) -> bool {
-        if self.precond_readers.is_none() {
-            self.precond_readers = Some(self.precondition_readers());
-        }
-        let readers = self.precond_readers.take().unwrap_or_default();
-        let mut ok = true;
-        for &k in readers.get(i).map_or(&[][..], |v| v.as_slice()) {
-            let v = kernel_value(
-                &self.kernels[k],
-                &self.vals,
-                self.lay,
-                &mut self.stack,
-                &mut self.check_rng,
-                Mode::Sample,
-            )
-            .unwrap_or(0.0);
-            if v == 0.0 {
-                ok = false;
-                break;
-            }
-        }
-        self.precond_readers = Some(readers);
-        ok
     }
 
     /// For each action, every precondition kernel (table or code) that
@@ -920,12 +910,13 @@ impl<'t> Simulator<'t> {
         for (i, &v) in state.iter().enumerate() {
             sets[i] = if v != 0.0 { 2 } else { 1 };
         }
-        if self.action_preconds.is_none() {
-            self.action_preconds = Some(self.preconditions_by_action());
+        if self.precond_readers.is_none() {
+            self.precond_readers = Some(self.precondition_readers());
         }
-        let by_action = self.action_preconds.take().unwrap_or_default();
+        // Code kernels among them count as "may hold" (three-valued).
+        let by_action = self.precond_readers.take().unwrap_or_default();
         let out = self.reward_lock_from(sets, &by_action);
-        self.action_preconds = Some(by_action);
+        self.precond_readers = Some(by_action);
         out
     }
 
@@ -1008,23 +999,6 @@ impl<'t> Simulator<'t> {
                         if let Op::Action(a) = r {
                             by[a as usize] = None;
                         }
-                    }
-                }
-            }
-        }
-        by
-    }
-
-    /// For each action, the precondition kernels that read it.
-    fn preconditions_by_action(&self) -> Vec<Vec<usize>> {
-        let lay = self.lay;
-        let mut by = vec![Vec::new(); lay.interm - lay.actions];
-        for k in self.precond_k.clone() {
-            if let Kernel::Table { parents, .. } = &self.kernels[k] {
-                for &p in parents.iter() {
-                    let p = p as usize;
-                    if (lay.actions..lay.interm).contains(&p) {
-                        by[p - lay.actions].push(k);
                     }
                 }
             }
