@@ -376,3 +376,31 @@ fn legal_action_enumeration_matches_checking_every_set() {
         }
     }
 }
+
+/// Without preconditions and with one action at a time, the random policy
+/// chooses directly instead of walking the legal sets; it must choose what
+/// the walk would: the pick-th of noop and the legal sets, in their order.
+#[test]
+fn random_policy_shortcut_chooses_what_the_walk_would() {
+    use rand::RngExt;
+    use relplan::sim::policy::Policy;
+    let dir =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/rddl/ippc2011/sysadmin/mdp");
+    let t =
+        relplan::load::load(&[dir.join("domain.rddl"), dir.join("instance1.rddl")], None).unwrap();
+    let mut sim = Simulator::new(&t);
+    assert!(!sim.has_preconditions());
+    let mut pol = RandomBool::new();
+    let mut r = relplan::sim::rng(11);
+    let mut s = t.init.clone();
+    let mut a = t.noop();
+    for _ in 0..300 {
+        let cands = RandomBool::candidates(&mut sim, &s);
+        let mut r2 = r.clone();
+        let pick = r2.random_range(0..=(cands.len() as u64 - 1)) as usize;
+        pol.act(&mut sim, &s, 10, &mut r, &mut a);
+        assert_eq!(a, cands[pick]);
+        sim.step_checked(&s, &a, &mut r).unwrap();
+        s.copy_from_slice(&sim.next);
+    }
+}

@@ -134,7 +134,7 @@ pub struct Simulator<'t> {
     /// Per action, the precondition kernels that read it (made on the first
     /// reward-lock check).
     /// Per action, every precondition kernel that reads it (built on first use).
-    precond_readers: Option<Vec<Vec<usize>>>,
+    precond_readers: Vec<Vec<usize>>,
     /// Per action, the kernels its effect goes through (made on the first
     /// inertness check).
     effects: Option<Vec<Option<Vec<usize>>>>,
@@ -323,7 +323,7 @@ impl<'t> Simulator<'t> {
             precond_k: 0..0,
             invariant_k: 0..0,
             table_entries: 0,
-            precond_readers: None,
+            precond_readers: Vec::new(),
             effects: None,
             check_rng: rng(0),
         };
@@ -378,6 +378,7 @@ impl<'t> Simulator<'t> {
             task.preconditions.iter().map(|c| &c.code).collect(),
         );
         sim.invariant_k = add(&mut sim, task.invariants.iter().map(|c| &c.code).collect());
+        sim.precond_readers = sim.precondition_readers();
         sim
     }
 
@@ -687,13 +688,29 @@ impl<'t> Simulator<'t> {
     /// `i` can have changed, so only those are evaluated (the legal-action
     /// enumerations call this once per candidate).
     pub fn preconditions_hold_with(&mut self, i: usize) -> bool {
-        if self.precond_readers.is_none() {
-            self.precond_readers = Some(self.precondition_readers());
+        for j in 0..self.precond_readers[i].len() {
+            let k = self.precond_readers[i][j];
+            let v = kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                self.lay,
+                &mut self.stack,
+                &mut self.check_rng,
+                Mode::Sample,
+            )
+            .unwrap_or(0.0);
+            if v == 0.0 {
+                return false;
+            }
         }
-        let readers = self.precond_readers.take().unwrap_or_default();
-        let ok = self.kernels_hold(readers.get(i).into_iter().flatten().copied());
-        self.precond_readers = Some(readers);
-        ok
+        true
+    }
+
+    /// Whether the task has any action precondition or state-action
+    /// constraint (when not, every action set within max-nondef-actions is
+    /// legal).
+    pub fn has_preconditions(&self) -> bool {
+        !self.precond_k.is_empty()
     }
 
     /// Whether every one of these (constraint) kernels is true on the loaded
@@ -910,14 +927,8 @@ impl<'t> Simulator<'t> {
         for (i, &v) in state.iter().enumerate() {
             sets[i] = if v != 0.0 { 2 } else { 1 };
         }
-        if self.precond_readers.is_none() {
-            self.precond_readers = Some(self.precondition_readers());
-        }
-        // Code kernels among them count as "may hold" (three-valued).
-        let by_action = self.precond_readers.take().unwrap_or_default();
-        let out = self.reward_lock_from(sets, &by_action);
-        self.precond_readers = Some(by_action);
-        out
+        // Code kernels among the readers count as "may hold" (three-valued).
+        self.reward_lock_from(sets, &self.precond_readers)
     }
 
     /// Whether switching on action `i` alone (from noop) in `state` changes

@@ -191,6 +191,17 @@ impl Policy for RandomBool {
         }
         let cands = std::mem::take(&mut self.switchable);
         let mut limit = Self::limit(sim, cands.len());
+        if limit == 1 && !sim.has_preconditions() {
+            // Every single action is legal: the walk would count them all
+            // and visit them in order; choose the same one directly.
+            // Drawn as a u64, as the walk's count is, for the same choices.
+            let pick = rng.random_range(0..=cands.len() as u64) as usize;
+            if pick > 0 {
+                out[cands[pick - 1]] = 1.0;
+            }
+            self.switchable = cands;
+            return;
+        }
         sim.begin_action_checks(state);
         let mut set = Vec::new();
         // Count, then walk again to the chosen set.
