@@ -79,9 +79,10 @@ pub struct Catalog {
 }
 
 impl Catalog {
-    /// Loads every RDDL file under `dir` (each folder a set of its own, as
-    /// `rddl-check` forms sets) and grounds every instance. Problems are
-    /// returned as messages; instances that ground are served regardless.
+    /// Loads every RDDL and PPDDL file under `dir` (each folder a set of its
+    /// own, as `rddl-check` forms sets) and grounds every instance, PPDDL
+    /// problems through their RDDL translation. Problems are returned as
+    /// messages; instances that ground are served regardless.
     pub fn load(dir: &Path) -> std::io::Result<(Catalog, Vec<String>)> {
         let sets = relplan::lint::collect_sets(&[dir.to_path_buf()])?;
         let mut cat = Catalog::default();
@@ -131,6 +132,36 @@ impl Catalog {
                     task,
                 };
                 cat.instances.insert(inst.name.clone(), Arc::new(entry));
+            }
+            // PPDDL problems are served through their RDDL translation (the
+            // task description sent to clients is that RDDL).
+            for m in &report.ppddl.problems {
+                let name = m.problem.name.name.clone();
+                let opts = relplan::ppddl::to_rddl::Options::default();
+                let (tr, rddl) = match relplan::load::ppddl_to_rddl(m, &opts, &report.sources) {
+                    Ok(x) => x,
+                    Err(e) => {
+                        problems.push(format!("{name}: {}", e.message));
+                        continue;
+                    }
+                };
+                let Ok(task) = relplan::ground::ground(&rddl.model, 0) else {
+                    problems.push(format!("{name}: its RDDL translation does not ground"));
+                    continue;
+                };
+                if cat.instances.contains_key(&tr.instance_name) {
+                    problems.push(format!(
+                        "{}: two instances of this name; the first is served",
+                        tr.instance_name
+                    ));
+                    continue;
+                }
+                let entry = Entry {
+                    task_b64: ptask::encode_task(&tr.domain_text, &tr.instance_text),
+                    task,
+                };
+                cat.instances
+                    .insert(tr.instance_name.clone(), Arc::new(entry));
             }
         }
         Ok((cat, problems))

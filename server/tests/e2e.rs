@@ -124,6 +124,7 @@ fn our_client_plays_our_server_on_several_instances() {
             ("sysadmin_inst_mdp__3", "random"),
             ("triangle_tireworld_1", "uct"),
             ("triangle_tireworld_1", "noop"),
+            ("triangle-tireworld-p1", "uct"),
         ] {
             let r = relplan_client::play(&client_cfg(addr, inst, planner), &mut |_, _| {}).unwrap();
             out.push((inst, planner, r));
@@ -131,7 +132,7 @@ fn our_client_plays_our_server_on_several_instances() {
         out
     });
     let recs = records(&log);
-    assert_eq!(recs.len(), 12);
+    assert_eq!(recs.len(), 15);
     for (inst, planner, r) in &results {
         assert_eq!(r.rounds_used, 3);
         assert_eq!(r.round_rewards.len(), 3);
@@ -166,6 +167,14 @@ fn our_client_plays_our_server_on_several_instances() {
         uct.round_rewards
     );
     assert!(results[3].2.round_rewards.iter().all(|&x| x == -40.0));
+    // A PPDDL problem, served through its RDDL translation: 1 per action,
+    // 100 at the goal.
+    let (_, _, ppddl) = &results[4];
+    assert!(
+        ppddl.round_rewards.iter().all(|&x| x > 80.0),
+        "{:?}",
+        ppddl.round_rewards
+    );
     let _ = std::fs::remove_file(&log);
 }
 

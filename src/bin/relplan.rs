@@ -158,7 +158,8 @@ struct ConvertArgs {
 
 #[derive(clap::Args, Debug)]
 struct ServeArgs {
-    /// Every RDDL file under this directory is loaded; sessions choose an instance by name.
+    /// Every RDDL and PPDDL file under this directory is loaded (PPDDL problems
+    /// through their RDDL translation); sessions choose an instance by name.
     #[arg(long)]
     dir: PathBuf,
     #[arg(long, default_value_t = 2323)]
