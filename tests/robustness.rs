@@ -22,17 +22,21 @@ static CORPUS: LazyLock<Vec<String>> = LazyLock::new(|| {
         .collect()
 });
 
-/// Parses and checks a text; if it parses cleanly, printing must round-trip.
-fn exercise(text: &str) {
-    let r = check_texts(&[("fuzz.rddl", text)], &CheckOptions::default());
+/// Every diagnostic's span lies inside the one file checked, and it renders.
+fn diagnostics_point_into(r: &relplan::lint::SetReport, text: &str) {
     for d in &r.diags.items {
-        let len = text.len() as u32;
         assert!(
-            d.span.lo <= d.span.hi && d.span.hi <= len,
+            d.span.lo <= d.span.hi && d.span.hi as usize <= text.len(),
             "span out of the file: {d:?}"
         );
         let _ = relplan::diag::render(d, &r.sources, false);
     }
+}
+
+/// Parses and checks a text; if it parses cleanly, printing must round-trip.
+fn exercise(text: &str) {
+    let r = check_texts(&[("fuzz.rddl", text)], &CheckOptions::default());
+    diagnostics_point_into(&r, text);
     let mut diags = Diagnostics::new();
     let ast = parse_file(FileId(0), text, &mut diags);
     if !diags.has_errors() {
@@ -261,13 +265,7 @@ const PPDDL_TOKENS: &[&str] = &[
 /// that checks is translated, and a translation that checks is grounded.
 fn exercise_ppddl(text: &str) {
     let r = check_texts(&[("fuzz.pddl", text)], &CheckOptions::default());
-    for d in &r.diags.items {
-        assert!(
-            d.span.lo <= d.span.hi && d.span.hi as usize <= text.len(),
-            "span out of the file: {d:?}"
-        );
-        let _ = relplan::diag::render(d, &r.sources, false);
-    }
+    diagnostics_point_into(&r, text);
     let mut diags = Diagnostics::new();
     let f = relplan::ppddl::parse_file(FileId(0), text, &mut diags);
     if !diags.has_errors() {
@@ -378,13 +376,7 @@ const NDR_TOKENS: &[&str] = &[
 /// rule can be applied in a small state.
 fn exercise_ndr(text: &str) {
     let r = check_texts(&[("fuzz.rules", text)], &CheckOptions::default());
-    for d in &r.diags.items {
-        assert!(
-            d.span.lo <= d.span.hi && d.span.hi as usize <= text.len(),
-            "span out of the file: {d:?}"
-        );
-        let _ = relplan::diag::render(d, &r.sources, false);
-    }
+    diagnostics_point_into(&r, text);
     let mut diags = Diagnostics::new();
     let f = relplan::ndr::parse_file(FileId(0), text, &mut diags);
     if !diags.has_errors() {
@@ -431,4 +423,17 @@ proptest! {
         ).unwrap();
         exercise_ndr(&apply(&text, &muts));
     }
+}
+
+#[test]
+fn repeated_typed_sections_print_back_to_the_same_tree() {
+    // Two `:objects` sections, the first untyped: one printed list must keep
+    // `a` of type object rather than give it the next group's type.
+    let text = "(define (domain d) (:types block) (:predicates (p ?x - block)) \
+                (:action a :parameters (?x - block) :effect (p ?x)))\n\
+                (define (problem q) (:domain d) (:objects a) (:objects b c - block) \
+                (:init (p b)) (:goal (p c)))";
+    exercise_ppddl(text);
+    let r = check_texts(&[("two.pddl", text)], &CheckOptions::default());
+    assert!(!r.diags.has_errors(), "{:?}", r.diags.items);
 }

@@ -115,30 +115,59 @@ fn name(spec: &Spec, sep: char) -> String {
     )
 }
 
+/// An atom: predicate and block arguments.
+type Atom = (&'static str, Vec<usize>);
+
+/// The initial atoms of a layout (every tower on the table, each block on
+/// the one below, the top clear) and the goal's atoms.
+fn atoms(init: &Layout, goal: &[GoalAtom]) -> (Vec<Atom>, Vec<Atom>) {
+    let mut state = Vec::new();
+    for t in init {
+        state.push(("on-table", vec![t[0]]));
+        for w in t.windows(2) {
+            state.push(("on", vec![w[1], w[0]]));
+        }
+        state.push(("clear", vec![*t.last().expect("towers are not empty")]));
+    }
+    let goal = goal
+        .iter()
+        .map(|g| match *g {
+            GoalAtom::On(a, b) => ("on", vec![a, b]),
+            GoalAtom::OnTable(b) => ("on-table", vec![b]),
+        })
+        .collect();
+    (state, goal)
+}
+
+fn rddl_atom((p, args): &Atom, upper: bool) -> String {
+    let args: Vec<String> = args.iter().map(|&b| block(b)).collect();
+    let p = if upper {
+        format!("GOAL-{}", p.to_uppercase())
+    } else {
+        p.to_string()
+    };
+    format!("{p}({})", args.join(", "))
+}
+
+fn ppddl_atom((p, args): &Atom) -> String {
+    let mut s = p.to_string();
+    for &b in args {
+        s.push(' ');
+        s.push_str(&block(b));
+    }
+    s
+}
+
 pub fn rddl(spec: &Spec) -> String {
     let (init, goal) = problem(spec);
-    let mut non_fluents = Vec::new();
-    for g in &goal {
-        non_fluents.push(match *g {
-            GoalAtom::On(a, b) => format!("GOAL-ON({}, {})", block(a), block(b)),
-            GoalAtom::OnTable(b) => format!("GOAL-ON-TABLE({})", block(b)),
-        });
-    }
-    let mut state = Vec::new();
-    for t in &init {
-        state.push(format!("on-table({})", block(t[0])));
-        for w in t.windows(2) {
-            state.push(format!("on({}, {})", block(w[1]), block(w[0])));
-        }
-        state.push(format!("clear({})", block(*t.last().unwrap())));
-    }
+    let (state, goal) = atoms(&init, &goal);
     RddlInstance {
         comment: comment(spec, "rddl", &init),
         domain: "exploding_blocksworld",
         name: name(spec, '_'),
         objects: vec![("block", (0..spec.blocks).map(block).collect())],
-        non_fluents,
-        init: state,
+        non_fluents: goal.iter().map(|a| rddl_atom(a, true)).collect(),
+        init: state.iter().map(|a| rddl_atom(a, false)).collect(),
         max_nondef: Some(1),
         horizon: horizon(spec),
         discount: 1.0,
@@ -148,27 +177,16 @@ pub fn rddl(spec: &Spec) -> String {
 
 pub fn ppddl(spec: &Spec) -> String {
     let (init, goal) = problem(spec);
-    let mut state = vec!["hand-empty".to_string()];
-    for t in &init {
-        state.push(format!("on-table {}", block(t[0])));
-        for w in t.windows(2) {
-            state.push(format!("on {} {}", block(w[1]), block(w[0])));
-        }
-        state.push(format!("clear {}", block(*t.last().unwrap())));
-    }
+    let (state, goal) = atoms(&init, &goal);
+    let mut init_atoms = vec!["hand-empty".to_string()];
+    init_atoms.extend(state.iter().map(ppddl_atom));
     PpddlProblem {
         comment: comment(spec, "ppddl", &init),
         name: name(spec, '-'),
         domain: "exploding-blocksworld".into(),
         objects: vec![("block", (0..spec.blocks).map(block).collect())],
-        init: state,
-        goal: goal
-            .iter()
-            .map(|g| match *g {
-                GoalAtom::On(a, b) => format!("on {} {}", block(a), block(b)),
-                GoalAtom::OnTable(b) => format!("on-table {}", block(b)),
-            })
-            .collect(),
+        init: init_atoms,
+        goal: goal.iter().map(ppddl_atom).collect(),
         goal_reward: 100.0,
     }
     .text()

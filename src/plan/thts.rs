@@ -179,6 +179,10 @@ struct CNode {
     /// Probability mass of the explored outcomes (partial Bellman only).
     mass: f64,
     outcomes: Vec<Outcome>,
+    /// The step's whole distribution over next states, enumerated once when
+    /// its first outcome is seen (partial Bellman on tasks that need
+    /// enumeration); empty when the step had too many paths.
+    enumerated: Option<Box<[(StateKey, f64)]>>,
 }
 
 struct Outcome {
@@ -476,6 +480,7 @@ impl Thts {
                 solved,
                 mass: 0.0,
                 outcomes: Vec::new(),
+                enumerated: None,
             });
         }
         self.tree.bytes += legal.len() * std::mem::size_of::<CNode>();
@@ -696,13 +701,32 @@ impl Thts {
                 }
                 None => {
                     let prob = if pb && self.enumerate {
-                        // NaN when the step has too many paths: the chance
+                        if self.tree.c[c as usize].enumerated.is_none() {
+                            let act = self.act_buf.clone();
+                            let mut dist: Vec<(StateKey, f64)> = Vec::new();
+                            for o in sim
+                                .outcomes(&state, &act, ENUMERATION_LIMIT)
+                                .unwrap_or_default()
+                            {
+                                let key = self.coder.key(&o.next);
+                                match dist.iter_mut().find(|(k, _)| *k == key) {
+                                    Some(e) => e.1 += o.prob,
+                                    None => dist.push((key, o.prob)),
+                                }
+                            }
+                            self.tree.bytes += dist
+                                .iter()
+                                .map(|(k, _)| std::mem::size_of::<(StateKey, f64)>() + 8 * k.len())
+                                .sum::<usize>();
+                            self.tree.c[c as usize].enumerated = Some(dist.into());
+                        }
+                        // NaN when the step had too many paths: the chance
                         // node then backs up Monte-Carlo means.
-                        let act = self.act_buf.clone();
-                        sim.outcomes(&state, &act, ENUMERATION_LIMIT)
-                            .map_or(f64::NAN, |outs| {
-                                outs.iter().filter(|o| o.next == next).map(|o| o.prob).sum()
-                            })
+                        let key = self.coder.key(&next);
+                        let dist = self.tree.c[c as usize].enumerated.as_deref().unwrap_or(&[]);
+                        dist.iter()
+                            .find(|(k, _)| *k == key)
+                            .map_or(f64::NAN, |e| e.1)
                     } else if pb {
                         let act = self.act_buf.clone();
                         let p = sim

@@ -57,6 +57,24 @@ pub fn parse_file(file: FileId, text: &str, diags: &mut Diagnostics) -> PddlFile
 }
 
 /// Byte offset of the first parenthesis nested deeper than [`MAX_DEPTH`].
+/// Adds a repeated section's typed list to the one before. Names left
+/// untyped at the end of the earlier list are of type `object`; once more
+/// groups follow, that is written out, or one list would read them as of
+/// the next group's type.
+fn merge_typed(into: &mut Option<Vec<Typed>>, more: Vec<Typed>) {
+    let list = into.get_or_insert_with(Vec::new);
+    if let Some(last) = list.last_mut() {
+        if last.ty.is_none() && !more.is_empty() {
+            let span = last.names.first().map_or(Span::default(), |n| n.span);
+            last.ty = Some(TypeSpec::Name(Ident {
+                name: "object".into(),
+                span,
+            }));
+        }
+    }
+    list.extend(more);
+}
+
 fn too_deep(text: &str) -> Option<usize> {
     let mut depth = 0usize;
     let mut in_comment = false;
@@ -391,11 +409,11 @@ impl Builder {
                     .extend(self.names(x)),
                 Rule::types => {
                     let t = self.typed(x.into_inner().nth(1).expect("typed list"));
-                    d.types.get_or_insert_with(Vec::new).extend(t)
+                    merge_typed(&mut d.types, t)
                 }
                 Rule::constants => {
                     let t = self.typed(x.into_inner().nth(1).expect("typed list"));
-                    d.constants.get_or_insert_with(Vec::new).extend(t)
+                    merge_typed(&mut d.constants, t)
                 }
                 Rule::predicates => {
                     let v: Vec<Skeleton> = x
@@ -631,7 +649,7 @@ impl Builder {
                     .extend(self.names(x)),
                 Rule::objects => {
                     let t = self.typed(x.into_inner().nth(1).expect("typed list"));
-                    pr.objects.get_or_insert_with(Vec::new).extend(t)
+                    merge_typed(&mut pr.objects, t)
                 }
                 Rule::init => {
                     let items: Vec<InitItem> = x

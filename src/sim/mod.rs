@@ -246,24 +246,16 @@ fn table_value<R: Rng + ?Sized>(
     // SAFETY: `idx` has one bit per parent, and the table has 2^parents entries
     // (checked when it is built).
     let v = unsafe { *table.get_unchecked(idx) };
-    if !bernoulli || mode == Mode::Probability {
-        v
-    } else if mode == Mode::MostLikely {
-        b(v >= 0.5)
-    } else if mode == Mode::Enumerate {
-        if v <= 0.0 {
-            0.0
-        } else if v >= 1.0 {
-            1.0
-        } else {
-            b(branch(&[1.0 - v, v], 1.0) == 1)
-        }
-    } else if v <= 0.0 {
-        0.0
-    } else if v >= 1.0 {
-        1.0
-    } else {
-        b(rng.random::<f64>() < v)
+    if !bernoulli {
+        return v;
+    }
+    match mode {
+        Mode::Probability => v,
+        Mode::MostLikely => b(v >= 0.5),
+        _ if v <= 0.0 => 0.0,
+        _ if v >= 1.0 => 1.0,
+        Mode::Sample => b(rng.random::<f64>() < v),
+        Mode::Enumerate => b(branch(&[1.0 - v, v], 1.0) == 1),
     }
 }
 
@@ -679,8 +671,7 @@ impl<'t> Simulator<'t> {
     /// Whether the action preconditions and state-action constraints hold
     /// for the loaded state and actions.
     pub fn preconditions_hold(&mut self) -> bool {
-        let ks = self.precond_k.clone();
-        self.kernels_hold(ks)
+        self.precond_k.clone().all(|k| self.kernel_true(k))
     }
 
     /// Whether the preconditions hold after action `i` was switched on,
@@ -688,22 +679,10 @@ impl<'t> Simulator<'t> {
     /// `i` can have changed, so only those are evaluated (the legal-action
     /// enumerations call this once per candidate).
     pub fn preconditions_hold_with(&mut self, i: usize) -> bool {
-        for j in 0..self.precond_readers[i].len() {
+        (0..self.precond_readers[i].len()).all(|j| {
             let k = self.precond_readers[i][j];
-            let v = kernel_value(
-                &self.kernels[k],
-                &self.vals,
-                self.lay,
-                &mut self.stack,
-                &mut self.check_rng,
-                Mode::Sample,
-            )
-            .unwrap_or(0.0);
-            if v == 0.0 {
-                return false;
-            }
-        }
-        true
+            self.kernel_true(k)
+        })
     }
 
     /// Whether the task has any action precondition or state-action
@@ -713,24 +692,18 @@ impl<'t> Simulator<'t> {
         !self.precond_k.is_empty()
     }
 
-    /// Whether every one of these (constraint) kernels is true on the loaded
-    /// values.
-    fn kernels_hold(&mut self, ks: impl Iterator<Item = usize>) -> bool {
-        for k in ks {
-            let v = kernel_value(
-                &self.kernels[k],
-                &self.vals,
-                self.lay,
-                &mut self.stack,
-                &mut self.check_rng,
-                Mode::Sample,
-            )
-            .unwrap_or(0.0);
-            if v == 0.0 {
-                return false;
-            }
-        }
-        true
+    /// Whether a constraint kernel is true on the loaded values.
+    fn kernel_true(&mut self, k: usize) -> bool {
+        kernel_value(
+            &self.kernels[k],
+            &self.vals,
+            self.lay,
+            &mut self.stack,
+            &mut self.check_rng,
+            Mode::Sample,
+        )
+        .unwrap_or(0.0)
+            != 0.0
     }
 
     /// For each action, every precondition kernel (table or code) that
