@@ -262,6 +262,24 @@ struct SearchArgs {
     /// Simulated steps one IDS initialization may spend.
     #[arg(long)]
     ids_budget: Option<u64>,
+    /// PRADA: plan with these NDR rules (libPRADA's format) instead of the task's DBN.
+    #[arg(long, value_name = "FILE")]
+    rules: Option<PathBuf>,
+    /// PRADA: action sequences sampled per plan.
+    #[arg(long, default_value_t = 10_000)]
+    samples: usize,
+    /// PRADA: plan length (default 10; never more than the steps left).
+    #[arg(long)]
+    horizon: Option<usize>,
+    /// PRADA: actions of a plan executed before replanning.
+    #[arg(long, default_value_t = 1)]
+    replan_every: usize,
+    /// PRADA: discount of the plan value.
+    #[arg(long, default_value_t = 0.95)]
+    gamma: f64,
+    /// PRADA: how much a plan must beat doing nothing by.
+    #[arg(long, default_value_t = 1e-3)]
+    threshold: f64,
 }
 
 impl SearchArgs {
@@ -291,6 +309,18 @@ impl SearchArgs {
         c.memory_bytes = self.memory_mb.saturating_mul(1 << 20);
         if let Some(b) = self.ids_budget {
             c.ids_budget = b;
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            anyhow::bail!("--gamma must be between 0 and 1");
+        }
+        c.prada.samples = self.samples;
+        c.prada.horizon = self.horizon;
+        c.prada.replan_every = self.replan_every.max(1);
+        c.prada.discount = self.gamma;
+        c.prada.threshold = self.threshold;
+        if let Some(path) = &self.rules {
+            c.prada.rules = Some(std::sync::Arc::new(relplan::ndr::read_checked(path)?));
+            c.prada.rules_path = Some(path.display().to_string());
         }
         Ok(c)
     }

@@ -973,7 +973,39 @@ impl<'a> Grounder<'a> {
             discount: self.im.discount,
             pruned_actions: pruned_names,
             constant_state: constant_state.into_iter().collect(),
+            non_fluents: self.listed_non_fluents(),
         }
+    }
+
+    /// Every ground non-fluent whose value is not its default, in
+    /// declaration order.
+    fn listed_non_fluents(&mut self) -> Vec<crate::ground::task::NonFluentValue> {
+        let dm = self.dm;
+        let mut out = Vec::new();
+        for (pi, p) in dm.pvars.iter().enumerate() {
+            if p.kind != FluentKind::NonFluent {
+                continue;
+            }
+            let id = PVarId(pi as u32);
+            let default = p
+                .default
+                .as_ref()
+                .map(|v| self.value(v, p.range))
+                .unwrap_or(0.0);
+            for args in self.combos(&p.params) {
+                let Some(d) = self.dense(id, &args) else {
+                    continue;
+                };
+                let value = self.nfval[d];
+                if value != default {
+                    out.push(crate::ground::task::NonFluentValue {
+                        fluent: self.fluent(id, &args, default),
+                        value,
+                    });
+                }
+            }
+        }
+        out
     }
 
     fn name_of(&self, key: &(PVarId, Vec<u32>)) -> String {

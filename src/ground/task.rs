@@ -320,6 +320,18 @@ pub struct GroundTask {
     pub pruned_actions: Vec<String>,
     /// State fluents whose value can never change (their cpf is the identity).
     pub constant_state: Vec<u32>,
+    /// The ground non-fluents whose value differs from their default, with
+    /// that value (the code has them folded in; planners that read the
+    /// instance relationally, such as PRADA on NDR rules, need them).
+    #[serde(default)]
+    pub non_fluents: Vec<NonFluentValue>,
+}
+
+/// A ground non-fluent and its value in the instance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NonFluentValue {
+    pub fluent: Fluent,
+    pub value: f64,
 }
 
 impl GroundTask {

@@ -365,3 +365,34 @@ pub fn shape(f: &RuleFile) -> String {
     }
     s
 }
+
+/// Why a rule file could not be used: its rendered diagnostics.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct RulesError(pub String);
+
+/// Reads, parses and checks a rule file; any error comes back rendered
+/// (file:line:col, what was expected, a hint).
+pub fn read_checked(path: &std::path::Path) -> Result<RuleFile, RulesError> {
+    let mut sources = crate::source::SourceMap::new();
+    let id = sources
+        .load(path)
+        .map_err(|e| RulesError(format!("{}: {e}", path.display())))?;
+    let mut diags = crate::diag::Diagnostics::new();
+    let f = parse_file(id, &sources.get(id).text, &mut diags);
+    check::check(&f, &mut diags);
+    if diags.has_errors() {
+        let mut msg = String::new();
+        for d in diags.items.iter().filter(|d| d.is_error()) {
+            msg.push_str(&crate::diag::render(d, &sources, false));
+            msg.push('\n');
+        }
+        msg.push_str(&format!(
+            "cannot use {}: {} error(s) in the rules",
+            path.display(),
+            diags.error_count()
+        ));
+        return Err(RulesError(msg));
+    }
+    Ok(f)
+}

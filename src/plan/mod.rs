@@ -12,6 +12,7 @@
 //! the task, the state, the steps left and the seed.
 
 pub mod actions;
+pub mod prada;
 pub mod thts;
 pub mod vi;
 
@@ -56,7 +57,7 @@ impl From<crate::sim::SimError> for PlanError {
 }
 
 /// The planners by name, for the command line and the client.
-pub const PLANNERS: &[&str] = &["uct", "mc-uct", "vi", "noop", "random"];
+pub const PLANNERS: &[&str] = &["uct", "mc-uct", "vi", "prada", "a-prada", "noop", "random"];
 
 /// A planner by name. `uct` is the DP-UCT configuration PROST ran at IPPC
 /// 2014 (UCB1, Monte-Carlo outcomes over unsolved ones, partial Bellman
@@ -64,12 +65,17 @@ pub const PLANNERS: &[&str] = &["uct", "mc-uct", "vi", "noop", "random"];
 /// UCT (Monte-Carlo backups, random-walk initialization, most-visited
 /// recommendation). `config` supplies the budgets (and, for `uct`, any
 /// component the caller changed).
-pub fn by_name(
+pub fn by_name<'t>(
     name: &str,
-    task: &GroundTask,
+    task: &'t GroundTask,
     config: &Config,
-) -> Result<Box<dyn Policy>, PlanError> {
+) -> Result<Box<dyn Policy + 't>, PlanError> {
     match name {
+        "prada" | "a-prada" => Ok(Box::new(prada::PradaPolicy::new(
+            task,
+            config.prada.clone(),
+            name == "a-prada",
+        )?)),
         "uct" => Ok(Box::new(Thts::new(task, config.clone())?)),
         "mc-uct" => {
             let c = Config {

@@ -103,6 +103,8 @@ pub struct Config {
     /// Recognise states from which the reward can no longer change and
     /// solve them at once (see [`Simulator::reward_lock`]).
     pub reward_locks: bool,
+    /// PRADA's and A-PRADA's parameters (the THTS planners ignore them).
+    pub prada: crate::plan::prada::Params,
 }
 
 impl Default for Config {
@@ -119,6 +121,7 @@ impl Default for Config {
             ids_budget: 400,
             ids_max_depth: 15,
             reward_locks: true,
+            prada: crate::plan::prada::Params::default(),
         }
     }
 }

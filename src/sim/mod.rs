@@ -6,6 +6,7 @@
 //! the same run; a step never walks the AST (it runs the task's compiled
 //! code).
 
+pub mod belief;
 pub mod policy;
 pub mod run;
 
