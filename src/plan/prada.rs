@@ -79,31 +79,32 @@ impl Default for Params {
     }
 }
 
-/// What PRADA plans over: beliefs (one probability per variable), the
-/// model's actions (each one task action), and the expected reward of a
-/// step.
+/// What PRADA plans over: a *current belief* (one probability per
+/// variable) that the planner moves forward action by action and sends
+/// back to the start for every sample, the model's actions (each one task
+/// action), and the expected reward of a step.
 pub trait BeliefModel {
     /// The number of belief variables.
     fn num_vars(&self) -> usize;
     /// The task action index of each model action.
     fn actions(&self) -> &[usize];
-    /// The belief of an observed task state.
-    fn belief(&self, state: &[f64]) -> Vec<f64>;
-    /// PRADA's sampling weight of every action in `belief`.
-    fn weights(&mut self, belief: &[f64], out: &mut [f64]) -> Result<(), String>;
-    /// The belief after `action` (`None`: doing nothing) into `next`; the
-    /// step's expected reward.
-    fn step(
-        &mut self,
-        belief: &[f64],
-        action: Option<usize>,
-        next: &mut [f64],
-    ) -> Result<f64, String>;
-    /// Whether `action` surely applies in `belief` (A-PRADA keeps a plan
-    /// only if its first action has a unique covering rule).
-    fn surely_applies(&mut self, belief: &[f64], action: usize) -> Result<bool, String>;
     /// The name of a model action.
     fn action_name(&self, action: usize) -> String;
+    /// The belief of an observed task state.
+    fn belief_of(&self, state: &[f64]) -> Vec<f64>;
+    /// Makes `belief` the current belief and the start.
+    fn set_start(&mut self, belief: &[f64]) -> Result<(), String>;
+    /// Makes the start the current belief again.
+    fn restart(&mut self);
+    fn belief(&self) -> &[f64];
+    /// PRADA's sampling weight of every action in the current belief.
+    fn weights(&mut self) -> Result<&[f64], String>;
+    /// Moves the current belief one step under `action` (`None`: doing
+    /// nothing); returns the step's expected reward.
+    fn advance(&mut self, action: Option<usize>) -> Result<f64, String>;
+    /// Whether `action` surely applies in the current belief (A-PRADA keeps
+    /// a plan only if its first action has a unique covering rule).
+    fn surely_applies(&mut self, action: usize) -> Result<bool, String>;
 }
 
 /// A literal over belief variables: (variable, value).
@@ -153,10 +154,32 @@ pub struct RuleModel<'t> {
     rules: Vec<GroundRule>,
     by_action: Vec<Vec<usize>>,
     goal: Option<Vec<Lit>>,
-    phi: Vec<f64>,
-    u: Vec<f64>,
     act_buf: Vec<f64>,
     ns: usize,
+    /// Per variable, the rules whose context reads it.
+    readers: Vec<Vec<usize>>,
+    /// The current belief, each rule's φ and u, each action's weight; and
+    /// the same at the start.
+    cur: Cover,
+    start: Cover,
+    /// What moved since the start (to restore it cheaply), with marks.
+    touched_vars: Vec<usize>,
+    touched_rules: Vec<usize>,
+    touched_actions: Vec<usize>,
+    var_mark: Vec<bool>,
+    rule_mark: Vec<bool>,
+    action_mark: Vec<bool>,
+    dirty_actions: Vec<usize>,
+    changed: Vec<(usize, f64)>,
+}
+
+/// A belief with every rule's cover probabilities and every action's weight.
+#[derive(Clone, Default)]
+struct Cover {
+    b: Vec<f64>,
+    phi: Vec<f64>,
+    u: Vec<f64>,
+    w: Vec<f64>,
 }
 
 impl<'t> RuleModel<'t> {
@@ -207,10 +230,19 @@ impl<'t> RuleModel<'t> {
             rules: Vec::new(),
             by_action: Vec::new(),
             goal: None,
-            phi: Vec::new(),
-            u: Vec::new(),
             act_buf: task.noop(),
             ns,
+            readers: Vec::new(),
+            cur: Cover::default(),
+            start: Cover::default(),
+            touched_vars: Vec::new(),
+            touched_rules: Vec::new(),
+            touched_actions: Vec::new(),
+            var_mark: Vec::new(),
+            rule_mark: Vec::new(),
+            action_mark: Vec::new(),
+            dirty_actions: Vec::new(),
+            changed: Vec::new(),
         };
         let mut model_action: FxHashMap<usize, usize> = FxHashMap::default();
         for (ri, r) in rules.rules.iter().enumerate() {
@@ -329,12 +361,22 @@ impl<'t> RuleModel<'t> {
                 stack.push(0);
             }
         }
-        m.phi = vec![0.0; m.rules.len()];
-        m.u = vec![0.0; m.rules.len()];
         m.by_action = vec![Vec::new(); m.acts.len()];
+        let nv = ns + m.extra_init.len();
+        m.readers = vec![Vec::new(); nv];
         for (i, g) in m.rules.iter().enumerate() {
             m.by_action[g.action].push(i);
+            for &(v, _) in &g.context {
+                if !m.readers[v].contains(&i) {
+                    m.readers[v].push(i);
+                }
+            }
         }
+        m.var_mark = vec![false; nv];
+        m.rule_mark = vec![false; m.rules.len()];
+        m.action_mark = vec![false; m.acts.len()];
+        let b = m.belief_of(&task.init);
+        m.set_start(&b).map_err(PlanError::Unsupported)?;
         Ok(m)
     }
 
@@ -458,56 +500,66 @@ impl<'t> RuleModel<'t> {
         &self.rules
     }
 
-    /// φ_r for every rule of `a`, then u_r (the probability the rule is the
-    /// unique cover), both cut at [`RULE_MIN_PROB`].
-    fn cover(&mut self, belief: &[f64], a: usize) {
-        let rs = &self.by_action[a];
-        for &r in rs {
-            let mut phi = 1.0;
-            for &l in &self.rules[r].context {
-                phi *= lit_prob(belief, l);
-                if phi < RULE_MIN_PROB {
-                    phi = 0.0;
-                    break;
-                }
+    /// φ_r of one rule in the current belief, cut at [`RULE_MIN_PROB`].
+    fn phi(&self, r: usize) -> f64 {
+        let mut phi = 1.0;
+        for &l in &self.rules[r].context {
+            phi *= lit_prob(&self.cur.b, l);
+            if phi < RULE_MIN_PROB {
+                return 0.0;
             }
-            self.phi[r] = phi;
         }
-        for &r in rs {
-            let mut u = self.phi[r];
+        phi
+    }
+
+    /// u_r (the probability each rule of `a` is the unique cover, cut at
+    /// [`RULE_MIN_PROB`]) and the weight of `a`, from the rules' φ.
+    fn recover(&mut self, a: usize, mark: bool) {
+        let mut w = 0.0;
+        for i in 0..self.by_action[a].len() {
+            let r = self.by_action[a][i];
+            let mut u = self.cur.phi[r];
             if u > 0.0 {
-                for &r2 in rs {
+                for &r2 in &self.by_action[a] {
                     if r2 != r {
-                        u *= 1.0 - self.phi[r2];
+                        u *= 1.0 - self.cur.phi[r2];
                     }
                 }
             }
-            self.u[r] = if u < RULE_MIN_PROB { 0.0 } else { u };
+            let u = if u < RULE_MIN_PROB { 0.0 } else { u };
+            if mark && !self.rule_mark[r] {
+                self.rule_mark[r] = true;
+                self.touched_rules.push(r);
+            }
+            self.cur.u[r] = u;
+            if self.rules[r].manipulating {
+                w += u;
+            }
         }
+        if mark && !self.action_mark[a] {
+            self.action_mark[a] = true;
+            self.touched_actions.push(a);
+        }
+        self.cur.w[a] = w;
     }
 
-    fn reward(
-        &mut self,
-        belief: &[f64],
-        action: Option<usize>,
-        next: &[f64],
-    ) -> Result<f64, String> {
+    /// The expected reward of a step from `before` (`None`: the current
+    /// belief) under `action` to the current belief.
+    fn reward(&mut self, before: Option<&[f64]>, action: Option<usize>) -> Result<f64, String> {
         if let Some(goal) = &self.goal {
-            return Ok(goal.iter().map(|&l| lit_prob(next, l)).product());
+            return Ok(goal.iter().map(|&l| lit_prob(&self.cur.b, l)).product());
         }
-        let noop = &self.frontier.sim.task;
-        for (o, a) in self.act_buf.iter_mut().zip(&noop.actions) {
+        let task = self.frontier.sim.task;
+        for (o, a) in self.act_buf.iter_mut().zip(&task.actions) {
             *o = a.default;
         }
         if let Some(a) = action {
             self.act_buf[self.acts[a]] = 1.0;
         }
-        let acts = std::mem::take(&mut self.act_buf);
-        let r = self
-            .frontier
-            .reward(&belief[..self.ns], &acts, &next[..self.ns]);
-        self.act_buf = acts;
-        r
+        let ns = self.ns;
+        let next = &self.cur.b[..ns];
+        self.frontier
+            .reward(before.map_or(next, |b| &b[..ns]), &self.act_buf, next)
     }
 }
 
@@ -518,90 +570,192 @@ impl BeliefModel for RuleModel<'_> {
     fn actions(&self) -> &[usize] {
         &self.acts
     }
-    fn belief(&self, state: &[f64]) -> Vec<f64> {
+    fn action_name(&self, action: usize) -> String {
+        self.names[action].clone()
+    }
+    fn belief_of(&self, state: &[f64]) -> Vec<f64> {
         let mut b = Frontier::point(state);
         b.extend_from_slice(&self.extra_init);
         b
     }
-    fn weights(&mut self, belief: &[f64], out: &mut [f64]) -> Result<(), String> {
-        for a in 0..self.acts.len() {
-            self.cover(belief, a);
-            out[a] = self.by_action[a]
-                .iter()
-                .filter(|&&r| self.rules[r].manipulating)
-                .map(|&r| self.u[r])
-                .sum();
+    fn set_start(&mut self, belief: &[f64]) -> Result<(), String> {
+        if belief.len() != self.num_vars() {
+            return Err(format!(
+                "a belief of {} variables for a model of {}",
+                belief.len(),
+                self.num_vars()
+            ));
         }
+        self.cur.b = belief.to_vec();
+        self.cur.phi = (0..self.rules.len()).map(|r| self.phi(r)).collect();
+        self.cur.u = vec![0.0; self.rules.len()];
+        self.cur.w = vec![0.0; self.acts.len()];
+        for a in 0..self.acts.len() {
+            self.recover(a, false);
+        }
+        self.start = self.cur.clone();
+        for &v in &self.touched_vars {
+            self.var_mark[v] = false;
+        }
+        for &r in &self.touched_rules {
+            self.rule_mark[r] = false;
+        }
+        for &a in &self.touched_actions {
+            self.action_mark[a] = false;
+        }
+        self.touched_vars.clear();
+        self.touched_rules.clear();
+        self.touched_actions.clear();
         Ok(())
     }
-    fn step(
-        &mut self,
-        belief: &[f64],
-        action: Option<usize>,
-        next: &mut [f64],
-    ) -> Result<f64, String> {
-        next.copy_from_slice(belief);
+    fn restart(&mut self) {
+        for &v in &self.touched_vars {
+            self.cur.b[v] = self.start.b[v];
+            self.var_mark[v] = false;
+        }
+        for &r in &self.touched_rules {
+            self.cur.phi[r] = self.start.phi[r];
+            self.cur.u[r] = self.start.u[r];
+            self.rule_mark[r] = false;
+        }
+        for &a in &self.touched_actions {
+            self.cur.w[a] = self.start.w[a];
+            self.action_mark[a] = false;
+        }
+        self.touched_vars.clear();
+        self.touched_rules.clear();
+        self.touched_actions.clear();
+    }
+    fn belief(&self) -> &[f64] {
+        &self.cur.b
+    }
+    fn weights(&mut self) -> Result<&[f64], String> {
+        Ok(&self.cur.w)
+    }
+    fn advance(&mut self, action: Option<usize>) -> Result<f64, String> {
+        // The new values of the variables the action's rules touch, all
+        // from the old belief.
+        self.changed.clear();
         if let Some(a) = action {
-            self.cover(belief, a);
             for &r in &self.by_action[a] {
-                let u = self.u[r];
+                let u = self.cur.u[r];
                 if u == 0.0 {
                     continue;
                 }
                 for &(v, on, off) in &self.rules[r].impacts {
-                    next[v] += u * (on - (on + off) * belief[v]);
-                }
-            }
-            for &r in &self.by_action[a] {
-                for &(v, _, _) in &self.rules[r].impacts {
-                    next[v] = next[v].clamp(0.0, 1.0);
+                    let d = u * (on - (on + off) * self.cur.b[v]);
+                    match self.changed.iter_mut().find(|e| e.0 == v) {
+                        Some(e) => e.1 += d,
+                        None => self.changed.push((v, d)),
+                    }
                 }
             }
         }
-        self.reward(belief, action, next)
+        if self.goal.is_some() || self.frontier.reward_reads_next() {
+            let before = self.cur.b.clone();
+            self.apply_changes();
+            self.reward(Some(&before), action)
+        } else {
+            // The reward reads the state before the step only.
+            let r = self.reward(None, action);
+            self.apply_changes();
+            r
+        }
     }
-    fn surely_applies(&mut self, belief: &[f64], action: usize) -> Result<bool, String> {
-        self.cover(belief, action);
+    fn surely_applies(&mut self, action: usize) -> Result<bool, String> {
         Ok(self.by_action[action]
             .iter()
-            .any(|&r| self.u[r] >= 1.0 - 1e-9))
-    }
-    fn action_name(&self, action: usize) -> String {
-        self.names[action].clone()
+            .any(|&r| self.cur.u[r] >= 1.0 - 1e-9))
     }
 }
 
-/// The grounded DBN of a task as PRADA's model: every legal single action,
-/// weighted by the probability that its preconditions hold (actions that
-/// can change nothing get no weight), and the factored frontier.
+impl RuleModel<'_> {
+    /// Applies `self.changed` to the current belief, then brings φ, u and
+    /// the weights of the rules that read a changed variable up to date.
+    fn apply_changes(&mut self) {
+        let changed = std::mem::take(&mut self.changed);
+        for &(v, d) in &changed {
+            let x = (self.cur.b[v] + d).clamp(0.0, 1.0);
+            if x == self.cur.b[v] {
+                continue;
+            }
+            if !self.var_mark[v] {
+                self.var_mark[v] = true;
+                self.touched_vars.push(v);
+            }
+            self.cur.b[v] = x;
+        }
+        self.dirty_actions.clear();
+        for &(v, _) in &changed {
+            for i in 0..self.readers[v].len() {
+                let r = self.readers[v][i];
+                let phi = self.phi(r);
+                if phi != self.cur.phi[r] {
+                    if !self.rule_mark[r] {
+                        self.rule_mark[r] = true;
+                        self.touched_rules.push(r);
+                    }
+                    self.cur.phi[r] = phi;
+                    let a = self.rules[r].action;
+                    if !self.dirty_actions.contains(&a) {
+                        self.dirty_actions.push(a);
+                    }
+                }
+            }
+        }
+        for i in 0..self.dirty_actions.len() {
+            let a = self.dirty_actions[i];
+            self.recover(a, true);
+        }
+        self.changed = changed;
+    }
+}
+
+/// The grounded DBN of a task as PRADA's model: every single action that
+/// can change something, weighted by the probability that its
+/// preconditions hold, and the factored frontier.
 pub struct DbnModel<'t> {
     frontier: Frontier<'t>,
     acts: Vec<usize>,
     act_buf: Vec<f64>,
+    cur: Vec<f64>,
+    start: Vec<f64>,
+    next: Vec<f64>,
+    w: Vec<f64>,
+    /// Whether `w` is that of the current belief.
+    w_valid: bool,
+    /// The weights of the start belief, once computed.
+    start_w: Option<Vec<f64>>,
 }
 
 impl<'t> DbnModel<'t> {
     pub fn new(task: &'t GroundTask) -> Result<DbnModel<'t>, PlanError> {
         let mut frontier = Frontier::new(task).map_err(PlanError::Unsupported)?;
-        let acts = (0..task.actions.len())
+        let acts: Vec<usize> = (0..task.actions.len())
             .filter(|&i| !frontier.sim.action_is_inert(i))
             .collect();
+        let n = acts.len();
+        let init = Frontier::point(&task.init);
         Ok(DbnModel {
             frontier,
             acts,
             act_buf: task.noop(),
+            cur: init.clone(),
+            start: init,
+            next: vec![0.0; task.state.len()],
+            w: vec![0.0; n],
+            w_valid: false,
+            start_w: None,
         })
     }
 
-    fn load_action(&mut self, action: Option<usize>) -> Vec<f64> {
-        let mut acts = std::mem::take(&mut self.act_buf);
-        for (o, a) in acts.iter_mut().zip(&self.frontier.sim.task.actions) {
+    fn load_action(&mut self, action: Option<usize>) {
+        for (o, a) in self.act_buf.iter_mut().zip(&self.frontier.sim.task.actions) {
             *o = a.default;
         }
         if let Some(a) = action {
-            acts[self.acts[a]] = 1.0;
+            self.act_buf[self.acts[a]] = 1.0;
         }
-        acts
     }
 }
 
@@ -612,39 +766,66 @@ impl BeliefModel for DbnModel<'_> {
     fn actions(&self) -> &[usize] {
         &self.acts
     }
-    fn belief(&self, state: &[f64]) -> Vec<f64> {
-        Frontier::point(state)
-    }
-    fn weights(&mut self, belief: &[f64], out: &mut [f64]) -> Result<(), String> {
-        for a in 0..self.acts.len() {
-            let acts = self.load_action(Some(a));
-            let r = self.frontier.legal_probability(belief, &acts);
-            self.act_buf = acts;
-            out[a] = r?;
-        }
-        Ok(())
-    }
-    fn step(
-        &mut self,
-        belief: &[f64],
-        action: Option<usize>,
-        next: &mut [f64],
-    ) -> Result<f64, String> {
-        let acts = self.load_action(action);
-        let r = self.frontier.step(belief, &acts, next);
-        self.act_buf = acts;
-        r
-    }
-    fn surely_applies(&mut self, belief: &[f64], action: usize) -> Result<bool, String> {
-        let acts = self.load_action(Some(action));
-        let r = self.frontier.legal_probability(belief, &acts);
-        self.act_buf = acts;
-        Ok(r? >= 1.0 - 1e-9)
-    }
     fn action_name(&self, action: usize) -> String {
         self.frontier.sim.task.actions[self.acts[action]]
             .name
             .clone()
+    }
+    fn belief_of(&self, state: &[f64]) -> Vec<f64> {
+        Frontier::point(state)
+    }
+    fn set_start(&mut self, belief: &[f64]) -> Result<(), String> {
+        if belief.len() != self.num_vars() {
+            return Err(format!(
+                "a belief of {} variables for a model of {}",
+                belief.len(),
+                self.num_vars()
+            ));
+        }
+        self.start = belief.to_vec();
+        self.cur.copy_from_slice(belief);
+        self.start_w = None;
+        self.w_valid = false;
+        Ok(())
+    }
+    fn restart(&mut self) {
+        self.cur.copy_from_slice(&self.start);
+        match &self.start_w {
+            Some(w) => {
+                self.w.copy_from_slice(w);
+                self.w_valid = true;
+            }
+            None => self.w_valid = false,
+        }
+    }
+    fn belief(&self) -> &[f64] {
+        &self.cur
+    }
+    fn weights(&mut self) -> Result<&[f64], String> {
+        if !self.w_valid {
+            for a in 0..self.acts.len() {
+                self.load_action(Some(a));
+                self.w[a] = self.frontier.legal_probability(&self.cur, &self.act_buf)?;
+            }
+            self.w_valid = true;
+            if self.start_w.is_none() && self.cur == self.start {
+                self.start_w = Some(self.w.clone());
+            }
+        }
+        Ok(&self.w)
+    }
+    fn advance(&mut self, action: Option<usize>) -> Result<f64, String> {
+        self.load_action(action);
+        let r = self
+            .frontier
+            .step(&self.cur, &self.act_buf, &mut self.next)?;
+        std::mem::swap(&mut self.cur, &mut self.next);
+        self.w_valid = false;
+        Ok(r)
+    }
+    fn surely_applies(&mut self, action: usize) -> Result<bool, String> {
+        self.load_action(Some(action));
+        Ok(self.frontier.legal_probability(&self.cur, &self.act_buf)? >= 1.0 - 1e-9)
     }
 }
 
@@ -661,8 +842,9 @@ pub struct Plan {
     pub samples: usize,
 }
 
-/// The value of a fixed sequence over `horizon` steps (padded with doing
-/// nothing): `Σ_t γ^t r_t`.
+/// The value of a fixed sequence from `belief` over `horizon` steps
+/// (padded with doing nothing): `Σ_t γ^t r_t`. Leaves the model's current
+/// belief at the end of the sequence.
 pub fn evaluate(
     model: &mut dyn BeliefModel,
     belief: &[f64],
@@ -670,15 +852,12 @@ pub fn evaluate(
     horizon: usize,
     discount: f64,
 ) -> Result<f64, String> {
-    let mut b = belief.to_vec();
-    let mut nb = vec![0.0; b.len()];
+    model.set_start(belief)?;
     let mut value = 0.0;
     let mut g = 1.0;
     for t in 0..horizon {
-        let r = model.step(&b, seq.get(t).copied(), &mut nb)?;
-        value += g * r;
+        value += g * model.advance(seq.get(t).copied())?;
         g *= discount;
-        std::mem::swap(&mut b, &mut nb);
     }
     Ok(value)
 }
@@ -693,86 +872,109 @@ pub fn prada(
     rng: &mut SimRng,
 ) -> Result<Plan, String> {
     let n = model.actions().len();
-    let mut nb = vec![0.0; belief.len()];
-    let r0 = model.step(belief, None, &mut nb)?;
+    model.set_start(belief)?;
+    let r0 = model.advance(None)?;
     let mut do_nothing = 0.0;
     let mut g = 1.0;
-    let mut discounts = Vec::with_capacity(horizon);
+    let mut discounts = Vec::with_capacity(horizon + 1);
     for _ in 0..horizon {
         discounts.push(g);
         do_nothing += g * r0;
         g *= params.discount;
     }
+    // tail[t]: the discount mass of steps t.. (padding with doing nothing).
+    let mut tail = vec![0.0; horizon + 1];
+    for t in (0..horizon).rev() {
+        tail[t] = tail[t + 1] + discounts[t];
+    }
     let mut best: Option<(f64, Vec<usize>)> = None;
     let mut sensible = false;
-    let mut w = vec![0.0; n];
-    let mut b = belief.to_vec();
     let mut seq: Vec<usize> = Vec::with_capacity(horizon);
     for _ in 0..params.samples {
-        b.copy_from_slice(belief);
+        model.restart();
         seq.clear();
         let mut value = 0.0;
         let mut t = 0;
         while t < horizon {
-            model.weights(&b, &mut w)?;
+            let w = model.weights()?;
             let total: f64 = w.iter().sum();
-            if total <= 0.0 {
+            if !(total > 0.0) {
                 break;
             }
             let mut x = rng.random::<f64>() * total;
-            let mut a = n - 1;
+            let mut a = n;
             for (i, &wi) in w.iter().enumerate() {
-                if x < wi {
+                if wi > 0.0 {
                     a = i;
-                    break;
+                    if x < wi {
+                        break;
+                    }
+                    x -= wi;
                 }
-                x -= wi;
             }
-            while w[a] <= 0.0 && a > 0 {
-                a -= 1;
-            }
-            let r = model.step(&b, Some(a), &mut nb)?;
+            let r = model.advance(Some(a))?;
             if r - r0 > params.threshold {
                 sensible = true;
             }
             value += discounts[t] * r;
             seq.push(a);
-            std::mem::swap(&mut b, &mut nb);
             t += 1;
         }
         if t < horizon {
             // Doing nothing for the rest: the belief stays as it is.
-            let r = model.step(&b, None, &mut nb)?;
-            value += discounts[t..].iter().sum::<f64>() * r;
+            value += tail[t] * model.advance(None)?;
         }
         if best.as_ref().is_none_or(|(v, _)| value > *v) {
             best = Some((value, seq.clone()));
         }
     }
-    match best {
+    Ok(match best {
         Some((value, actions))
             if sensible && value > do_nothing + params.threshold && !actions.is_empty() =>
         {
-            Ok(Plan {
+            Plan {
                 actions,
                 value,
                 do_nothing,
                 samples: params.samples,
-            })
+            }
         }
-        _ => Ok(Plan {
+        _ => Plan {
             actions: Vec::new(),
             value: do_nothing,
             do_nothing,
             samples: params.samples,
-        }),
+        },
+    })
+}
+
+/// A-PRADA's refinement: removes actions from `plan` while that improves
+/// its value over the same horizon (libPRADA's `shorten`).
+pub fn shorten(
+    model: &mut dyn BeliefModel,
+    belief: &[f64],
+    plan: &mut Plan,
+    horizon: usize,
+    discount: f64,
+) -> Result<(), String> {
+    let mut t = 0;
+    while t + 1 < horizon && t < plan.actions.len() && plan.actions.len() > 1 {
+        let mut shorter = plan.actions.clone();
+        shorter.remove(t);
+        let v = evaluate(model, belief, &shorter, horizon, discount)?;
+        if v > plan.value + 1e-12 {
+            plan.actions = shorter;
+            plan.value = v;
+        } else {
+            t += 1;
+        }
     }
+    Ok(())
 }
 
 /// A-PRADA: up to `params.refine_rounds` rounds of PRADA, each plan
-/// shortened by removing actions while that improves its value (over the
-/// same horizon); a round's plan is kept only if its first action surely
-/// applies. The best kept plan wins.
+/// shortened; a round's plan is kept only if its first action surely
+/// applies in `belief`. The best kept plan wins; "no plan" if none is kept.
 pub fn a_prada(
     model: &mut dyn BeliefModel,
     belief: &[f64],
@@ -781,40 +983,36 @@ pub fn a_prada(
     rng: &mut SimRng,
 ) -> Result<Plan, String> {
     let mut best: Option<Plan> = None;
+    let mut samples = 0;
+    let mut do_nothing = f64::NEG_INFINITY;
     for _ in 0..params.refine_rounds.max(1) {
         let mut p = prada(model, belief, horizon, params, rng)?;
+        samples += p.samples;
+        do_nothing = p.do_nothing;
         if p.actions.is_empty() {
-            best.get_or_insert(p);
             continue;
         }
-        let mut t = 0;
-        while t + 1 < horizon && t < p.actions.len() && p.actions.len() > 1 {
-            let mut shorter = p.actions.clone();
-            shorter.remove(t);
-            let v = evaluate(model, belief, &shorter, horizon, params.discount)?;
-            if v > p.value + 1e-12 {
-                p.actions = shorter;
-                p.value = v;
-            } else {
-                t += 1;
-            }
-        }
-        if !model.surely_applies(belief, p.actions[0])? {
+        shorten(model, belief, &mut p, horizon, params.discount)?;
+        model.set_start(belief)?;
+        if !model.surely_applies(p.actions[0])? {
             continue;
         }
-        if best
-            .as_ref()
-            .is_none_or(|b| b.actions.is_empty() || p.value > b.value)
-        {
+        if best.as_ref().is_none_or(|b| p.value > b.value) {
             best = Some(p);
         }
     }
-    Ok(best.unwrap_or(Plan {
-        actions: Vec::new(),
-        value: f64::NEG_INFINITY,
-        do_nothing: f64::NEG_INFINITY,
-        samples: 0,
-    }))
+    Ok(match best {
+        Some(mut b) => {
+            b.samples = samples;
+            b
+        }
+        None => Plan {
+            actions: Vec::new(),
+            value: do_nothing,
+            do_nothing,
+            samples,
+        },
+    })
 }
 
 /// Counts over a run, for reports.
@@ -887,7 +1085,7 @@ impl<'t> PradaPolicy<'t> {
         let horizon = (self.params.horizon.unwrap_or(10) as u64)
             .min(steps_left)
             .max(1) as usize;
-        let belief = self.model.belief(state);
+        let belief = self.model.belief_of(state);
         if self.params.refine_rounds > 0 {
             a_prada(self.model.as_mut(), &belief, horizon, &self.params, rng)
         } else {

@@ -53,6 +53,40 @@ pub struct Frontier<'t> {
     /// sum of the terms' expectations, and a term reads few fluents.
     terms: Vec<Term<'t>>,
     reward_reads_interms: bool,
+    /// Every reward term is a table of state, action and next-state slots.
+    tables_only: bool,
+}
+
+/// The expectation of a table over independent boolean parents, given
+/// each parent slot's probability of being true.
+fn table_expectation(parents: &[usize], table: &[f64], p: impl Fn(usize) -> f64) -> f64 {
+    let mut base = 0usize;
+    let mut uncertain = [(0usize, 0.0f64); TERM_TABLE_BITS];
+    let mut n = 0;
+    for (bit, &s) in parents.iter().enumerate() {
+        let q = p(s);
+        if q >= 1.0 {
+            base |= 1 << bit;
+        } else if q > 0.0 {
+            uncertain[n] = (bit, q);
+            n += 1;
+        }
+    }
+    let mut total = 0.0;
+    for combo in 0..(1usize << n) {
+        let mut idx = base;
+        let mut w = 1.0;
+        for (j, &(bit, q)) in uncertain[..n].iter().enumerate() {
+            if (combo >> j) & 1 == 1 {
+                idx |= 1 << bit;
+                w *= q;
+            } else {
+                w *= 1.0 - q;
+            }
+        }
+        total += w * table[idx];
+    }
+    total
 }
 
 enum Term<'t> {
@@ -135,7 +169,10 @@ impl<'t> Frontier<'t> {
             };
             terms.push(table.unwrap_or(Term::Code { refs, code }));
         }
+        let tables_only =
+            !reward_reads_interms && terms.iter().all(|t| matches!(t, Term::Table { .. }));
         Ok(Frontier {
+            tables_only,
             ptrue: vec![0.0; sim.vals.len()],
             interm: vec![Vec::new(); task.interms.len()],
             sim,
@@ -193,6 +230,27 @@ impl<'t> Frontier<'t> {
     /// `next` (a next belief computed elsewhere, e.g. by NDR rules): interm
     /// fluents are computed only if the reward reads them.
     pub fn reward(&mut self, belief: &[f64], actions: &[f64], next: &[f64]) -> Result<f64, String> {
+        if self.tables_only {
+            // Read the few slots the terms read, without loading buffers.
+            let lay = self.sim.lay;
+            let at = |slot: usize| -> f64 {
+                if slot < lay.actions {
+                    belief[slot]
+                } else if slot < lay.interm {
+                    actions[slot - lay.actions]
+                } else {
+                    next[slot - lay.next]
+                }
+            };
+            let mut total = 0.0;
+            for t in &self.terms {
+                let Term::Table { parents, table } = t else {
+                    unreachable!("tables_only")
+                };
+                total += table_expectation(parents, table, at);
+            }
+            return Ok(total);
+        }
         self.load(belief, actions);
         let lay = self.sim.lay;
         self.ptrue[lay.next..].copy_from_slice(next);
@@ -202,34 +260,24 @@ impl<'t> Frontier<'t> {
         self.expected_reward()
     }
 
+    /// Whether a reward term reads the next state (or interm fluents).
+    pub fn reward_reads_next(&self) -> bool {
+        self.reward_reads_interms
+            || self
+                .sim
+                .task
+                .reward
+                .iter()
+                .any(|c| c.ops.iter().any(|o| matches!(o, Op::Next(_))))
+    }
+
     fn expected_reward(&mut self) -> Result<f64, String> {
         let mut total = 0.0;
         for t in 0..self.terms.len() {
             match &self.terms[t] {
                 Term::Table { parents, table } => {
-                    let mut base = 0usize;
-                    let mut uncertain: Vec<(usize, f64)> = Vec::new();
-                    for (bit, &p) in parents.iter().enumerate() {
-                        let q = self.ptrue[p];
-                        if q >= 1.0 {
-                            base |= 1 << bit;
-                        } else if q > 0.0 {
-                            uncertain.push((bit, q));
-                        }
-                    }
-                    for combo in 0..(1usize << uncertain.len()) {
-                        let mut idx = base;
-                        let mut w = 1.0;
-                        for (j, &(bit, q)) in uncertain.iter().enumerate() {
-                            if (combo >> j) & 1 == 1 {
-                                idx |= 1 << bit;
-                                w *= q;
-                            } else {
-                                w *= 1.0 - q;
-                            }
-                        }
-                        total += w * table[idx];
-                    }
+                    let ptrue = &self.ptrue;
+                    total += table_expectation(parents, table, |s| ptrue[s]);
                 }
                 Term::Code { refs, code } => {
                     let (refs, code) = (refs.clone(), *code);
