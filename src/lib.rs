@@ -12,6 +12,7 @@
 pub mod bench;
 pub mod diag;
 pub mod domains;
+pub mod experiment;
 pub mod ground;
 pub mod lint;
 pub mod load;

@@ -235,3 +235,31 @@ pub fn convert_to_ppddl(
     })?;
     Ok(vec![(format!("{}.ppddl", task.instance), text)])
 }
+
+/// Checks RDDL texts given directly (name, text) as one set and grounds
+/// the named instance: for commands that generate instances on the fly.
+pub fn load_texts(texts: &[(&str, &str)], instance: &str) -> Result<GroundTask, LoadError> {
+    let report = lint::check_texts(texts, &CheckOptions { warnings: false });
+    if report.diags.has_errors() {
+        let mut msg = String::new();
+        for d in report.diags.items.iter().filter(|d| d.is_error()) {
+            msg.push_str(&diag::render(d, &report.sources, false));
+            msg.push('\n');
+        }
+        msg.push_str(&format!(
+            "cannot ground: {} error(s) in the input",
+            report.diags.error_count()
+        ));
+        return Err(LoadError {
+            code: lint::EXIT_ERRORS,
+            message: msg,
+        });
+    }
+    let index = report
+        .model
+        .instances
+        .iter()
+        .position(|i| i.name == instance)
+        .ok_or_else(|| usage(format!("no instance `{instance}` in the texts")))?;
+    ground_report(&report, index)
+}

@@ -285,7 +285,11 @@ fn frontier_one_step_from_a_state_is_the_exact_marginal() {
                     }
                 }
                 for i in 0..s.len() {
-                    assert!((next[i] - marg[i]).abs() < 1e-12, "{inst} {}", t.state[i].name);
+                    assert!(
+                        (next[i] - marg[i]).abs() < 1e-12,
+                        "{inst} {}",
+                        t.state[i].name
+                    );
                 }
                 assert!((rew - er).abs() < 1e-9, "{inst}: {rew} vs {er}");
                 checked += 1;
@@ -385,5 +389,10 @@ fn prada_plans_cleaning_close_to_the_optimum() {
         stats.mean,
         stats.se
     );
-    assert!(stats.mean > noop.mean / 2.0, "{} vs noop {}", stats.mean, noop.mean);
+    assert!(
+        stats.mean > noop.mean / 2.0,
+        "{} vs noop {}",
+        stats.mean,
+        noop.mean
+    );
 }

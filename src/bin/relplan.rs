@@ -96,6 +96,56 @@ enum Command {
         after_help = "Examples:\n  relplan generate triangle-tireworld --size 12 -o domains/triangle-tireworld/instance12.rddl\n  relplan generate exploding-blocksworld --size 7 --seed 3 --to ppddl\n  relplan generate cranfield --variant exp5\n  relplan generate --bundled domains"
     )]
     Generate(GenerateArgs),
+    /// Run an experiment of the thesis; results go to CSV, JSON and SVG.
+    #[command(subcommand)]
+    Experiment(ExperimentWhat),
+}
+
+#[derive(Subcommand, Debug)]
+enum ExperimentWhat {
+    /// Thesis §3.5: actions to clean layouts of 2 to 40 dirty areas, PRADA
+    /// replanning after 1, 2 and 3 actions against a reactive strategy and
+    /// a zig-zag sweep (see docs/experiments.md).
+    #[command(
+        after_help = "Examples:\n  relplan experiment cleaning -o results/cleaning\n  relplan experiment cleaning --sizes 2,4,6 --runs 5 --samples 1000 -o /tmp/cleaning"
+    )]
+    Cleaning(CleaningArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct CleaningArgs {
+    /// The folder with domain.rddl and cleaning.rules.
+    #[arg(long, default_value = "domains/cleaning")]
+    domain: PathBuf,
+    /// Numbers of dirty areas of the layouts (2 to 40).
+    #[arg(long, value_delimiter = ',', default_value = "2,4,6,10,20,40")]
+    sizes: Vec<usize>,
+    /// Runs per layout and strategy.
+    #[arg(long, default_value_t = 30)]
+    runs: usize,
+    /// PRADA's samples per plan.
+    #[arg(long, default_value_t = 10_000)]
+    samples: usize,
+    /// PRADA's replanning intervals (actions executed per plan).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
+    replan: Vec<usize>,
+    /// Leave out the reactive and zig-zag strategies.
+    #[arg(long)]
+    no_baselines: bool,
+    /// Seed of the layouts (1: the layouts in domains/cleaning).
+    #[arg(long, default_value_t = 1)]
+    layout_seed: u64,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Stop a run after this many actions (default: 20 per area).
+    #[arg(long)]
+    max_actions: Option<usize>,
+    /// Runs in parallel (default: every core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// The folder to write runs.csv, summary.csv, summary.json and cleaning.svg to.
+    #[arg(short, long, value_name = "DIR")]
+    output: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -623,6 +673,7 @@ fn run(cli: Cli) -> Result<i32> {
             Ok(0)
         }
         Command::Simulate(args) => simulate(args),
+        Command::Experiment(ExperimentWhat::Cleaning(args)) => experiment_cleaning(args),
         Command::Plan(args) => plan(args),
         Command::Serve(args) => serve(args),
         Command::Connect(args) => connect(args),
@@ -877,6 +928,60 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
             stats.steps_per_second
         );
     }
+    Ok(0)
+}
+
+fn experiment_cleaning(args: CleaningArgs) -> Result<i32> {
+    if args.replan.contains(&0) {
+        eprintln!("error: --replan intervals are 1 or more actions");
+        return Ok(lint::EXIT_USAGE);
+    }
+    let cfg = relplan::experiment::CleaningConfig {
+        domain: args.domain,
+        sizes: args.sizes,
+        runs: args.runs,
+        samples: args.samples,
+        replan: args.replan,
+        baselines: !args.no_baselines,
+        layout_seed: args.layout_seed,
+        seed: args.seed,
+        max_actions: args.max_actions,
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out: args.output.clone(),
+    };
+    let sums = match relplan::experiment::cleaning(&cfg) {
+        Ok(s) => s,
+        Err(relplan::experiment::ExperimentError::Input(m)) => {
+            eprintln!("error: {m}");
+            return Ok(lint::EXIT_USAGE);
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(EXIT_SIM_ERROR);
+        }
+    };
+    println!(
+        "{:>6}  {:<10} {:>5} {:>10} {:>8} {:>8} {:>8}",
+        "areas", "strategy", "runs", "actions", "se", "cleaned", "groups"
+    );
+    for s in &sums {
+        println!(
+            "{:>6}  {:<10} {:>5} {:>10.2} {:>8.2} {:>7.0}% {:>8.2}",
+            s.areas,
+            s.strategy,
+            s.runs,
+            s.mean_actions,
+            s.se,
+            100.0 * s.cleaned,
+            s.mean_groups
+        );
+    }
+    println!(
+        "wrote {}/runs.csv, summary.csv, summary.json and cleaning.svg",
+        args.output.display()
+    );
     Ok(0)
 }
 

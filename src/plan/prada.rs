@@ -1093,6 +1093,11 @@ impl<'t> PradaPolicy<'t> {
         }
     }
 
+    /// Changes the plan length of later plans.
+    pub fn set_horizon(&mut self, horizon: usize) {
+        self.params.horizon = Some(horizon);
+    }
+
     pub fn model(&mut self) -> &mut dyn BeliefModel {
         self.model.as_mut()
     }
