@@ -466,6 +466,24 @@ enum BenchWhat {
         #[arg(long)]
         ground: bool,
     },
+    /// PRADA's time for one plan (10^4 samples, horizon 10, 10 dirty areas
+    /// of the cleaning domain) on NDR rules and on the DBN, against the
+    /// thesis's 4 s (goal: under 0.2 s).
+    Prada {
+        #[arg(long, default_value = "domains/cleaning")]
+        domain: PathBuf,
+        #[arg(long, default_value = "cleaning_10")]
+        instance: String,
+        #[arg(long, default_value_t = 10_000)]
+        samples: usize,
+        /// Samples for the (slower) DBN model; its time is scaled to --samples.
+        #[arg(long, default_value_t = 200)]
+        dbn_samples: usize,
+        #[arg(long, default_value_t = 10)]
+        horizon: usize,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
     /// Simulator steps per second (noop and random) on six IPPC 2011 domains,
     /// with the ratio to rddlsim's and pyRDDLGym's figures.
     Sim {
@@ -706,6 +724,28 @@ fn run(cli: Cli) -> Result<i32> {
                 .with_context(|| format!("benchmarking the corpus at {}", corpus.display()))?;
             print!("{report}");
             Ok(0)
+        }
+        Command::Bench(BenchArgs {
+            what:
+                BenchWhat::Prada {
+                    domain,
+                    instance,
+                    samples,
+                    dbn_samples,
+                    horizon,
+                    repeat,
+                },
+        }) => {
+            match relplan::bench::prada(&domain, &instance, samples, dbn_samples, horizon, repeat) {
+                Ok(report) => {
+                    print!("{report}");
+                    Ok(0)
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    Ok(lint::EXIT_USAGE)
+                }
+            }
         }
         Command::Bench(BenchArgs {
             what: BenchWhat::Sim { shared, seconds },

@@ -171,6 +171,12 @@ pub struct RuleModel<'t> {
     action_mark: Vec<bool>,
     dirty_actions: Vec<usize>,
     changed: Vec<(usize, f64)>,
+    rule_stamp: Vec<u32>,
+    action_stamp: Vec<u32>,
+    epoch: u32,
+    /// Every rule's context, flattened: `ctx[ctx_at[r]..ctx_at[r + 1]]`.
+    ctx: Vec<(u32, bool)>,
+    ctx_at: Vec<u32>,
 }
 
 /// A belief with every rule's cover probabilities and every action's weight.
@@ -243,6 +249,11 @@ impl<'t> RuleModel<'t> {
             action_mark: Vec::new(),
             dirty_actions: Vec::new(),
             changed: Vec::new(),
+            rule_stamp: Vec::new(),
+            action_stamp: Vec::new(),
+            epoch: 0,
+            ctx: Vec::new(),
+            ctx_at: vec![0],
         };
         let mut model_action: FxHashMap<usize, usize> = FxHashMap::default();
         for (ri, r) in rules.rules.iter().enumerate() {
@@ -374,6 +385,12 @@ impl<'t> RuleModel<'t> {
         }
         m.var_mark = vec![false; nv];
         m.rule_mark = vec![false; m.rules.len()];
+        m.rule_stamp = vec![0; m.rules.len()];
+        m.action_stamp = vec![0; m.acts.len()];
+        for g in &m.rules {
+            m.ctx.extend(g.context.iter().map(|&(v, p)| (v as u32, p)));
+            m.ctx_at.push(m.ctx.len() as u32);
+        }
         m.action_mark = vec![false; m.acts.len()];
         let b = m.belief_of(&task.init);
         m.set_start(&b).map_err(PlanError::Unsupported)?;
@@ -503,8 +520,9 @@ impl<'t> RuleModel<'t> {
     /// φ_r of one rule in the current belief, cut at [`RULE_MIN_PROB`].
     fn phi(&self, r: usize) -> f64 {
         let mut phi = 1.0;
-        for &l in &self.rules[r].context {
-            phi *= lit_prob(&self.cur.b, l);
+        let (lo, hi) = (self.ctx_at[r] as usize, self.ctx_at[r + 1] as usize);
+        for &(v, pos) in &self.ctx[lo..hi] {
+            phi *= lit_prob(&self.cur.b, (v as usize, pos));
             if phi < RULE_MIN_PROB {
                 return 0.0;
             }
@@ -549,17 +567,21 @@ impl<'t> RuleModel<'t> {
         if let Some(goal) = &self.goal {
             return Ok(goal.iter().map(|&l| lit_prob(&self.cur.b, l)).product());
         }
+        // `act_buf` is noop between calls: set the one action, then unset it.
         let task = self.frontier.sim.task;
-        for (o, a) in self.act_buf.iter_mut().zip(&task.actions) {
-            *o = a.default;
-        }
-        if let Some(a) = action {
-            self.act_buf[self.acts[a]] = 1.0;
+        let ta = action.map(|a| self.acts[a]);
+        if let Some(i) = ta {
+            self.act_buf[i] = 1.0;
         }
         let ns = self.ns;
         let next = &self.cur.b[..ns];
-        self.frontier
-            .reward(before.map_or(next, |b| &b[..ns]), &self.act_buf, next)
+        let r = self
+            .frontier
+            .reward(before.map_or(next, |b| &b[..ns]), &self.act_buf, next);
+        if let Some(i) = ta {
+            self.act_buf[i] = task.actions[i].default;
+        }
+        r
     }
 }
 
@@ -673,22 +695,35 @@ impl RuleModel<'_> {
     /// Applies `self.changed` to the current belief, then brings φ, u and
     /// the weights of the rules that read a changed variable up to date.
     fn apply_changes(&mut self) {
-        let changed = std::mem::take(&mut self.changed);
-        for &(v, d) in &changed {
+        let mut changed = std::mem::take(&mut self.changed);
+        changed.retain(|&(v, d)| {
             let x = (self.cur.b[v] + d).clamp(0.0, 1.0);
             if x == self.cur.b[v] {
-                continue;
+                return false;
             }
             if !self.var_mark[v] {
                 self.var_mark[v] = true;
                 self.touched_vars.push(v);
             }
             self.cur.b[v] = x;
+            true
+        });
+        // Each rule and action once per step (stamped with the step's epoch).
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.rule_stamp.fill(0);
+            self.action_stamp.fill(0);
+            self.epoch = 1;
         }
+        let epoch = self.epoch;
         self.dirty_actions.clear();
         for &(v, _) in &changed {
             for i in 0..self.readers[v].len() {
                 let r = self.readers[v][i];
+                if self.rule_stamp[r] == epoch {
+                    continue;
+                }
+                self.rule_stamp[r] = epoch;
                 let phi = self.phi(r);
                 if phi != self.cur.phi[r] {
                     if !self.rule_mark[r] {
@@ -697,7 +732,8 @@ impl RuleModel<'_> {
                     }
                     self.cur.phi[r] = phi;
                     let a = self.rules[r].action;
-                    if !self.dirty_actions.contains(&a) {
+                    if self.action_stamp[a] != epoch {
+                        self.action_stamp[a] = epoch;
                         self.dirty_actions.push(a);
                     }
                 }
