@@ -123,6 +123,26 @@ fn zigzag_order(areas: usize) -> Vec<usize> {
     out
 }
 
+/// The reactive strategy's next area: the one it wiped last while it is
+/// dirty; at first the dirty area farthest from the corner (area1's
+/// place); then the dirty area nearest to the last one wiped (ties: the
+/// lowest index).
+fn reactive_target(dirty: &[usize], last: Option<usize>, w: usize) -> usize {
+    if let Some(x) = last.filter(|x| dirty.contains(x)) {
+        return x;
+    }
+    let from = last.unwrap_or(0);
+    let far = last.is_none();
+    dirty
+        .iter()
+        .copied()
+        .min_by_key(|&d| {
+            let k = dist(from, d, w) as i64;
+            (if far { -k } else { k }, d)
+        })
+        .expect("a dirty area")
+}
+
 struct Layout {
     areas: usize,
     task: GroundTask,
@@ -255,23 +275,7 @@ fn run_one(
                 queue.pop().expect("filled above")
             }
             None if strategy == "reactive" => {
-                let target = match last.filter(|&x| dirty.contains(&x)) {
-                    Some(x) => x,
-                    None => {
-                        let from = last.unwrap_or(0);
-                        let pick = |far: bool| {
-                            dirty
-                                .iter()
-                                .copied()
-                                .min_by_key(|&d| {
-                                    let k = dist(from, d, w) as i64;
-                                    (if far { -k } else { k }, d)
-                                })
-                                .expect("dirty is not empty")
-                        };
-                        pick(last.is_none())
-                    }
-                };
+                let target = reactive_target(&dirty, last, w);
                 last = Some(target);
                 l.wipe[target]
             }
@@ -525,4 +529,31 @@ fn plot(path: &Path, sums: &[Summary]) -> Result<(), Box<dyn std::error::Error>>
         .draw()?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zigzag_sweeps_rows_alternately() {
+        assert_eq!(zigzag_order(9), vec![0, 1, 2, 5, 4, 3, 6, 7, 8]);
+        // 10 areas on a grid 4 wide: the last row is short.
+        assert_eq!(zigzag_order(10), vec![0, 1, 2, 3, 7, 6, 5, 4, 8, 9]);
+        assert_eq!(zigzag_order(2), vec![0, 1]);
+    }
+
+    #[test]
+    fn reactive_starts_far_then_stays_near() {
+        // A 3 x 3 grid: from the corner (0), the farthest dirty area is 8.
+        let all: Vec<usize> = (0..9).collect();
+        assert_eq!(reactive_target(&all, None, 3), 8);
+        // It keeps wiping 8 while 8 is dirty.
+        assert_eq!(reactive_target(&all, Some(8), 3), 8);
+        // 8 clean: the nearest to 8 is 5 or 7 (distance 1); the lower index.
+        let rest: Vec<usize> = (0..8).collect();
+        assert_eq!(reactive_target(&rest, Some(8), 3), 5);
+        // Only far areas left: the nearest of them to the last one.
+        assert_eq!(reactive_target(&[0, 2], Some(8), 3), 2);
+    }
 }

@@ -461,3 +461,114 @@ fn convert_and_run_ppddl() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("p01"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn experiment_cleaning_writes_its_files() {
+    let dir = std::env::temp_dir().join(format!("relplan-cleaning-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let domain = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/cleaning");
+    let o = relplan(&[
+        "experiment",
+        "cleaning",
+        "--domain",
+        p(&domain),
+        "--sizes",
+        "2,4",
+        "--runs",
+        "2",
+        "--samples",
+        "200",
+        "--jobs",
+        "2",
+        "-o",
+        p(&dir),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let runs = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    // Header, then 2 layouts x 5 strategies x 2 runs, every one cleaned.
+    let lines: Vec<&str> = runs.lines().collect();
+    assert_eq!(
+        lines[0],
+        "areas,strategy,run,actions,cleaned,groups,no_plans,seconds"
+    );
+    assert_eq!(lines.len(), 1 + 2 * 5 * 2);
+    assert!(
+        lines[1..]
+            .iter()
+            .all(|l| l.split(',').nth(4) == Some("true")),
+        "{runs}"
+    );
+    let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 1 + 2 * 5);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["summary"].as_array().unwrap().len(), 10);
+    let svg = std::fs::read_to_string(dir.join("cleaning.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("prada-2") && svg.contains("zigzag"));
+    // Bad input: a size out of range is a usage error, and nothing is run.
+    let o = relplan(&[
+        "experiment",
+        "cleaning",
+        "--domain",
+        p(&domain),
+        "--sizes",
+        "1",
+        "-o",
+        p(&dir),
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("2 to 40 areas"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn plan_with_prada_reads_rules_and_reports_bad_ones() {
+    let domain = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/cleaning");
+    let rules = domain.join("cleaning.rules");
+    let o = relplan(&[
+        "plan",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--planner",
+        "a-prada",
+        "--rules",
+        p(&rules),
+        "--samples",
+        "200",
+        "--rounds",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["planner"], "a-prada");
+    assert!(v["search"]["plans"].as_u64().unwrap() > 0);
+    // A rule file with an error: the diagnostic names file:line:col.
+    let bad = data("err/E0116-ndr-outcomes-above-one.rules");
+    let o = relplan(&[
+        "plan",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--planner",
+        "prada",
+        "--rules",
+        p(&bad),
+        "--rounds",
+        "1",
+    ]);
+    assert_ne!(o.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("E0116") && err.contains(".rules:"), "{err}");
+}
