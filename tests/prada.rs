@@ -436,3 +436,29 @@ fn planning_beats_the_strategies_that_do_not_plan_on_a_hard_layout() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn goals_parse_and_steer_both_models() {
+    use relplan::plan::prada::parse_goal;
+    assert_eq!(
+        parse_goal("-dirty(a1) on(b1, b2) handempty").unwrap(),
+        vec![
+            lit(false, "dirty", &["a1"]),
+            lit(true, "on", &["b1", "b2"]),
+            lit(true, "handempty", &[]),
+        ]
+    );
+    assert!(parse_goal("dirty(a1").unwrap_err().contains("expected `)`"));
+    assert!(parse_goal("  ").is_err());
+    assert!(parse_goal("(a1)").is_err());
+    // On the DBN of areas.rddl, wiping a1 cleans it with 0.5: one step
+    // toward the goal "a1 clean" is worth 0.5, a second one 0.75.
+    let t = areas("areas_2");
+    let mut m = DbnModel::new(&t).unwrap();
+    m.set_goal(&parse_goal("-dirty(a1)").unwrap()).unwrap();
+    let b0 = m.belief_of(&t.init);
+    let w = action(&m, "wipe(a1)");
+    let v = evaluate(&mut m, &b0, &[w, w], 2, 1.0).unwrap();
+    assert!(close(v, 0.5 + 0.75), "{v}");
+    assert!(m.set_goal(&parse_goal("clean(a1)").unwrap()).is_err());
+}

@@ -125,14 +125,19 @@ fn our_client_plays_our_server_on_several_instances() {
             ("triangle_tireworld_1", "uct"),
             ("triangle_tireworld_1", "noop"),
             ("triangle-tireworld-p1", "uct"),
+            ("triangle_tireworld_1", "prada"),
         ] {
-            let r = relplan_client::play(&client_cfg(addr, inst, planner), &mut |_, _| {}).unwrap();
+            let mut c = client_cfg(addr, inst, planner);
+            // PRADA on the DBN, with few samples: the session, not the plan,
+            // is under test.
+            c.search.prada.samples = 100;
+            let r = relplan_client::play(&c, &mut |_, _| {}).unwrap();
             out.push((inst, planner, r));
         }
         out
     });
     let recs = records(&log);
-    assert_eq!(recs.len(), 15);
+    assert_eq!(recs.len(), 18);
     for (inst, planner, r) in &results {
         assert_eq!(r.rounds_used, 3);
         assert_eq!(r.round_rewards.len(), 3);

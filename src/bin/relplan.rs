@@ -330,6 +330,10 @@ struct SearchArgs {
     /// PRADA: how much a plan must beat doing nothing by.
     #[arg(long, default_value_t = 1e-3)]
     threshold: f64,
+    /// PRADA: plan for this goal (NDR literals, e.g. "-dirty(area1) -dirty(area2)")
+    /// instead of the task's reward.
+    #[arg(long, value_name = "LITERALS")]
+    goal: Option<String>,
 }
 
 impl SearchArgs {
@@ -368,6 +372,11 @@ impl SearchArgs {
         c.prada.replan_every = self.replan_every.max(1);
         c.prada.discount = self.gamma;
         c.prada.threshold = self.threshold;
+        if let Some(g) = &self.goal {
+            c.prada.goal = Some(
+                relplan::plan::prada::parse_goal(g).map_err(|e| anyhow::anyhow!("--goal: {e}"))?,
+            );
+        }
         if let Some(path) = &self.rules {
             c.prada.rules = Some(std::sync::Arc::new(relplan::ndr::read_checked(path)?));
             c.prada.rules_path = Some(path.display().to_string());

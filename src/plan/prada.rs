@@ -62,6 +62,8 @@ pub struct Params {
     pub rules: Option<Arc<RuleFile>>,
     /// Where the rules were read from, for reports.
     pub rules_path: Option<String>,
+    /// Plan for this goal instead of the task's reward.
+    pub goal: Option<Vec<GoalLiteral>>,
 }
 
 impl Default for Params {
@@ -75,6 +77,7 @@ impl Default for Params {
             refine_rounds: 0,
             rules: None,
             rules_path: None,
+            goal: None,
         }
     }
 }
@@ -105,6 +108,58 @@ pub trait BeliefModel {
     /// Whether `action` surely applies in the current belief (A-PRADA keeps
     /// a plan only if its first action has a unique covering rule).
     fn surely_applies(&mut self, action: usize) -> Result<bool, String>;
+    /// Plan for a goal instead of the task's reward: the reward of a step
+    /// is the probability that every literal holds after it (libPRADA's
+    /// literal-list reward).
+    fn set_goal(&mut self, literals: &[GoalLiteral]) -> Result<(), String>;
+}
+
+/// A goal literal: (positive, predicate, arguments).
+pub type GoalLiteral = (bool, String, Vec<String>);
+
+/// Parses a goal written as NDR literals: `-dirty(area1) -dirty(area2)`,
+/// `on(b1 b2)`, arguments separated by spaces or commas.
+pub fn parse_goal(text: &str) -> Result<Vec<GoalLiteral>, String> {
+    let mut out = Vec::new();
+    let mut rest = text.trim();
+    while !rest.is_empty() {
+        let (pos, r) = match rest.strip_prefix('-') {
+            Some(r) => (false, r),
+            None => (true, rest),
+        };
+        let end = r
+            .find(|c: char| c == '(' || c.is_whitespace())
+            .unwrap_or(r.len());
+        let name = &r[..end];
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(format!(
+                "expected a literal such as `-dirty(area1)`, found `{rest}`"
+            ));
+        }
+        let mut r = &r[end..];
+        let mut args = Vec::new();
+        if let Some(inner) = r.strip_prefix('(') {
+            let close = inner
+                .find(')')
+                .ok_or_else(|| format!("`{name}(` is not closed: expected `)`"))?;
+            args = inner[..close]
+                .split(|c: char| c == ',' || c.is_whitespace())
+                .filter(|a| !a.is_empty())
+                .map(String::from)
+                .collect();
+            r = &inner[close + 1..];
+        }
+        out.push((pos, name.to_string(), args));
+        rest = r.trim_start();
+    }
+    if out.is_empty() {
+        return Err("the goal has no literal".into());
+    }
+    Ok(out)
 }
 
 /// A literal over belief variables: (variable, value).
@@ -486,32 +541,6 @@ impl<'t> RuleModel<'t> {
         Some(self.ns + self.extra_init.len() - 1)
     }
 
-    /// Plan for a goal instead of the task's reward: the probability that
-    /// every literal holds, after each step. Literals are written as NDR
-    /// atoms, `-` in front for a negated one (`-dirty(area1)`).
-    pub fn set_goal(&mut self, literals: &[(bool, String, Vec<String>)]) -> Result<(), String> {
-        let mut goal = Vec::new();
-        for (pos, name, args) in literals {
-            let k = key(name, args);
-            let v = (0..self.ns)
-                .find(|&i| {
-                    let f = &self.frontier.sim.task.state[i];
-                    key(&f.fluent, &f.args) == k
-                })
-                .or_else(|| {
-                    let name = format!("{}({})", k.0, k.1.join(", "));
-                    self.extra_names
-                        .iter()
-                        .position(|n| *n == name)
-                        .map(|i| self.ns + i)
-                })
-                .ok_or_else(|| format!("the goal names `{name}`, which is not a fluent"))?;
-            goal.push((v, *pos));
-        }
-        self.goal = Some(goal);
-        Ok(())
-    }
-
     /// The ground rules.
     pub fn ground_rules(&self) -> &[GroundRule] {
         &self.rules
@@ -689,6 +718,28 @@ impl BeliefModel for RuleModel<'_> {
             .iter()
             .any(|&r| self.cur.u[r] >= 1.0 - 1e-9))
     }
+    fn set_goal(&mut self, literals: &[GoalLiteral]) -> Result<(), String> {
+        let mut goal = Vec::new();
+        for (pos, name, args) in literals {
+            let k = key(name, args);
+            let v = (0..self.ns)
+                .find(|&i| {
+                    let f = &self.frontier.sim.task.state[i];
+                    key(&f.fluent, &f.args) == k
+                })
+                .or_else(|| {
+                    let name = format!("{}({})", k.0, k.1.join(", "));
+                    self.extra_names
+                        .iter()
+                        .position(|n| *n == name)
+                        .map(|i| self.ns + i)
+                })
+                .ok_or_else(|| format!("the goal names `{name}`, which is not a fluent"))?;
+            goal.push((v, *pos));
+        }
+        self.goal = Some(goal);
+        Ok(())
+    }
 }
 
 impl RuleModel<'_> {
@@ -762,14 +813,27 @@ pub struct DbnModel<'t> {
     w_valid: bool,
     /// The weights of the start belief, once computed.
     start_w: Option<Vec<f64>>,
+    goal: Option<Vec<Lit>>,
 }
 
 impl<'t> DbnModel<'t> {
     pub fn new(task: &'t GroundTask) -> Result<DbnModel<'t>, PlanError> {
-        let mut frontier = Frontier::new(task).map_err(PlanError::Unsupported)?;
-        let acts: Vec<usize> = (0..task.actions.len())
-            .filter(|&i| !frontier.sim.action_is_inert(i))
-            .collect();
+        let frontier = Frontier::new(task).map_err(PlanError::Unsupported)?;
+        // Actions that no cpf and no reward term reads can change nothing.
+        let mut read = vec![false; task.actions.len()];
+        for code in task
+            .interm_cpfs
+            .iter()
+            .chain(&task.next_cpfs)
+            .chain(&task.reward)
+        {
+            for op in &code.ops {
+                if let crate::ground::Op::Action(i) = op {
+                    read[*i as usize] = true;
+                }
+            }
+        }
+        let acts: Vec<usize> = (0..task.actions.len()).filter(|&i| read[i]).collect();
         let n = acts.len();
         let init = Frontier::point(&task.init);
         Ok(DbnModel {
@@ -782,6 +846,7 @@ impl<'t> DbnModel<'t> {
             w: vec![0.0; n],
             w_valid: false,
             start_w: None,
+            goal: None,
         })
     }
 
@@ -857,8 +922,27 @@ impl BeliefModel for DbnModel<'_> {
             .step(&self.cur, &self.act_buf, &mut self.next)?;
         std::mem::swap(&mut self.cur, &mut self.next);
         self.w_valid = false;
-        Ok(r)
+        Ok(match &self.goal {
+            Some(g) => g.iter().map(|&l| lit_prob(&self.cur, l)).product(),
+            None => r,
+        })
     }
+    fn set_goal(&mut self, literals: &[GoalLiteral]) -> Result<(), String> {
+        let task = self.frontier.sim.task;
+        let mut goal = Vec::new();
+        for (pos, name, args) in literals {
+            let k = key(name, args);
+            let v = task
+                .state
+                .iter()
+                .position(|f| key(&f.fluent, &f.args) == k)
+                .ok_or_else(|| format!("the goal names `{name}`, which is not a state fluent"))?;
+            goal.push((v, *pos));
+        }
+        self.goal = Some(goal);
+        Ok(())
+    }
+
     fn surely_applies(&mut self, action: usize) -> Result<bool, String> {
         self.load_action(Some(action));
         Ok(self.frontier.legal_probability(&self.cur, &self.act_buf)? >= 1.0 - 1e-9)
@@ -1084,10 +1168,13 @@ impl<'t> PradaPolicy<'t> {
         a_prada: bool,
     ) -> Result<PradaPolicy<'t>, PlanError> {
         crate::plan::check_actions_boolean(task, "PRADA")?;
-        let model: Box<dyn BeliefModel + 't> = match &params.rules {
+        let mut model: Box<dyn BeliefModel + 't> = match &params.rules {
             Some(r) => Box::new(RuleModel::new(task, r)?),
             None => Box::new(DbnModel::new(task)?),
         };
+        if let Some(g) = &params.goal {
+            model.set_goal(g).map_err(PlanError::Unsupported)?;
+        }
         if model.actions().is_empty() {
             return Err(PlanError::Unsupported(
                 "no action of the task has a rule (or an effect) to plan with".into(),
