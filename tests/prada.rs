@@ -462,3 +462,48 @@ fn goals_parse_and_steer_both_models() {
     assert!(close(v, 0.5 + 0.75), "{v}");
     assert!(m.set_goal(&parse_goal("clean(a1)").unwrap()).is_err());
 }
+
+#[test]
+fn incremental_frontier_steps_equal_steps_from_scratch() {
+    // One frontier reused along sampled action sequences that restart from
+    // a start belief (as PRADA's samples do), with constraint checks in
+    // between, against a fresh frontier for every step (which computes
+    // every fluent): the same beliefs and rewards, bit for bit.
+    for (dir, inst) in [
+        ("domains/cleaning", "cleaning_4"),
+        ("domains/triangle-tireworld", "triangle_tireworld_2"),
+        (
+            "domains/exploding-blocksworld",
+            "exploding_blocksworld_3_s1",
+        ),
+    ] {
+        let t = load(&[root().join(dir)], Some(inst));
+        let mut inc = Frontier::new(&t).unwrap();
+        let start = Frontier::point(&t.init);
+        let mut steps = 0;
+        for sample in 0..6u64 {
+            let mut b = start.clone();
+            for k in 0..5u64 {
+                let a = ((sample * 31 + k * 7) as usize) % t.actions.len();
+                let mut acts = t.noop();
+                if (sample + k) % 4 != 3 {
+                    acts[a] = 1.0;
+                }
+                let _ = inc.legal_probability(&b, &acts).unwrap();
+                let mut n1 = vec![0.0; b.len()];
+                let mut n2 = vec![0.0; b.len()];
+                let r1 = inc.step(&b, &acts, &mut n1).unwrap();
+                let r2 = Frontier::new(&t).unwrap().step(&b, &acts, &mut n2).unwrap();
+                assert_eq!(
+                    r1.to_bits(),
+                    r2.to_bits(),
+                    "{inst} sample {sample} step {k}"
+                );
+                assert_eq!(n1, n2, "{inst} sample {sample} step {k}");
+                b = n1;
+                steps += 1;
+            }
+        }
+        assert_eq!(steps, 30);
+    }
+}

@@ -55,6 +55,16 @@ pub struct Frontier<'t> {
     reward_reads_interms: bool,
     /// Every reward term is a table of state, action and next-state slots.
     tables_only: bool,
+    /// The incremental step: each kernel's and reward term's parent slots,
+    /// which slots changed in this step, the last step's inputs and term
+    /// values, and whether the cached marginals are those of that step.
+    kernel_slots: Vec<Vec<usize>>,
+    term_slots: Vec<Vec<usize>>,
+    changed: Vec<bool>,
+    prev_belief: Vec<f64>,
+    prev_actions: Vec<f64>,
+    term_vals: Vec<f64>,
+    valid: bool,
 }
 
 /// The expectation of a table over independent boolean parents, given
@@ -171,7 +181,36 @@ impl<'t> Frontier<'t> {
         }
         let tables_only =
             !reward_reads_interms && terms.iter().all(|t| matches!(t, Term::Table { .. }));
+        let any_slot = |r: Op| -> usize {
+            match r {
+                Op::State(i) => i as usize,
+                Op::Next(i) => lay.next + i as usize,
+                Op::Action(i) => lay.actions + i as usize,
+                Op::Interm(j) => lay.interm + j as usize,
+                _ => 0,
+            }
+        };
+        let kernel_slots = sim
+            .kernels
+            .iter()
+            .map(|k| match k {
+                Kernel::Table { parents, .. } => parents.iter().map(|&p| p as usize).collect(),
+                Kernel::Code(c) => c.refs().into_iter().map(any_slot).collect(),
+            })
+            .collect();
+        let term_slots = task
+            .reward
+            .iter()
+            .map(|c| c.refs().into_iter().map(any_slot).collect())
+            .collect();
         Ok(Frontier {
+            kernel_slots,
+            term_slots,
+            changed: vec![true; sim.vals.len()],
+            prev_belief: vec![0.0; task.state.len()],
+            prev_actions: vec![0.0; task.actions.len()],
+            term_vals: vec![0.0; task.reward.len()],
+            valid: false,
             tables_only,
             ptrue: vec![0.0; sim.vals.len()],
             interm: vec![Vec::new(); task.interms.len()],
@@ -189,30 +228,78 @@ impl<'t> Frontier<'t> {
         self.ptrue[lay.interm..lay.next].fill(0.0);
         self.ptrue[lay.next..].copy_from_slice(belief);
         self.sim.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        // The cached marginals are no longer those of the last step.
+        self.valid = false;
+    }
+
+    fn any_changed(&self, slots: &[usize]) -> bool {
+        slots.iter().any(|&s| self.changed[s])
     }
 
     /// One step of the belief `belief` (P(true) per state fluent) under
     /// `actions`: writes the next belief into `next` and returns the
     /// expected reward of the step. `Err` when the step draws from a
     /// continuous distribution or a cpf fails to evaluate.
+    ///
+    /// Incremental: a fluent or reward term none of whose parents changed
+    /// since the last step keeps its marginal (the result is the same as
+    /// computing everything; PRADA's samples change few fluents a step).
     pub fn step(
         &mut self,
         belief: &[f64],
         actions: &[f64],
         next: &mut [f64],
     ) -> Result<f64, String> {
-        self.load(belief, actions);
         let lay = self.sim.lay;
-        self.interms()?;
-        for &i in &self.sim.task.next_order {
-            let i = i as usize;
+        let full = !self.valid;
+        self.valid = false;
+        for (i, &b) in belief.iter().enumerate() {
+            self.changed[i] = full || b != self.prev_belief[i];
+            self.ptrue[i] = b;
+        }
+        self.prev_belief.copy_from_slice(belief);
+        for (j, &a) in actions.iter().enumerate() {
+            self.changed[lay.actions + j] = full || a != self.prev_actions[j];
+            self.ptrue[lay.actions + j] = a;
+        }
+        self.prev_actions.copy_from_slice(actions);
+        self.sim.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        for j in 0..self.sim.task.interms.len() {
+            let k = self.sim.interm_k.start + j;
+            let slot = lay.interm + j;
+            if !full && !self.any_changed(&self.kernel_slots[k]) {
+                self.changed[slot] = false;
+                continue;
+            }
+            let d = self.distribution(k)?;
+            self.ptrue[slot] = d.iter().filter(|(v, _)| *v != 0.0).map(|e| e.1).sum();
+            self.changed[slot] = full || d != self.interm[j];
+            self.interm[j] = d;
+        }
+        for oi in 0..self.sim.task.next_order.len() {
+            let i = self.sim.task.next_order[oi] as usize;
             let k = self.sim.next_k.start + i;
+            let slot = lay.next + i;
+            if !full && !self.any_changed(&self.kernel_slots[k]) {
+                self.changed[slot] = false;
+                continue;
+            }
             let d = self.distribution(k)?;
             let p: f64 = d.iter().filter(|(v, _)| *v != 0.0).map(|e| e.1).sum();
-            self.ptrue[lay.next + i] = p.clamp(0.0, 1.0);
+            let p = p.clamp(0.0, 1.0);
+            self.changed[slot] = full || p != self.ptrue[slot];
+            self.ptrue[slot] = p;
         }
         next.copy_from_slice(&self.ptrue[lay.next..]);
-        self.expected_reward()
+        let mut total = 0.0;
+        for t in 0..self.terms.len() {
+            if full || self.any_changed(&self.term_slots[t]) {
+                self.term_vals[t] = self.term_expectation(t)?;
+            }
+            total += self.term_vals[t];
+        }
+        self.valid = true;
+        Ok(total)
     }
 
     fn interms(&mut self) -> Result<(), String> {
@@ -274,27 +361,40 @@ impl<'t> Frontier<'t> {
     fn expected_reward(&mut self) -> Result<f64, String> {
         let mut total = 0.0;
         for t in 0..self.terms.len() {
-            match &self.terms[t] {
-                Term::Table { parents, table } => {
-                    let ptrue = &self.ptrue;
-                    total += table_expectation(parents, table, |s| ptrue[s]);
-                }
-                Term::Code { refs, code } => {
-                    let (refs, code) = (refs.clone(), *code);
-                    let mut d = Dist::new();
-                    self.code_distribution(&refs, 1 << 40 | t as u64, &code.ops, &mut d)?;
-                    total += d.iter().map(|(v, p)| v * p).sum::<f64>();
-                }
-            }
+            total += self.term_expectation(t)?;
         }
         Ok(total)
+    }
+
+    fn term_expectation(&mut self, t: usize) -> Result<f64, String> {
+        match &self.terms[t] {
+            Term::Table { parents, table } => {
+                let ptrue = &self.ptrue;
+                Ok(table_expectation(parents, table, |s| ptrue[s]))
+            }
+            Term::Code { refs, code } => {
+                let (refs, code) = (refs.clone(), *code);
+                let mut d = Dist::new();
+                self.code_distribution(&refs, 1 << 40 | t as u64, &code.ops, &mut d)?;
+                Ok(d.iter().map(|(v, p)| v * p).sum::<f64>())
+            }
+        }
     }
 
     /// The probability that every action precondition and state-action
     /// constraint holds for `actions` under the belief (constraints taken
     /// as independent).
     pub fn legal_probability(&mut self, belief: &[f64], actions: &[f64]) -> Result<f64, String> {
-        self.load(belief, actions);
+        if self.sim.precond_k.is_empty() {
+            return Ok(1.0);
+        }
+        // Only the state and action slots: constraints read nothing else,
+        // and the step's cached marginals stay valid (the step compares its
+        // inputs with its own last ones, not with these slots).
+        let lay = self.sim.lay;
+        self.ptrue[..lay.actions].copy_from_slice(belief);
+        self.ptrue[lay.actions..lay.interm].copy_from_slice(actions);
+        self.sim.vals[lay.actions..lay.interm].copy_from_slice(actions);
         let mut p = 1.0;
         for k in self.sim.precond_k.clone() {
             let d = self.distribution(k)?;
