@@ -14,6 +14,7 @@ pub mod diag;
 pub mod domains;
 pub mod experiment;
 pub mod ground;
+pub mod learn;
 pub mod lint;
 pub mod load;
 pub mod model;

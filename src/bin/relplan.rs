@@ -96,9 +96,38 @@ enum Command {
         after_help = "Examples:\n  relplan generate triangle-tireworld --size 12 -o domains/triangle-tireworld/instance12.rddl\n  relplan generate exploding-blocksworld --size 7 --seed 3 --to ppddl\n  relplan generate cranfield --variant exp5\n  relplan generate --bundled domains"
     )]
     Generate(GenerateArgs),
+    /// Record experiences (s, a, s') from the simulator as JSON lines, for the learners.
+    #[command(
+        after_help = "Examples:\n  relplan record domains/triangle-tireworld --instance triangle_tireworld_1 --policy random --steps 500 -o exp.jsonl\n  relplan record domains/elevators --instance elevators_3 --random-experiences --steps 1000 --seed 2 -o exp.jsonl"
+    )]
+    Record(RecordArgs),
     /// Run an experiment of the thesis; results go to CSV, JSON and SVG.
     #[command(subcommand)]
     Experiment(ExperimentWhat),
+}
+
+#[derive(clap::Args, Debug)]
+struct RecordArgs {
+    #[command(flatten)]
+    task: TaskArgs,
+    /// The policy that acts (noop, random, or a planner of `relplan plan`).
+    #[arg(long, default_value = "random")]
+    policy: String,
+    /// The thesis's random experiences (§5.3.2) instead of a policy's runs:
+    /// states from random walks, and in at least half of the experiences an
+    /// action that can change the state.
+    #[arg(long)]
+    random_experiences: bool,
+    /// How many experiences.
+    #[arg(long, default_value_t = 1000)]
+    steps: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[command(flatten)]
+    search: SearchArgs,
+    /// Write the experiences here (JSON lines).
+    #[arg(short, long, value_name = "FILE")]
+    output: PathBuf,
 }
 
 #[derive(Subcommand, Debug)]
@@ -701,6 +730,7 @@ fn run(cli: Cli) -> Result<i32> {
         }
         Command::Simulate(args) => simulate(args),
         Command::Experiment(ExperimentWhat::Cleaning(args)) => experiment_cleaning(args),
+        Command::Record(args) => record(args),
         Command::Plan(args) => plan(args),
         Command::Serve(args) => serve(args),
         Command::Connect(args) => connect(args),
@@ -977,6 +1007,61 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
             stats.steps_per_second
         );
     }
+    Ok(0)
+}
+
+fn record(args: RecordArgs) -> Result<i32> {
+    let task = match relplan::load::load(&args.task.files, args.task.instance.as_deref()) {
+        Ok(t) => t,
+        Err(e) => return Ok(report_load_error(e)),
+    };
+    let bar = indicatif::ProgressBar::new(args.steps as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "recording [{bar:30}] {pos}/{len} experiences, {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut tick = || bar.inc(1);
+    use relplan::learn::experience;
+    let exps = if args.random_experiences {
+        experience::record_random(&task, args.steps, args.seed, &mut tick)
+    } else {
+        let config = match args.search.config() {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(lint::EXIT_USAGE);
+            }
+        };
+        let mut policy = match relplan::plan::by_name(&args.policy, &task, &config) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(EXIT_PLANNER);
+            }
+        };
+        experience::record_policy(&task, policy.as_mut(), args.steps, args.seed, &mut tick)
+    };
+    bar.finish_and_clear();
+    let exps = match exps {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(EXIT_SIM_ERROR);
+        }
+    };
+    if let Err(e) = experience::write(&args.output, &exps) {
+        eprintln!("error: {e}");
+        return Ok(lint::EXIT_USAGE);
+    }
+    let changed = exps.iter().filter(|e| e.state != e.next).count();
+    println!(
+        "wrote {} experiences of {} to {} ({changed} change the state)",
+        exps.len(),
+        task.instance,
+        args.output.display()
+    );
     Ok(0)
 }
 
