@@ -644,6 +644,34 @@ fn run(cli: Cli) -> Result<i32> {
                         Err(e) => return Ok(report_load_error(e)),
                     }
                 }
+                Language::Ppddl
+                    if !args.files.is_empty()
+                        && args.files.iter().all(|f| relplan::ndr::is_ndr(f)) =>
+                {
+                    // NDR rules: a PPDDL domain per rule file.
+                    let mut out = Vec::new();
+                    for f in &args.files {
+                        let rules = match relplan::ndr::read_checked(f) {
+                            Ok(r) => r,
+                            Err(e) => {
+                                eprintln!("{e}");
+                                return Ok(lint::EXIT_ERRORS);
+                            }
+                        };
+                        let stem = f
+                            .file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_else(|| "rules".into());
+                        match relplan::ndr::to_ppddl::to_ppddl(&rules, &stem) {
+                            Ok(text) => out.push((format!("{stem}.pddl"), text)),
+                            Err(e) => {
+                                eprintln!("error: cannot write {} as PPDDL: {e}", f.display());
+                                return Ok(lint::EXIT_ERRORS);
+                            }
+                        }
+                    }
+                    out
+                }
                 Language::Ppddl => {
                     match relplan::load::convert_to_ppddl(&args.files, args.instance.as_deref()) {
                         Ok(f) => f,

@@ -14,6 +14,7 @@
 
 pub mod check;
 pub mod semantics;
+pub mod to_ppddl;
 
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::source::{FileId, Span};
