@@ -235,3 +235,57 @@ fn ndr_rules_as_ppddl_keep_their_meaning() {
     );
     assert!(n > 10 * 9, "{n}");
 }
+
+/// Learns NDR rules from `n` random experiences of an instance; returns
+/// the learned rules' distance to the instance on 400 fresh ones, and the
+/// distance of the default rule alone (nothing learned).
+fn learn_distance(dir: &str, inst: &str, n: usize, seed: u64) -> (f64, f64) {
+    let t = load(&[root().join(dir)], Some(inst));
+    let exps = experience::record_random(&t, n, seed, &mut || {}).unwrap();
+    let learned =
+        relplan::learn::pasula::learn(&exps, &Default::default(), &mut |_, _| {}).unwrap();
+    let fresh = experience::record_random(&t, 400, seed + 1000, &mut || {}).unwrap();
+    let d = relplan::learn::rules_distance(&t, &learned.rules, &fresh).unwrap();
+    let nothing = relplan::ndr::RuleFile {
+        rules: learned
+            .rules
+            .rules
+            .iter()
+            .filter(|r| r.is_default())
+            .cloned()
+            .collect(),
+    };
+    let d0 = relplan::learn::rules_distance(&t, &nothing, &fresh).unwrap();
+    // What is learned prints as a rule file that reads back the same.
+    let text = relplan::ndr::print(&learned.rules);
+    let mut diags = relplan::diag::Diagnostics::new();
+    let back = relplan::ndr::parse_file(relplan::source::FileId(0), &text, &mut diags);
+    assert!(!diags.has_errors(), "{text}");
+    assert_eq!(
+        relplan::ndr::shape(&back),
+        relplan::ndr::shape(&learned.rules)
+    );
+    (d, d0)
+}
+
+#[test]
+fn pasula_learns_cleaning_and_exploding_blocksworld() {
+    // The thesis's bar for a model good enough to plan with is a distance
+    // of about 0.1 (Tireworld 0.09, Elevators 0.1): both domains, whose
+    // effects are all caused by actions, are learned below it from 300
+    // random experiences; the default rule alone is far off.
+    for (dir, inst) in [
+        ("domains/cleaning", "cleaning_4"),
+        (
+            "domains/exploding-blocksworld",
+            "exploding_blocksworld_3_s1",
+        ),
+    ] {
+        let (d, d0) = learn_distance(dir, inst, 300, 1);
+        assert!(d < 0.1, "{inst}: learned {d}");
+        assert!(d0 > 0.3, "{inst}: nothing learned {d0}");
+        // Fewer experiences, a worse model.
+        let (d_few, _) = learn_distance(dir, inst, 20, 1);
+        assert!(d_few > d, "{inst}: 20 experiences {d_few} against 300 {d}");
+    }
+}

@@ -101,6 +101,11 @@ enum Command {
         after_help = "Examples:\n  relplan record domains/triangle-tireworld --instance triangle_tireworld_1 --policy random --steps 500 -o exp.jsonl\n  relplan record domains/elevators --instance elevators_3 --random-experiences --steps 1000 --seed 2 -o exp.jsonl"
     )]
     Record(RecordArgs),
+    /// Learn a model from experiences (JSON lines from `relplan record`).
+    #[command(
+        after_help = "Examples:\n  relplan learn exp.jsonl --learner pasula -o learned.rules\n  relplan learn exp.jsonl -o learned.rules --eval domains/triangle-tireworld --instance triangle_tireworld_1"
+    )]
+    Learn(LearnArgs),
     /// Run an experiment of the thesis; results go to CSV, JSON and SVG.
     #[command(subcommand)]
     Experiment(ExperimentWhat),
@@ -128,6 +133,30 @@ struct RecordArgs {
     /// Write the experiences here (JSON lines).
     #[arg(short, long, value_name = "FILE")]
     output: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct LearnArgs {
+    /// Experiences, JSON lines.
+    experiences: PathBuf,
+    /// pasula (NDR rules; Pasula et al. 2007).
+    #[arg(long, default_value = "pasula")]
+    learner: String,
+    /// The complexity penalty per literal.
+    #[arg(long, default_value_t = 0.5)]
+    alpha: f64,
+    /// Write the learned rules here (libPRADA's rule format).
+    #[arg(short, long, value_name = "FILE")]
+    output: PathBuf,
+    /// Also measure the average variational distance to this true model,
+    /// on fresh random experiences of it.
+    #[arg(long, value_name = "FILES")]
+    eval: Option<PathBuf>,
+    #[arg(long)]
+    instance: Option<String>,
+    /// Fresh experiences for --eval.
+    #[arg(long, default_value_t = 1000)]
+    eval_steps: usize,
 }
 
 #[derive(Subcommand, Debug)]
@@ -759,6 +788,7 @@ fn run(cli: Cli) -> Result<i32> {
         Command::Simulate(args) => simulate(args),
         Command::Experiment(ExperimentWhat::Cleaning(args)) => experiment_cleaning(args),
         Command::Record(args) => record(args),
+        Command::Learn(args) => learn(args),
         Command::Plan(args) => plan(args),
         Command::Serve(args) => serve(args),
         Command::Connect(args) => connect(args),
@@ -1034,6 +1064,92 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
             stats.sd,
             stats.steps_per_second
         );
+    }
+    Ok(0)
+}
+
+fn learn(args: LearnArgs) -> Result<i32> {
+    use relplan::learn::{experience, pasula};
+    if args.learner != "pasula" {
+        eprintln!(
+            "error: unknown learner `{}` (expected: pasula)",
+            args.learner
+        );
+        return Ok(lint::EXIT_USAGE);
+    }
+    let exps = match experience::read(&args.experiences) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("{e}");
+            return Ok(lint::EXIT_ERRORS);
+        }
+    };
+    let bar = indicatif::ProgressBar::new_spinner();
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("learning {spinner} {msg} {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    let params = pasula::Params {
+        alpha: args.alpha,
+        ..pasula::Params::default()
+    };
+    let start = std::time::Instant::now();
+    let learned = pasula::learn(&exps, &params, &mut |k, s| {
+        bar.set_message(format!("{k} changes, score {s:.2}"));
+        bar.tick();
+    });
+    bar.finish_and_clear();
+    let learned = match learned {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(lint::EXIT_USAGE);
+        }
+    };
+    let text = relplan::ndr::print(&learned.rules);
+    // What is written must read back as it was learned.
+    let mut diags = relplan::diag::Diagnostics::new();
+    let back = relplan::ndr::parse_file(relplan::source::FileId(0), &text, &mut diags);
+    relplan::ndr::check::check(&back, &mut diags);
+    if diags.has_errors() || relplan::ndr::shape(&back) != relplan::ndr::shape(&learned.rules) {
+        eprintln!(
+            "internal error: the learned rules do not read back as written; please report it"
+        );
+        return Ok(EXIT_SIM_ERROR);
+    }
+    write_output(Some(&args.output), &text)?;
+    println!(
+        "learned {} rules from {} experiences in {:.2} s ({} changes, score {:.3}); wrote {}",
+        learned.rules.rules.len(),
+        exps.len(),
+        start.elapsed().as_secs_f64(),
+        learned.steps,
+        learned.score,
+        args.output.display()
+    );
+    if let Some(dir) = &args.eval {
+        let task = match relplan::load::load(std::slice::from_ref(dir), args.instance.as_deref()) {
+            Ok(t) => t,
+            Err(e) => return Ok(report_load_error(e)),
+        };
+        let fresh = match experience::record_random(&task, args.eval_steps, 0xE7A1, &mut || {}) {
+            Ok(x) => x,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(EXIT_SIM_ERROR);
+            }
+        };
+        match relplan::learn::rules_distance(&task, &learned.rules, &fresh) {
+            Ok(d) => println!(
+                "average variational distance to {} on {} fresh experiences: {d:.4}",
+                task.instance,
+                fresh.len()
+            ),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(EXIT_SIM_ERROR);
+            }
+        }
     }
     Ok(0)
 }

@@ -6,8 +6,9 @@
 //! ```
 //!
 //! `state` and `next` list the ground literals that hold (closed world:
-//! every other boolean state fluent is false), written as the task's
-//! fluent names; `action` is one ground action, or `noop`. An optional
+//! every other boolean fluent is false), written as the task's fluent
+//! names: the state fluents, then the instance's boolean non-fluents (the
+//! relations a relational learner reads, such as `near(a1, a2)`); `action` is one ground action, or `noop`. An optional
 //! `reward` keeps the step's reward.
 //!
 //! Recording draws them from the simulator, either along the runs of a
@@ -102,6 +103,11 @@ pub struct Codec<'t> {
     pub task: &'t GroundTask,
     index: std::collections::HashMap<&'t str, usize>,
     actions: std::collections::HashMap<&'t str, usize>,
+    /// The instance's true boolean non-fluents: part of every state's
+    /// literals (a relational learner needs them, e.g. `near(a1, a2)`),
+    /// and skipped when a literal list becomes a state vector.
+    statics: Vec<String>,
+    static_set: std::collections::HashSet<String>,
 }
 
 impl<'t> Codec<'t> {
@@ -126,22 +132,42 @@ impl<'t> Codec<'t> {
                 .enumerate()
                 .map(|(i, f)| (f.name.as_str(), i))
                 .collect(),
+            statics: task
+                .non_fluents
+                .iter()
+                .filter(|n| n.fluent.range == crate::ground::Range::Bool && n.value != 0.0)
+                .map(|n| n.fluent.name.clone())
+                .collect(),
+            static_set: task
+                .non_fluents
+                .iter()
+                .filter(|n| n.fluent.range == crate::ground::Range::Bool && n.value != 0.0)
+                .map(|n| n.fluent.name.clone())
+                .collect(),
         })
     }
 
+    /// The literals that hold: the true state fluents, then the true
+    /// boolean non-fluents.
     pub fn literals(&self, state: &[f64]) -> Vec<String> {
-        self.task
+        let mut out: Vec<String> = self
+            .task
             .state
             .iter()
             .zip(state)
             .filter(|(_, &v)| v != 0.0)
             .map(|(f, _)| f.name.clone())
-            .collect()
+            .collect();
+        out.extend(self.statics.iter().cloned());
+        out
     }
 
     pub fn state(&self, lits: &[String]) -> Result<Vec<f64>, ExperienceError> {
         let mut s = vec![0.0; self.task.state.len()];
         for l in lits {
+            if self.static_set.contains(l) {
+                continue;
+            }
             let i = self.index.get(l.as_str()).ok_or_else(|| {
                 ExperienceError::Task(format!(
                     "`{l}` is not a state fluent of {}",

@@ -7,6 +7,7 @@
 //! exactly (by enumerating the step), never estimated by sampling.
 
 pub mod experience;
+pub mod pasula;
 
 use crate::ground::GroundTask;
 use crate::sim::Simulator;
@@ -41,4 +42,57 @@ pub fn variational_distance(
         }
     }
     Ok((if n == 0 { 0.0 } else { total / n as f64 }, skipped))
+}
+
+/// The probability NDR rules give an experience's next state (noise read
+/// as no change, as the planners read it), over the objects the experience
+/// mentions.
+pub fn rules_probability(rules: &crate::ndr::RuleFile, e: &Experience) -> f64 {
+    use crate::ndr::semantics::{transition, NState};
+    let atom = |l: &String| -> (String, Vec<String>) {
+        let (p, rest) = l.split_once('(').unwrap_or((l.as_str(), ")"));
+        (
+            p.to_string(),
+            rest.trim_end_matches(')')
+                .split(|c: char| c == ',' || c.is_whitespace())
+                .filter(|s| !s.is_empty())
+                .map(String::from)
+                .collect(),
+        )
+    };
+    let s: NState = e.state.iter().map(atom).collect();
+    let next: NState = e.next.iter().map(atom).collect();
+    let a = atom(&e.action);
+    let mut objects: Vec<String> = s
+        .iter()
+        .chain(&next)
+        .flat_map(|x| x.1.iter().cloned())
+        .chain(a.1.iter().cloned())
+        .collect();
+    objects.sort();
+    objects.dedup();
+    transition(rules, &s, &a, &objects)
+        .into_iter()
+        .filter(|(_, n)| *n == next)
+        .map(|(p, _)| p)
+        .sum()
+}
+
+/// [`variational_distance`] between a task and NDR rules.
+pub fn rules_distance(
+    truth: &GroundTask,
+    rules: &crate::ndr::RuleFile,
+    exps: &[Experience],
+) -> Result<f64, ExperienceError> {
+    let ct = Codec::new(truth)?;
+    let mut st = Simulator::new(truth);
+    let mut total = 0.0;
+    let mut n = 0usize;
+    for e in exps {
+        if let Some(p) = experience::probability(&mut st, &ct, e)? {
+            total += (p - rules_probability(rules, e)).abs();
+            n += 1;
+        }
+    }
+    Ok(if n == 0 { 0.0 } else { total / n as f64 })
 }
