@@ -572,3 +572,81 @@ fn plan_with_prada_reads_rules_and_reports_bad_ones() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("E0116") && err.contains(".rules:"), "{err}");
 }
+
+#[test]
+fn record_then_learn_and_bad_experiences_are_located() {
+    let dir = std::env::temp_dir().join(format!("relplan-learn-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let domain = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/cleaning");
+    let exp = dir.join("exp.jsonl");
+    let o = relplan(&[
+        "record",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--random-experiences",
+        "--steps",
+        "60",
+        "-o",
+        p(&exp),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&exp).unwrap().lines().count(), 60);
+    let rules = dir.join("learned.rules");
+    let o = relplan(&[
+        "learn",
+        p(&exp),
+        "-o",
+        p(&rules),
+        "--eval",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--eval-steps",
+        "50",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout(&o).contains("average variational distance"),
+        "{}",
+        stdout(&o)
+    );
+    // The learned rules check clean and convert to PPDDL.
+    assert_eq!(rddl_check(&[p(&rules)]).status.code(), Some(0));
+    let o = relplan(&["convert", p(&rules), "--to", "ppddl"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout(&o).contains("(define (domain learned)"),
+        "{}",
+        stdout(&o)
+    );
+    // A broken experience file: file:line:col and no rules written.
+    let bad = dir.join("bad.jsonl");
+    std::fs::write(
+        &bad,
+        "{\"state\": [], \"action\": \"noop\", \"next\": []}\n{\"state\": 3}\n",
+    )
+    .unwrap();
+    let out = dir.join("never.rules");
+    let o = relplan(&["learn", p(&bad), "-o", p(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.jsonl:2:"), "{err}");
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
