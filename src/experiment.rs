@@ -471,64 +471,28 @@ fn write_files(
 /// Mean actions to clean against the number of dirty areas, one line per
 /// strategy, with ± one standard error.
 fn plot(path: &Path, sums: &[Summary]) -> Result<(), Box<dyn std::error::Error>> {
-    use plotters::prelude::*;
-    let root = SVGBackend::new(path, (800, 520)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let xmax = sums.iter().map(|s| s.areas).max().unwrap_or(2) as f64;
-    let ymax = sums
-        .iter()
-        .map(|s| s.mean_actions + s.se)
-        .fold(1.0, f64::max)
-        * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Cleaning: actions until the table is clean",
-            ("sans-serif", 22),
-        )
-        .margin(16)
-        .x_label_area_size(40)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0.0..xmax * 1.05, 0.0..ymax)?;
-    chart
-        .configure_mesh()
-        .x_desc("dirty areas")
-        .y_desc("actions (mean ± se)")
-        .draw()?;
     let mut strategies: Vec<&str> = sums.iter().map(|s| s.strategy.as_str()).collect();
-    strategies.dedup();
     strategies.sort_unstable();
     strategies.dedup();
-    for (i, st) in strategies.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        let pts: Vec<(f64, f64, f64)> = sums
-            .iter()
-            .filter(|s| s.strategy == *st)
-            .map(|s| (s.areas as f64, s.mean_actions, s.se))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(
-                pts.iter().map(|&(x, y, _)| (x, y)),
-                color.stroke_width(2),
-            ))?
-            .label(*st)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
-        chart.draw_series(
-            pts.iter()
-                .map(|&(x, y, _)| Circle::new((x, y), 3, color.filled())),
-        )?;
-        chart.draw_series(
-            pts.iter()
-                .map(|&(x, y, se)| PathElement::new(vec![(x, y - se), (x, y + se)], color)),
-        )?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+    let series: Vec<crate::plot::Series> = strategies
+        .iter()
+        .map(|st| crate::plot::Series {
+            label: st.to_string(),
+            points: sums
+                .iter()
+                .filter(|s| s.strategy == *st)
+                .map(|s| (s.areas as f64, s.mean_actions, s.se))
+                .collect(),
+        })
+        .collect();
+    crate::plot::lines(
+        path,
+        "Cleaning: actions until the table is clean",
+        "dirty areas",
+        "actions (mean ± se)",
+        &series,
+        true,
+    )
 }
 
 #[cfg(test)]

@@ -20,6 +20,7 @@ pub mod load;
 pub mod model;
 pub mod ndr;
 pub mod plan;
+pub mod plot;
 pub mod ppddl;
 pub mod protocol;
 pub mod sim;

@@ -289,3 +289,51 @@ fn pasula_learns_cleaning_and_exploding_blocksworld() {
         assert!(d_few > d, "{inst}: 20 experiences {d_few} against 300 {d}");
     }
 }
+
+#[test]
+fn learning_curve_writes_its_files_and_falls() {
+    let t = load(&[root().join("domains/cleaning")], Some("cleaning_2"));
+    let dir = tmp("curve");
+    let cfg = relplan::learn::eval::CurveConfig {
+        learner: "pasula".into(),
+        sizes: vec![5, 150],
+        runs: 2,
+        test: 200,
+        seed: 3,
+        alpha: 0.5,
+        jobs: 2,
+        out: dir.clone(),
+    };
+    let pts = relplan::learn::eval::learning_curve(&t, &cfg, &|| {}).unwrap();
+    assert_eq!(pts.len(), 2);
+    assert!(
+        pts[1].mean < pts[0].mean,
+        "{:?}",
+        pts.iter().map(|p| p.mean).collect::<Vec<_>>()
+    );
+    let runs = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 4);
+    assert!(
+        std::fs::read_to_string(dir.join("summary.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            == 3
+    );
+    let svg = std::fs::read_to_string(dir.join("curve.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("pasula"));
+    // Same seed, same curve.
+    let again = relplan::learn::eval::learning_curve(&t, &cfg, &|| {}).unwrap();
+    assert_eq!(
+        again.iter().map(|p| p.mean.to_bits()).collect::<Vec<_>>(),
+        pts.iter().map(|p| p.mean.to_bits()).collect::<Vec<_>>()
+    );
+    let bad = relplan::learn::eval::CurveConfig {
+        learner: "lfit".into(),
+        ..cfg
+    };
+    assert!(relplan::learn::eval::learning_curve(&t, &bad, &|| {})
+        .unwrap_err()
+        .contains("unknown learner"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -106,6 +106,13 @@ enum Command {
         after_help = "Examples:\n  relplan learn exp.jsonl --learner pasula -o learned.rules\n  relplan learn exp.jsonl -o learned.rules --eval domains/triangle-tireworld --instance triangle_tireworld_1"
     )]
     Learn(LearnArgs),
+    /// A learning curve: the learned model's distance to the true one
+    /// against the number of training experiences (CSV and SVG).
+    #[command(
+        name = "learn-eval",
+        after_help = "Examples:\n  relplan learn-eval --domain domains/cleaning --instance cleaning_4 --sizes 25,50,100,200 -o curves/cleaning\n  relplan learn-eval --domain domains/triangle-tireworld --instance triangle_tireworld_1 --runs 5 -o curves/tireworld"
+    )]
+    LearnEval(LearnEvalArgs),
     /// Run an experiment of the thesis; results go to CSV, JSON and SVG.
     #[command(subcommand)]
     Experiment(ExperimentWhat),
@@ -157,6 +164,36 @@ struct LearnArgs {
     /// Fresh experiences for --eval.
     #[arg(long, default_value_t = 1000)]
     eval_steps: usize,
+}
+
+#[derive(clap::Args, Debug)]
+struct LearnEvalArgs {
+    /// The true model: RDDL files or a domain folder.
+    #[arg(long, value_name = "FILES", num_args = 1.., required = true)]
+    domain: Vec<PathBuf>,
+    #[arg(long)]
+    instance: Option<String>,
+    #[arg(long, default_value = "pasula")]
+    learner: String,
+    /// Numbers of training experiences.
+    #[arg(long, value_delimiter = ',', default_value = "25,50,100,200,400")]
+    sizes: Vec<usize>,
+    /// Runs per size.
+    #[arg(long, default_value_t = 10)]
+    runs: usize,
+    /// Fresh experiences the distance is measured on.
+    #[arg(long, default_value_t = 1000)]
+    test: usize,
+    #[arg(long, default_value_t = 0.5)]
+    alpha: f64,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Runs in parallel (default: every core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// The folder for curve.csv, summary.csv and curve.svg.
+    #[arg(short, long, value_name = "DIR")]
+    output: PathBuf,
 }
 
 #[derive(Subcommand, Debug)]
@@ -789,6 +826,7 @@ fn run(cli: Cli) -> Result<i32> {
         Command::Experiment(ExperimentWhat::Cleaning(args)) => experiment_cleaning(args),
         Command::Record(args) => record(args),
         Command::Learn(args) => learn(args),
+        Command::LearnEval(args) => learn_eval(args),
         Command::Plan(args) => plan(args),
         Command::Serve(args) => serve(args),
         Command::Connect(args) => connect(args),
@@ -1065,6 +1103,61 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
             stats.steps_per_second
         );
     }
+    Ok(0)
+}
+
+fn learn_eval(args: LearnEvalArgs) -> Result<i32> {
+    let task = match relplan::load::load(&args.domain, args.instance.as_deref()) {
+        Ok(t) => t,
+        Err(e) => return Ok(report_load_error(e)),
+    };
+    let cfg = relplan::learn::eval::CurveConfig {
+        learner: args.learner,
+        sizes: args.sizes,
+        runs: args.runs,
+        test: args.test,
+        seed: args.seed,
+        alpha: args.alpha,
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        out: args.output.clone(),
+    };
+    let bar = indicatif::ProgressBar::new((cfg.sizes.len() * cfg.runs) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "learning curve [{bar:30}] {pos}/{len} runs, {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let tick = || bar.inc(1);
+    let points = relplan::learn::eval::learning_curve(&task, &cfg, &tick);
+    bar.finish_and_clear();
+    let points = match points {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(lint::EXIT_USAGE);
+        }
+    };
+    println!(
+        "{}: {} learner, distance on {} fresh experiences",
+        task.instance, cfg.learner, cfg.test
+    );
+    println!(
+        "{:>8} {:>5} {:>10} {:>8} {:>9}",
+        "size", "runs", "distance", "se", "s/run"
+    );
+    for p in &points {
+        println!(
+            "{:>8} {:>5} {:>10.4} {:>8.4} {:>9.2}",
+            p.size, p.runs, p.mean, p.se, p.seconds
+        );
+    }
+    println!(
+        "wrote {}/curve.csv, summary.csv and curve.svg",
+        args.output.display()
+    );
     Ok(0)
 }
 

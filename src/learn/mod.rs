@@ -6,6 +6,7 @@
 //! task's fluent names; a model's probability of an experience is computed
 //! exactly (by enumerating the step), never estimated by sampling.
 
+pub mod eval;
 pub mod experience;
 pub mod pasula;
 
