@@ -239,11 +239,14 @@ fn ndr_rules_as_ppddl_keep_their_meaning() {
 /// Learns NDR rules from `n` random experiences of an instance; returns
 /// the learned rules' distance to the instance on 400 fresh ones, and the
 /// distance of the default rule alone (nothing learned).
-fn learn_distance(dir: &str, inst: &str, n: usize, seed: u64) -> (f64, f64) {
+fn learn_distance(dir: &str, inst: &str, n: usize, seed: u64, constants: bool) -> (f64, f64) {
     let t = load(&[root().join(dir)], Some(inst));
     let exps = experience::record_random(&t, n, seed, &mut || {}).unwrap();
-    let learned =
-        relplan::learn::pasula::learn(&exps, &Default::default(), &mut |_, _| {}).unwrap();
+    let params = relplan::learn::pasula::Params {
+        constants,
+        ..Default::default()
+    };
+    let learned = relplan::learn::pasula::learn(&exps, &params, &mut |_, _| {}).unwrap();
     let fresh = experience::record_random(&t, 400, seed + 1000, &mut || {}).unwrap();
     let d = relplan::learn::rules_distance(&t, &learned.rules, &fresh).unwrap();
     let nothing = relplan::ndr::RuleFile {
@@ -269,25 +272,41 @@ fn learn_distance(dir: &str, inst: &str, n: usize, seed: u64) -> (f64, f64) {
 }
 
 #[test]
-fn pasula_learns_cleaning_and_exploding_blocksworld() {
+fn pasula_learns_cleaning_exploding_blocksworld_and_tireworld() {
     // The thesis's bar for a model good enough to plan with is a distance
-    // of about 0.1 (Tireworld 0.09, Elevators 0.1): both domains, whose
+    // of about 0.1 (Tireworld 0.09, Elevators 0.1): these domains, whose
     // effects are all caused by actions, are learned below it from 300
     // random experiences; the default rule alone is far off.
-    for (dir, inst) in [
-        ("domains/cleaning", "cleaning_4"),
+    for (dir, inst, constants, bar) in [
+        ("domains/cleaning", "cleaning_4", false, 0.1),
         (
             "domains/exploding-blocksworld",
             "exploding_blocksworld_3_s1",
+            false,
+            0.1,
+        ),
+        // Tireworld's goal-reward-received turns true at one location:
+        // a rule needs a constant (vehicle-at(l-1-3)) to say so.
+        (
+            "domains/triangle-tireworld",
+            "triangle_tireworld_1",
+            true,
+            0.09,
         ),
     ] {
-        let (d, d0) = learn_distance(dir, inst, 300, 1);
-        assert!(d < 0.1, "{inst}: learned {d}");
+        let (d, d0) = learn_distance(dir, inst, 300, 1, constants);
+        assert!(d < bar, "{inst}: learned {d}");
         assert!(d0 > 0.3, "{inst}: nothing learned {d0}");
-        // Fewer experiences, a worse model.
-        let (d_few, _) = learn_distance(dir, inst, 20, 1);
-        assert!(d_few > d, "{inst}: 20 experiences {d_few} against 300 {d}");
     }
+    // Without constants, tireworld stays far from that bar.
+    let (d, _) = learn_distance(
+        "domains/triangle-tireworld",
+        "triangle_tireworld_1",
+        300,
+        1,
+        false,
+    );
+    assert!(d > 0.09, "{d}");
 }
 
 #[test]

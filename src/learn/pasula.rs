@@ -43,6 +43,8 @@ pub struct Params {
     pub max_steps: usize,
     /// Deictic variables a rule may introduce for changed objects.
     pub max_deictic: usize,
+    /// Whether contexts may name objects (one-place predicates only).
+    pub constants: bool,
 }
 
 impl Default for Params {
@@ -53,6 +55,7 @@ impl Default for Params {
             p_min_default: 1e-11,
             max_steps: 10_000,
             max_deictic: 2,
+            constants: true,
         }
     }
 }
@@ -69,9 +72,22 @@ struct Exp {
     objects: Vec<u32>,
 }
 
-/// A lifted literal: (positive, predicate, variables). Variables are
-/// indices: the action's first, then deictic ones.
+/// A lifted literal: (positive, predicate, arguments). Arguments are
+/// variable indices (the action's first, then deictic ones), or constants:
+/// `CONST + object`.
 type LLit = (bool, u32, Vec<u32>);
+
+/// Arguments at or above this are constants (object `arg - CONST`).
+const CONST: u32 = 1 << 30;
+
+/// The object an argument names under binding `b`, if bound.
+fn arg_object(v: u32, b: &[u32]) -> Option<u32> {
+    if v >= CONST {
+        Some(v - CONST)
+    } else {
+        b.get(v as usize).copied()
+    }
+}
 
 #[derive(Clone, Debug)]
 struct Rule {
@@ -143,6 +159,8 @@ struct Learner {
     params: Params,
     /// Predicates that are not actions, with their arities.
     state_preds: Vec<u32>,
+    /// Per predicate, the objects its one-place atoms mention in the data.
+    mentioned: Vec<rustc_hash::FxHashSet<u32>>,
 }
 
 /// Learns NDR rules from experiences. `on_step` is called after every
@@ -192,11 +210,20 @@ pub fn learn(
     let state_preds = (0..names.preds.len() as u32)
         .filter(|p| !action_preds.contains(p))
         .collect();
+    let mut mentioned = vec![rustc_hash::FxHashSet::default(); names.preds.len()];
+    for e in &out {
+        for (p, args) in e.state.iter().chain(&e.add) {
+            if args.len() == 1 {
+                mentioned[*p as usize].insert(args[0]);
+            }
+        }
+    }
     let mut l = Learner {
         names,
         exps: out,
         params: params.clone(),
         state_preds,
+        mentioned,
     };
     l.search(on_step)
 }
@@ -218,10 +245,14 @@ fn bindings(rule: &Rule, e: &Exp) -> Vec<Vec<u32>> {
     let mut out = Vec::new();
     fn holds(ctx: &[LLit], b: &[u32], e: &Exp) -> bool {
         ctx.iter().all(|(pos, p, vs)| {
-            if vs.iter().any(|&v| v as usize >= b.len()) {
+            let Some(args) = vs
+                .iter()
+                .map(|&v| arg_object(v, b))
+                .collect::<Option<Vec<u32>>>()
+            else {
                 return true; // not bound yet: checked later
-            }
-            let g = (*p, vs.iter().map(|&v| b[v as usize]).collect::<Vec<_>>());
+            };
+            let g = (*p, args);
             e.state.contains(&g) == *pos
         })
     }
@@ -253,7 +284,7 @@ fn ground(lits: &[LLit], b: &[u32]) -> Option<(Vec<GAtom>, Vec<GAtom>)> {
         let g = (
             *p,
             vs.iter()
-                .map(|&v| b.get(v as usize).copied())
+                .map(|&v| arg_object(v, b))
                 .collect::<Option<Vec<u32>>>()?,
         );
         if *pos {
@@ -460,7 +491,7 @@ impl Learner {
             used[v] = true;
         }
         for (_, _, vs) in &r.context {
-            for &v in vs {
+            for &v in vs.iter().filter(|&&v| v < CONST) {
                 used[v as usize] = true;
             }
         }
@@ -473,7 +504,7 @@ impl Learner {
             }
         }
         for (_, _, vs) in r.context.iter_mut() {
-            for v in vs.iter_mut() {
+            for v in vs.iter_mut().filter(|v| **v < CONST) {
                 *v = map[*v as usize];
             }
         }
@@ -485,6 +516,28 @@ impl Learner {
     /// it brings a new variable, the literal).
     fn additions(&self, r: &Rule) -> Vec<(bool, LLit)> {
         let mut out = Vec::new();
+        // Literals naming one object (a constant) of a one-place
+        // predicate: `vehicle-at(l-1-3)`, for effects that depend on a
+        // particular object.
+        if self.params.constants {
+            for &p in &self.state_preds {
+                if self.names.arity[p as usize] != 1 {
+                    continue;
+                }
+                for o in 0..self.names.objects.len() as u32 {
+                    if !self.mentioned[p as usize].contains(&o) {
+                        continue;
+                    }
+                    for pos in [true, false] {
+                        let l = (pos, p, vec![CONST + o]);
+                        let opposite = (!pos, p, vec![CONST + o]);
+                        if !r.context.contains(&l) && !r.context.contains(&opposite) {
+                            out.push((false, l));
+                        }
+                    }
+                }
+            }
+        }
         for &p in &self.state_preds {
             let k = self.names.arity[p as usize];
             // Tuples over the rule's variables and one new one (index r.vars).
@@ -640,7 +693,16 @@ impl Learner {
         };
         let atom = |p: u32, vs: &[u32]| Atom {
             name: self.names.preds[p as usize].clone(),
-            args: vs.iter().map(|&v| Term::Var(var_name(v))).collect(),
+            args: vs
+                .iter()
+                .map(|&v| {
+                    if v >= CONST {
+                        Term::Const(self.names.objects[(v - CONST) as usize].clone())
+                    } else {
+                        Term::Var(var_name(v))
+                    }
+                })
+                .collect(),
             span: Default::default(),
         };
         let lit = |(pos, p, vs): &LLit| Literal {
