@@ -42,27 +42,34 @@ pub fn files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, LoadError> {
     Ok(files)
 }
 
+/// The report's errors, rendered into one message ("cannot `verb`: N
+/// error(s) in the input"), if it has any.
+fn refuse_errors(report: &lint::SetReport, verb: &str) -> Result<(), LoadError> {
+    if !report.diags.has_errors() {
+        return Ok(());
+    }
+    let mut msg = String::new();
+    for d in report.diags.items.iter().filter(|d| d.is_error()) {
+        msg.push_str(&diag::render(d, &report.sources, false));
+        msg.push('\n');
+    }
+    msg.push_str(&format!(
+        "cannot {verb}: {} error(s) in the input",
+        report.diags.error_count()
+    ));
+    Err(LoadError {
+        code: lint::EXIT_ERRORS,
+        message: msg,
+    })
+}
+
 /// Reads and checks the files as one set; errors are rendered into the
 /// message ("cannot `verb`: N error(s) in the input").
 fn checked(paths: &[PathBuf], verb: &str) -> Result<lint::SetReport, LoadError> {
     let files = files(paths)?;
     let report = lint::check_files(&files, &CheckOptions { warnings: false })
         .map_err(|e| usage(e.to_string()))?;
-    if report.diags.has_errors() {
-        let mut msg = String::new();
-        for d in report.diags.items.iter().filter(|d| d.is_error()) {
-            msg.push_str(&diag::render(d, &report.sources, false));
-            msg.push('\n');
-        }
-        msg.push_str(&format!(
-            "cannot {verb}: {} error(s) in the input",
-            report.diags.error_count()
-        ));
-        return Err(LoadError {
-            code: lint::EXIT_ERRORS,
-            message: msg,
-        });
-    }
+    refuse_errors(&report, verb)?;
     Ok(report)
 }
 
@@ -240,21 +247,7 @@ pub fn convert_to_ppddl(
 /// the named instance: for commands that generate instances on the fly.
 pub fn load_texts(texts: &[(&str, &str)], instance: &str) -> Result<GroundTask, LoadError> {
     let report = lint::check_texts(texts, &CheckOptions { warnings: false });
-    if report.diags.has_errors() {
-        let mut msg = String::new();
-        for d in report.diags.items.iter().filter(|d| d.is_error()) {
-            msg.push_str(&diag::render(d, &report.sources, false));
-            msg.push('\n');
-        }
-        msg.push_str(&format!(
-            "cannot ground: {} error(s) in the input",
-            report.diags.error_count()
-        ));
-        return Err(LoadError {
-            code: lint::EXIT_ERRORS,
-            message: msg,
-        });
-    }
+    refuse_errors(&report, "ground")?;
     let index = report
         .model
         .instances

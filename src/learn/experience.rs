@@ -194,6 +194,25 @@ impl<'t> Codec<'t> {
         Ok(a)
     }
 
+    /// One simulated step from `s`, as an experience.
+    pub fn step(
+        &self,
+        sim: &mut Simulator,
+        s: &[f64],
+        actions: &[f64],
+        rng: &mut SimRng,
+    ) -> Result<Experience, ExperienceError> {
+        let reward = sim
+            .step(s, actions, rng)
+            .map_err(|e| ExperienceError::Task(e.to_string()))?;
+        Ok(Experience {
+            state: self.literals(s),
+            action: self.action_name(actions),
+            next: self.literals(&sim.next),
+            reward: Some(reward),
+        })
+    }
+
     pub fn action_name(&self, actions: &[f64]) -> String {
         let on: Vec<&str> = self
             .task
@@ -240,15 +259,7 @@ pub fn record_policy(
                 break;
             }
             policy.act(&mut sim, &s, horizon - t, &mut prng, &mut acts);
-            let r = sim
-                .step(&s, &acts, &mut world)
-                .map_err(|e| ExperienceError::Task(e.to_string()))?;
-            out.push(Experience {
-                state: codec.literals(&s),
-                action: codec.action_name(&acts),
-                next: codec.literals(&sim.next),
-                reward: Some(r),
-            });
+            out.push(codec.step(&mut sim, &s, &acts, &mut world)?);
             on_step();
             s.copy_from_slice(&sim.next);
         }
@@ -351,16 +362,7 @@ pub fn record_random(
             &legal
         };
         let a = pool[r.random_range(0..pool.len() as u64) as usize];
-        let acts = act(a);
-        let rew = sim
-            .step(&s, &acts, &mut r)
-            .map_err(|e| ExperienceError::Task(e.to_string()))?;
-        out.push(Experience {
-            state: codec.literals(&s),
-            action: codec.action_name(&acts),
-            next: codec.literals(&sim.next),
-            reward: Some(rew),
-        });
+        out.push(codec.step(&mut sim, &s, &act(a), &mut r)?);
         on_step();
     }
     Ok(out)
