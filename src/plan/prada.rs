@@ -162,6 +162,16 @@ pub fn parse_goal(text: &str) -> Result<Vec<GoalLiteral>, String> {
     Ok(out)
 }
 
+fn same_size(belief: &[f64], vars: usize) -> Result<(), String> {
+    if belief.len() != vars {
+        return Err(format!(
+            "a belief of {} variables for a model of {vars}",
+            belief.len()
+        ));
+    }
+    Ok(())
+}
+
 /// A literal over belief variables: (variable, value).
 pub type Lit = (usize, bool);
 
@@ -630,13 +640,7 @@ impl BeliefModel for RuleModel<'_> {
         b
     }
     fn set_start(&mut self, belief: &[f64]) -> Result<(), String> {
-        if belief.len() != self.num_vars() {
-            return Err(format!(
-                "a belief of {} variables for a model of {}",
-                belief.len(),
-                self.num_vars()
-            ));
-        }
+        same_size(belief, self.num_vars())?;
         self.cur.b = belief.to_vec();
         self.cur.phi = (0..self.rules.len()).map(|r| self.phi(r)).collect();
         self.cur.u = vec![0.0; self.rules.len()];
@@ -876,13 +880,7 @@ impl BeliefModel for DbnModel<'_> {
         Frontier::point(state)
     }
     fn set_start(&mut self, belief: &[f64]) -> Result<(), String> {
-        if belief.len() != self.num_vars() {
-            return Err(format!(
-                "a belief of {} variables for a model of {}",
-                belief.len(),
-                self.num_vars()
-            ));
-        }
+        same_size(belief, self.num_vars())?;
         self.start = belief.to_vec();
         self.cur.copy_from_slice(belief);
         self.start_w = None;
