@@ -1046,14 +1046,8 @@ fn cleaning_rules_and_rddl_agree_on_every_state() {
         ("near".into(), vec!["area2".into(), "area1".into()]),
     ];
     let parse = |name: &str| -> (String, Vec<String>) {
-        let (p, rest) = name.split_once('(').unwrap_or((name, ")"));
-        let args = rest
-            .trim_end_matches(')')
-            .split(", ")
-            .filter(|s| !s.is_empty())
-            .map(String::from)
-            .collect();
-        (p.to_string(), args)
+        let (p, args) = relplan::learn::experience::split_literal(name);
+        (p.to_string(), args.into_iter().map(String::from).collect())
     };
     let area_states: Vec<Vec<&str>> = {
         let mut v = Vec::new();

@@ -25,14 +25,24 @@ fn tmp(name: &str) -> PathBuf {
 
 /// `pred(a, b)` -> ("pred", ["a", "b"]).
 fn parse_atom(name: &str) -> (String, Vec<String>) {
-    let (p, rest) = name.split_once('(').unwrap_or((name, ")"));
-    let args = rest
-        .trim_end_matches(')')
-        .split(", ")
-        .filter(|s| !s.is_empty())
-        .map(String::from)
-        .collect();
-    (p.to_string(), args)
+    let (p, args) = experience::split_literal(name);
+    (p.to_string(), args.into_iter().map(String::from).collect())
+}
+
+#[test]
+fn literals_split_into_predicate_and_arguments() {
+    use experience::split_literal;
+    assert_eq!(
+        split_literal("near(area1, area2)"),
+        ("near", vec!["area1", "area2"])
+    );
+    assert_eq!(split_literal("on(b1 b2)"), ("on", vec!["b1", "b2"]));
+    assert_eq!(split_literal("handempty"), ("handempty", vec![]));
+    assert_eq!(split_literal("goal-reached()"), ("goal-reached", vec![]));
+    assert_eq!(
+        split_literal("vehicle-at(l-1-3)"),
+        ("vehicle-at", vec!["l-1-3"])
+    );
 }
 
 #[test]

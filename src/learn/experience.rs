@@ -48,6 +48,18 @@ pub enum ExperienceError {
     Task(String),
 }
 
+/// A literal's predicate and arguments: `near(area1, area2)` ->
+/// (`near`, [`area1`, `area2`]); `p(a b)` and `p` too.
+pub fn split_literal(text: &str) -> (&str, Vec<&str>) {
+    let (p, rest) = text.split_once('(').unwrap_or((text, ")"));
+    let args = rest
+        .trim_end_matches(')')
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .collect();
+    (p.trim(), args)
+}
+
 /// The name of the noop action in experiences.
 pub const NOOP: &str = "noop";
 
@@ -113,6 +125,12 @@ pub struct Codec<'t> {
 impl<'t> Codec<'t> {
     /// For tasks whose state fluents and actions are boolean.
     pub fn new(task: &'t GroundTask) -> Result<Codec<'t>, ExperienceError> {
+        let statics: Vec<String> = task
+            .non_fluents
+            .iter()
+            .filter(|n| n.fluent.range == crate::ground::Range::Bool && n.value != 0.0)
+            .map(|n| n.fluent.name.clone())
+            .collect();
         if !task.is_boolean() {
             return Err(ExperienceError::Task(
                 "experiences are lists of literals: the task must have boolean state fluents and actions".into(),
@@ -132,18 +150,8 @@ impl<'t> Codec<'t> {
                 .enumerate()
                 .map(|(i, f)| (f.name.as_str(), i))
                 .collect(),
-            statics: task
-                .non_fluents
-                .iter()
-                .filter(|n| n.fluent.range == crate::ground::Range::Bool && n.value != 0.0)
-                .map(|n| n.fluent.name.clone())
-                .collect(),
-            static_set: task
-                .non_fluents
-                .iter()
-                .filter(|n| n.fluent.range == crate::ground::Range::Bool && n.value != 0.0)
-                .map(|n| n.fluent.name.clone())
-                .collect(),
+            static_set: statics.iter().cloned().collect(),
+            statics,
         })
     }
 

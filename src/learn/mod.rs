@@ -51,15 +51,8 @@ pub fn variational_distance(
 pub fn rules_probability(rules: &crate::ndr::RuleFile, e: &Experience) -> f64 {
     use crate::ndr::semantics::{transition, NState};
     let atom = |l: &String| -> (String, Vec<String>) {
-        let (p, rest) = l.split_once('(').unwrap_or((l.as_str(), ")"));
-        (
-            p.to_string(),
-            rest.trim_end_matches(')')
-                .split(|c: char| c == ',' || c.is_whitespace())
-                .filter(|s| !s.is_empty())
-                .map(String::from)
-                .collect(),
-        )
+        let (p, args) = experience::split_literal(l);
+        (p.to_string(), args.into_iter().map(String::from).collect())
     };
     let s: NState = e.state.iter().map(atom).collect();
     let next: NState = e.next.iter().map(atom).collect();

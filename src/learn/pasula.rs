@@ -133,14 +133,9 @@ impl Names {
     }
     /// `p(a, b)` or `p(a b)` or `p`.
     fn atom(&mut self, text: &str) -> GAtom {
-        let (p, rest) = text.split_once('(').unwrap_or((text, ")"));
-        let args: Vec<u32> = rest
-            .trim_end_matches(')')
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .map(|a| self.object(a))
-            .collect();
-        let id = self.pred(p.trim(), args.len());
+        let (p, args) = super::experience::split_literal(text);
+        let args: Vec<u32> = args.into_iter().map(|a| self.object(a)).collect();
+        let id = self.pred(p, args.len());
         (id, args)
     }
 }

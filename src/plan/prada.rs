@@ -239,6 +239,8 @@ pub struct RuleModel<'t> {
     rule_stamp: Vec<u32>,
     action_stamp: Vec<u32>,
     epoch: u32,
+    /// The belief before a step, for rewards that read both sides.
+    before: Vec<f64>,
     /// Every rule's context, flattened: `ctx[ctx_at[r]..ctx_at[r + 1]]`.
     ctx: Vec<(u32, bool)>,
     ctx_at: Vec<u32>,
@@ -317,6 +319,7 @@ impl<'t> RuleModel<'t> {
             rule_stamp: Vec::new(),
             action_stamp: Vec::new(),
             epoch: 0,
+            before: Vec::new(),
             ctx: Vec::new(),
             ctx_at: vec![0],
         };
@@ -706,10 +709,17 @@ impl BeliefModel for RuleModel<'_> {
                 }
             }
         }
-        if self.goal.is_some() || self.frontier.reward_reads_next() {
-            let before = self.cur.b.clone();
+        if self.goal.is_some() {
+            // A goal is valued on the belief after the step alone.
             self.apply_changes();
-            self.reward(Some(&before), action)
+            self.reward(None, action)
+        } else if self.frontier.reward_reads_next() {
+            let mut before = std::mem::take(&mut self.before);
+            before.clone_from(&self.cur.b);
+            self.apply_changes();
+            let r = self.reward(Some(&before), action);
+            self.before = before;
+            r
         } else {
             // The reward reads the state before the step only.
             let r = self.reward(None, action);

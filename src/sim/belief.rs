@@ -18,7 +18,7 @@
 //! then the true one); over several steps it ignores the correlations the
 //! dynamics create, as the factored frontier does.
 
-use super::{eval, rng, Kernel, Mode, Simulator, BRANCHES};
+use super::{eval, rng, Kernel, Mode, Simulator};
 use crate::ground::{GroundTask, Op, Range};
 use rand::RngExt;
 
@@ -29,6 +29,11 @@ pub const FALLBACK_SAMPLES: usize = 512;
 
 /// A distribution over values: (value, probability), values distinct.
 type Dist = Vec<(f64, f64)>;
+
+/// The probability that a distribution's value is true (non-zero).
+fn p_true(d: &Dist) -> f64 {
+    d.iter().filter(|(v, _)| *v != 0.0).map(|e| e.1).sum()
+}
 
 fn add_mass(d: &mut Dist, v: f64, p: f64) {
     if p <= 0.0 {
@@ -53,6 +58,9 @@ pub struct Frontier<'t> {
     /// sum of the terms' expectations, and a term reads few fluents.
     terms: Vec<Term<'t>>,
     reward_reads_interms: bool,
+    /// A reward term reads the next state or an interm fluent (decided once:
+    /// planners ask at every step).
+    reward_reads_next: bool,
     /// Every reward term is a table of state, action and next-state slots.
     tables_only: bool,
     /// The incremental step: each kernel's and reward term's parent slots,
@@ -203,7 +211,13 @@ impl<'t> Frontier<'t> {
             .iter()
             .map(|c| c.refs().into_iter().map(any_slot).collect())
             .collect();
+        let reward_reads_next = reward_reads_interms
+            || task
+                .reward
+                .iter()
+                .any(|c| c.ops.iter().any(|o| matches!(o, Op::Next(_))));
         Ok(Frontier {
+            reward_reads_next,
             kernel_slots,
             term_slots,
             changed: vec![true; sim.vals.len()],
@@ -272,7 +286,7 @@ impl<'t> Frontier<'t> {
                 continue;
             }
             let d = self.distribution(k)?;
-            self.ptrue[slot] = d.iter().filter(|(v, _)| *v != 0.0).map(|e| e.1).sum();
+            self.ptrue[slot] = p_true(&d);
             self.changed[slot] = full || d != self.interm[j];
             self.interm[j] = d;
         }
@@ -285,8 +299,7 @@ impl<'t> Frontier<'t> {
                 continue;
             }
             let d = self.distribution(k)?;
-            let p: f64 = d.iter().filter(|(v, _)| *v != 0.0).map(|e| e.1).sum();
-            let p = p.clamp(0.0, 1.0);
+            let p = p_true(&d).clamp(0.0, 1.0);
             self.changed[slot] = full || p != self.ptrue[slot];
             self.ptrue[slot] = p;
         }
@@ -307,7 +320,7 @@ impl<'t> Frontier<'t> {
         for j in 0..self.sim.task.interms.len() {
             let k = self.sim.interm_k.start + j;
             let d = self.distribution(k)?;
-            self.ptrue[lay.interm + j] = d.iter().filter(|(v, _)| *v != 0.0).map(|e| e.1).sum();
+            self.ptrue[lay.interm + j] = p_true(&d);
             self.interm[j] = d;
         }
         Ok(())
@@ -349,13 +362,7 @@ impl<'t> Frontier<'t> {
 
     /// Whether a reward term reads the next state (or interm fluents).
     pub fn reward_reads_next(&self) -> bool {
-        self.reward_reads_interms
-            || self
-                .sim
-                .task
-                .reward
-                .iter()
-                .any(|c| c.ops.iter().any(|o| matches!(o, Op::Next(_))))
+        self.reward_reads_next
     }
 
     fn expected_reward(&mut self) -> Result<f64, String> {
@@ -398,11 +405,7 @@ impl<'t> Frontier<'t> {
         let mut p = 1.0;
         for k in self.sim.precond_k.clone() {
             let d = self.distribution(k)?;
-            p *= d
-                .iter()
-                .filter(|(v, _)| *v != 0.0)
-                .map(|e| e.1)
-                .sum::<f64>();
+            p *= p_true(&d);
             if p == 0.0 {
                 break;
             }
@@ -585,14 +588,7 @@ impl<'t> Frontier<'t> {
         // a whole step.
         let mut script: Vec<usize> = Vec::new();
         for _ in 0..ENUMERATION_LIMIT {
-            BRANCHES.with(|b| {
-                *b.borrow_mut() = super::Branches {
-                    script: std::mem::take(&mut script),
-                    taken: Vec::new(),
-                    prob: 1.0,
-                    enumerable: true,
-                }
-            });
+            super::begin_path(std::mem::take(&mut script));
             let v = eval(
                 ops,
                 &super::Ctx::of(&self.sim.vals, lay),
@@ -600,24 +596,16 @@ impl<'t> Frontier<'t> {
                 &mut r,
                 Mode::Enumerate,
             );
-            let b = BRANCHES.with(|b| std::mem::take(&mut *b.borrow_mut()));
+            let b = super::end_path();
             let v = v.map_err(|e| e.to_string())?;
             if !b.enumerable {
                 return Err("a cpf draws from a continuous distribution".into());
             }
             add_mass(out, v, w * b.prob);
-            let mut taken = b.taken;
-            while let Some(&(c, n)) = taken.last() {
-                if c + 1 < n {
-                    break;
-                }
-                taken.pop();
-            }
-            match taken.last_mut() {
+            match super::next_script(b.taken) {
                 None => return Ok(()),
-                Some(last) => last.0 += 1,
+                Some(s) => script = s,
             }
-            script = taken.into_iter().map(|(c, _)| c).collect();
         }
         Err("a cpf has too many outcomes to enumerate".into())
     }
@@ -625,10 +613,5 @@ impl<'t> Frontier<'t> {
     /// The task's boolean state fluents as a belief of a known state.
     pub fn point(state: &[f64]) -> Vec<f64> {
         state.iter().map(|&x| (x != 0.0) as u8 as f64).collect()
-    }
-
-    /// Whether every state fluent's range is boolean (what [`Self::new`] needs).
-    pub fn supports(task: &GroundTask) -> bool {
-        task.state.iter().all(|f| f.range == Range::Bool)
     }
 }

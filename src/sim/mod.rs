@@ -202,6 +202,37 @@ fn branch(probs: &[f64], total: f64) -> usize {
     })
 }
 
+/// Starts a path of an enumeration that replays `script`.
+fn begin_path(script: Vec<usize>) {
+    BRANCHES.with(|b| {
+        *b.borrow_mut() = Branches {
+            script,
+            taken: Vec::new(),
+            prob: 1.0,
+            enumerable: true,
+        }
+    });
+}
+
+/// Ends the path: the choices it made and its probability.
+fn end_path() -> Branches {
+    BRANCHES.with(|b| std::mem::take(&mut *b.borrow_mut()))
+}
+
+/// The script of the path after one that made the choices `taken`:
+/// advance the last choice that has alternatives left and drop the
+/// choices after it; `None` when every path has been walked.
+fn next_script(mut taken: Vec<(usize, usize)>) -> Option<Vec<usize>> {
+    while let Some(&(c, n)) = taken.last() {
+        if c + 1 < n {
+            break;
+        }
+        taken.pop();
+    }
+    taken.last_mut()?.0 += 1;
+    Some(taken.into_iter().map(|(c, _)| c).collect())
+}
+
 fn unenumerable() {
     BRANCHES.with(|b| b.borrow_mut().enumerable = false);
 }
@@ -755,16 +786,7 @@ impl<'t> Simulator<'t> {
         cs: &[crate::ground::Constraint],
     ) -> Result<(), Violation> {
         for (j, k) in ks.enumerate() {
-            let v = kernel_value(
-                &self.kernels[k],
-                &self.vals,
-                self.lay,
-                &mut self.stack,
-                &mut self.check_rng,
-                Mode::Sample,
-            )
-            .unwrap_or(0.0);
-            if v == 0.0 {
+            if !self.kernel_true(k) {
                 let c = &cs[j];
                 return Err(Violation::Constraint {
                     kind: c.kind,
@@ -794,17 +816,10 @@ impl<'t> Simulator<'t> {
         let mut script: Vec<usize> = Vec::new();
         let mut r = rng(0);
         for _ in 0..limit {
-            BRANCHES.with(|b| {
-                *b.borrow_mut() = Branches {
-                    script: std::mem::take(&mut script),
-                    taken: Vec::new(),
-                    prob: 1.0,
-                    enumerable: true,
-                }
-            });
+            begin_path(std::mem::take(&mut script));
             self.load(state, Some(actions));
             let reward = self.step_loaded(&mut r, Mode::Enumerate);
-            let b = BRANCHES.with(|b| std::mem::take(&mut *b.borrow_mut()));
+            let b = end_path();
             let reward = reward.ok()?;
             if !b.enumerable {
                 return None;
@@ -826,20 +841,10 @@ impl<'t> Simulator<'t> {
                     }
                 }
             }
-            // The next path: advance the last choice that has alternatives
-            // left, and drop the choices after it.
-            let mut taken = b.taken;
-            while let Some(&(c, n)) = taken.last() {
-                if c + 1 < n {
-                    break;
-                }
-                taken.pop();
-            }
-            match taken.last_mut() {
+            match next_script(b.taken) {
                 None => return Some(out),
-                Some(last) => last.0 += 1,
+                Some(s) => script = s,
             }
-            script = taken.into_iter().map(|(c, _)| c).collect();
         }
         None
     }
