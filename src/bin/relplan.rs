@@ -146,13 +146,22 @@ struct RecordArgs {
 struct LearnArgs {
     /// Experiences, JSON lines.
     experiences: PathBuf,
-    /// pasula (NDR rules; Pasula et al. 2007).
+    /// pasula (NDR rules; Pasula et al. 2007) or lfit (the thesis learner:
+    /// planning operators with exogenous effects, written as RDDL).
     #[arg(long, default_value = "pasula")]
     learner: String,
-    /// The complexity penalty per literal.
-    #[arg(long, default_value_t = 0.5)]
-    alpha: f64,
-    /// Write the learned rules here (libPRADA's rule format).
+    /// The RDDL domain whose types, fluents, reward and constraints the
+    /// learned operators are written into (lfit; a file or a folder).
+    #[arg(long, value_name = "DOMAIN", num_args = 1..)]
+    skeleton: Vec<PathBuf>,
+    /// The complexity penalty per literal (default: 0.5 for pasula, 0.02
+    /// for lfit).
+    #[arg(long)]
+    alpha: Option<f64>,
+    #[command(flatten)]
+    lfit: LfitArgs,
+    /// Write the learned model here (pasula: libPRADA's rule format; lfit:
+    /// an RDDL domain).
     #[arg(short, long, value_name = "FILE")]
     output: PathBuf,
     /// Also measure the average variational distance to this true model,
@@ -164,6 +173,47 @@ struct LearnArgs {
     /// Fresh experiences for --eval.
     #[arg(long, default_value_t = 1000)]
     eval_steps: usize,
+}
+
+/// The thesis learner's parameters.
+#[derive(clap::Args, Debug, Clone)]
+struct LfitArgs {
+    /// At most this many variables per operator (ω).
+    #[arg(long, default_value_t = 3)]
+    omega: usize,
+    /// The confidence term's ε.
+    #[arg(long, default_value_t = 0.1)]
+    epsilon: f64,
+    /// The selection heuristic's δ.
+    #[arg(long, default_value_t = 0.05)]
+    delta: f64,
+    /// Operator selection keeps the κ most promising sets.
+    #[arg(long, default_value_t = 500)]
+    kappa: usize,
+    /// Select over all candidates at once (Alg. 8) instead of the
+    /// subsumption tree (Alg. 9).
+    #[arg(long)]
+    no_tree: bool,
+    /// Stop operator selection after this many seconds (anytime).
+    #[arg(long, value_name = "SECONDS")]
+    time_limit: Option<f64>,
+}
+
+impl LfitArgs {
+    fn params(&self, alpha: Option<f64>) -> relplan::learn::lfit::Params {
+        relplan::learn::lfit::Params {
+            alpha: alpha.unwrap_or(0.02),
+            epsilon: self.epsilon,
+            omega: self.omega,
+            delta: self.delta,
+            kappa: self.kappa,
+            tree: !self.no_tree,
+            time_limit: self
+                .time_limit
+                .map(|t| std::time::Duration::from_secs_f64(t.max(0.0))),
+            ..Default::default()
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -1161,11 +1211,127 @@ fn learn_eval(args: LearnEvalArgs) -> Result<i32> {
     Ok(0)
 }
 
+fn learn_lfit(args: LearnArgs) -> Result<i32> {
+    use relplan::learn::{experience, lfit, operators};
+    if args.skeleton.is_empty() {
+        eprintln!(
+            "error: --learner lfit writes an RDDL domain and needs one to write it into\n  help: add --skeleton DOMAIN.rddl (its types, fluents and reward are kept; its cpfs are not read)"
+        );
+        return Ok(lint::EXIT_USAGE);
+    }
+    let skel = match operators::Skeleton::from_paths(&args.skeleton) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            return Ok(lint::EXIT_ERRORS);
+        }
+    };
+    let exps = match experience::read(&args.experiences) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("{e}");
+            return Ok(lint::EXIT_ERRORS);
+        }
+    };
+    let params = args.lfit.params(args.alpha);
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "selecting operators [{bar:30}] {pos}/{len} heads, {elapsed}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let start = std::time::Instant::now();
+    let learned = lfit::learn(&exps, &skel, &params, &mut |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    let (learned, ground) = match learned {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(lint::EXIT_USAGE);
+        }
+    };
+    let header = format!(
+        "Learned by `relplan learn --learner lfit` from {} experiences ({}):\n{} operators selected from {} candidates.\n{}",
+        exps.len(),
+        args.experiences.display(),
+        learned.operators.len(),
+        learned.candidates,
+        learned
+            .operators
+            .iter()
+            .map(|o| format!("  {}", o.display()))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    let text = match operators::to_rddl(&skel, &ground, &learned.operators, &header) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("{e}");
+            return Ok(EXIT_SIM_ERROR);
+        }
+    };
+    write_output(Some(&args.output), &text)?;
+    println!(
+        "learned {} operators ({} candidates) from {} experiences in {:.2} s{} (score {:.4}); wrote {}",
+        learned.operators.len(),
+        learned.candidates,
+        exps.len(),
+        start.elapsed().as_secs_f64(),
+        if learned.timed_out { ", cut short by --time-limit" } else { "" },
+        learned.score,
+        args.output.display()
+    );
+    if let Some(dir) = &args.eval {
+        let truth = match relplan::load::load(std::slice::from_ref(dir), args.instance.as_deref()) {
+            Ok(t) => t,
+            Err(e) => return Ok(report_load_error(e)),
+        };
+        let model =
+            match relplan::learn::ground_learned(std::slice::from_ref(dir), &text, &truth.instance)
+            {
+                Ok(t) => t,
+                Err(e) => {
+                    eprintln!(
+                        "error: the learned domain does not ground on {}: {e}",
+                        truth.instance
+                    );
+                    return Ok(EXIT_SIM_ERROR);
+                }
+            };
+        let fresh = match experience::record_random(&truth, args.eval_steps, 0xE7A1, &mut || {}) {
+            Ok(x) => x,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(EXIT_SIM_ERROR);
+            }
+        };
+        match relplan::learn::variational_distance(&truth, &model, &fresh) {
+            Ok((d, _)) => println!(
+                "average variational distance to {} on {} fresh experiences: {d:.4}",
+                truth.instance,
+                fresh.len()
+            ),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(EXIT_SIM_ERROR);
+            }
+        }
+    }
+    Ok(0)
+}
+
 fn learn(args: LearnArgs) -> Result<i32> {
     use relplan::learn::{experience, pasula};
+    if args.learner == "lfit" {
+        return learn_lfit(args);
+    }
     if args.learner != "pasula" {
         eprintln!(
-            "error: unknown learner `{}` (expected: pasula)",
+            "error: unknown learner `{}` (expected: pasula or lfit)",
             args.learner
         );
         return Ok(lint::EXIT_USAGE);
@@ -1183,7 +1349,7 @@ fn learn(args: LearnArgs) -> Result<i32> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
     );
     let params = pasula::Params {
-        alpha: args.alpha,
+        alpha: args.alpha.unwrap_or(0.5),
         ..pasula::Params::default()
     };
     let start = std::time::Instant::now();

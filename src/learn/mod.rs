@@ -8,7 +8,10 @@
 
 pub mod eval;
 pub mod experience;
+pub mod lfit;
+pub mod operators;
 pub mod pasula;
+pub mod select;
 
 use crate::ground::GroundTask;
 use crate::sim::Simulator;
@@ -89,4 +92,31 @@ pub fn rules_distance(
         }
     }
     Ok(if n == 0 { 0.0 } else { total / n as f64 })
+}
+
+/// Grounds a learned RDDL domain on the instances among `paths` (every
+/// RDDL file there but the domain, which `learned` replaces).
+pub fn ground_learned(
+    paths: &[std::path::PathBuf],
+    learned: &str,
+    instance: &str,
+) -> Result<GroundTask, String> {
+    let mut texts: Vec<(String, String)> = vec![("learned.rddl".into(), learned.to_string())];
+    for f in crate::load::files(paths).map_err(|e| e.to_string())? {
+        if f.extension().is_none_or(|x| x != "rddl") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&f).map_err(|e| format!("{}: {e}", f.display()))?;
+        let has_domain = crate::syntax::parser::split_blocks(&text)
+            .iter()
+            .any(|&(a, b)| text[a..b].trim_start().starts_with("domain"));
+        if !has_domain {
+            texts.push((f.display().to_string(), text));
+        }
+    }
+    let refs: Vec<(&str, &str)> = texts
+        .iter()
+        .map(|(a, b)| (a.as_str(), b.as_str()))
+        .collect();
+    crate::load::load_texts(&refs, instance).map_err(|e| e.to_string())
 }

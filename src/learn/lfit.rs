@@ -1,0 +1,835 @@
+//! The thesis learner (chapter 5): planning operators with action effects
+//! and exogenous effects, from LFIT candidates and operator selection.
+//!
+//! The pipeline (`../shared/design/algorithms.md` §4–5, thesis §5.2):
+//! 1. normalisation: at most `n_max` copies of one (s, a) are kept;
+//! 2. grounded → relational: for every ordered choice of ω − m objects
+//!    besides the m objects of the action, the action's objects and then the
+//!    chosen ones become the variables 0, 1, …; literals that still name
+//!    other objects are dropped;
+//! 3. relational → propositional: every relational atom over the variables
+//!    is one boolean feature, and the action (with the pattern of its
+//!    variables, or `noop`) one multi-valued feature;
+//! 4. LFIT: per target (a feature and the value it may change to), the
+//!    minimal bodies in GULA's manner (see [`candidates`]);
+//! 5. back to planning operators: `head : p ← body (, action)`, a body with
+//!    no action being an exogenous effect; variables renamed canonically,
+//!    duplicates merged; p is the frequency of the change over the ground
+//!    instances the operator covers;
+//! 6. operator selection per head (`super::select`).
+//!
+//! Invariants: the learner is deterministic for given experiences and
+//! parameters (every map it iterates is ordered or indexed); it reads only
+//! the experiences and the skeleton's declarations (never the skeleton's
+//! cpfs).
+
+use super::experience::{split_literal, Experience};
+use super::operators::{Operator, Skeleton};
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// The learner's parameters (defaults: the thesis's Tireworld row of
+/// algorithms.md §8, with ω = 3 so that Crossing and Elevators fit).
+#[derive(Clone, Debug)]
+pub struct Params {
+    /// Complexity penalty per literal (α).
+    pub alpha: f64,
+    /// The confidence term's ε: Conf(n) = 1 − exp(−2ε²n).
+    pub epsilon: f64,
+    /// At most this many variables per operator (ω).
+    pub omega: usize,
+    /// The heuristic's likelihood for an uncovered change is 1 − δ.
+    pub delta: f64,
+    /// Operator selection keeps the κ most promising sets.
+    pub kappa: usize,
+    /// The likelihood of a change no operator explains, or that two
+    /// operators with different probabilities claim.
+    pub p_min: f64,
+    /// Use the subsumption tree (Alg. 9) rather than one selection over
+    /// every candidate (Alg. 8 alone).
+    pub tree: bool,
+    /// Copies of one (s, a) kept by the normalisation.
+    pub n_max: usize,
+    /// A one-literal split of a rule's instances refutes the rule when its
+    /// likelihood-ratio statistic G² exceeds this (χ²₁; 10.83 is p = 0.001).
+    pub significance: f64,
+    /// At most this many body literals (the action counts as one).
+    pub max_body: usize,
+    /// At most this many rules examined per target.
+    pub max_nodes: usize,
+    /// Stop the selection (anytime) when this much time has passed.
+    pub time_limit: Option<std::time::Duration>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            alpha: 0.02,
+            epsilon: 0.1,
+            omega: 3,
+            delta: 0.05,
+            kappa: 500,
+            p_min: 1e-10,
+            tree: true,
+            n_max: 10,
+            significance: 10.83,
+            max_body: 6,
+            max_nodes: 4000,
+            time_limit: None,
+        }
+    }
+}
+
+/// What the learner returns.
+#[derive(Clone, Debug)]
+pub struct Learned {
+    pub operators: Vec<Operator>,
+    /// The candidates LFIT produced (after merging duplicates).
+    pub candidates: usize,
+    /// The selected operators' score (summed over heads).
+    pub score: f64,
+    /// Whether the time limit cut the selection short.
+    pub timed_out: bool,
+}
+
+pub type Obj = u16;
+
+/// Ground experiences, indexed: atoms are numbered, a state is a bitset.
+pub struct Ground {
+    pub preds: Vec<String>,
+    pub arity: Vec<usize>,
+    /// Per predicate, the type of each parameter.
+    pub param_types: Vec<Vec<String>>,
+    /// Per predicate: a state fluent (it can be a head).
+    pub is_state: Vec<bool>,
+    pub actions: Vec<String>,
+    /// Per action symbol, the type of each parameter.
+    pub action_types: Vec<Vec<String>>,
+    pub objects: Vec<String>,
+    pub obj_type: Vec<String>,
+    tables: Vec<Vec<u32>>,
+    pub n_atoms: usize,
+    pub exps: Vec<GExp>,
+}
+
+pub struct GExp {
+    pub state: Vec<u64>,
+    pub next: Vec<u64>,
+    /// The action symbol and its objects; `None` for noop.
+    pub action: Option<(u16, Vec<Obj>)>,
+}
+
+const NONE: u32 = u32::MAX;
+
+fn bit(v: &[u64], i: u32) -> bool {
+    i != NONE && (v[(i >> 6) as usize] >> (i & 63)) & 1 == 1
+}
+
+impl Ground {
+    /// The atom's number, or NONE for an atom no experience makes true
+    /// (false everywhere).
+    pub fn atom(&self, pred: u16, args: &[Obj]) -> u32 {
+        let n = self.objects.len();
+        let mut k = 0usize;
+        for &a in args {
+            k = k * n + a as usize;
+        }
+        self.tables[pred as usize].get(k).copied().unwrap_or(NONE)
+    }
+
+    pub fn holds(&self, state: &[u64], pred: u16, args: &[Obj]) -> bool {
+        bit(state, self.atom(pred, args))
+    }
+
+    pub fn objects_of(&self, ty: &str) -> Vec<Obj> {
+        (0..self.objects.len() as Obj)
+            .filter(|&o| self.obj_type[o as usize] == ty)
+            .collect()
+    }
+
+    /// Indexes the experiences against the skeleton's declarations, after
+    /// the normalisation (at most `n_max` copies of one (s, a)).
+    pub fn build(exps: &[Experience], skel: &Skeleton, n_max: usize) -> Result<Ground, String> {
+        let mut preds: Vec<String> = Vec::new();
+        let mut pred_ix: FxHashMap<String, u16> = FxHashMap::default();
+        let mut param_types = Vec::new();
+        let mut is_state = Vec::new();
+        let mut actions: Vec<String> = Vec::new();
+        let mut action_types: Vec<Vec<String>> = Vec::new();
+        let mut action_ix: FxHashMap<String, u16> = FxHashMap::default();
+        for p in &skel.fluents {
+            if p.action {
+                action_ix.insert(p.name.clone(), actions.len() as u16);
+                actions.push(p.name.clone());
+                action_types.push(p.params.clone());
+            } else if p.boolean {
+                pred_ix.insert(p.name.clone(), preds.len() as u16);
+                preds.push(p.name.clone());
+                param_types.push(p.params.clone());
+                is_state.push(p.state);
+            }
+        }
+        let mut objects: Vec<String> = Vec::new();
+        let mut obj_ix: FxHashMap<String, Obj> = FxHashMap::default();
+        let mut obj_type: Vec<String> = Vec::new();
+        // Parsed literals, with the objects' types taken from where they
+        // appear.
+        let mut intern = |name: &str,
+                          ty: &str,
+                          objects: &mut Vec<String>,
+                          obj_type: &mut Vec<String>|
+         -> Result<Obj, String> {
+            if let Some(&o) = obj_ix.get(name) {
+                if obj_type[o as usize] != ty {
+                    return Err(format!(
+                        "object `{name}` appears as a `{}` and as a `{ty}`",
+                        obj_type[o as usize]
+                    ));
+                }
+                return Ok(o);
+            }
+            let o = objects.len() as Obj;
+            objects.push(name.to_string());
+            obj_type.push(ty.to_string());
+            obj_ix.insert(name.to_string(), o);
+            Ok(o)
+        };
+        type Lit = (u16, Vec<Obj>);
+        let mut parsed: Vec<(Vec<Lit>, Option<Lit>, Vec<Lit>)> = Vec::new();
+        for (i, e) in exps.iter().enumerate() {
+            let mut lits = |list: &[String],
+                            objects: &mut Vec<String>,
+                            obj_type: &mut Vec<String>|
+             -> Result<Vec<Lit>, String> {
+                let mut out = Vec::new();
+                for l in list {
+                    let (p, args) = split_literal(l);
+                    let &pi = pred_ix.get(p).ok_or_else(|| {
+                        format!(
+                            "experience {}: `{l}` is not a boolean fluent of the skeleton",
+                            i + 1
+                        )
+                    })?;
+                    let types = &param_types[pi as usize];
+                    if types.len() != args.len() {
+                        return Err(format!(
+                            "experience {}: `{l}` has {} arguments; `{p}` takes {}",
+                            i + 1,
+                            args.len(),
+                            types.len()
+                        ));
+                    }
+                    let mut os = Vec::new();
+                    for (a, t) in args.iter().zip(types) {
+                        os.push(intern(a, t, objects, obj_type)?);
+                    }
+                    out.push((pi, os));
+                }
+                Ok(out)
+            };
+            let s = lits(&e.state, &mut objects, &mut obj_type)?;
+            let n = lits(&e.next, &mut objects, &mut obj_type)?;
+            let a = if e.action == "noop" {
+                None
+            } else {
+                let (p, args) = split_literal(&e.action);
+                let &ai = action_ix.get(p).ok_or_else(|| {
+                    format!(
+                        "experience {}: `{}` is not an action of the skeleton",
+                        i + 1,
+                        e.action
+                    )
+                })?;
+                let types = &skel
+                    .fluents
+                    .iter()
+                    .find(|f| f.action && f.name == p)
+                    .map(|f| f.params.clone())
+                    .unwrap_or_default();
+                if types.len() != args.len() {
+                    return Err(format!(
+                        "experience {}: `{}` has {} arguments; `{p}` takes {}",
+                        i + 1,
+                        e.action,
+                        args.len(),
+                        types.len()
+                    ));
+                }
+                let mut os = Vec::new();
+                for (a, t) in args.iter().zip(types) {
+                    os.push(intern(a, t, &mut objects, &mut obj_type)?);
+                }
+                Some((ai, os))
+            };
+            parsed.push((s, a, n));
+        }
+        let n_obj = objects.len().max(1);
+        let mut tables: Vec<Vec<u32>> = Vec::new();
+        for (pi, types) in param_types.iter().enumerate() {
+            let size = n_obj.checked_pow(types.len() as u32).unwrap_or(usize::MAX);
+            if size > 1 << 22 {
+                return Err(format!(
+                    "`{}` has too many groundings ({} objects, {} places) for the learner",
+                    preds[pi],
+                    n_obj,
+                    types.len()
+                ));
+            }
+            tables.push(vec![NONE; size]);
+        }
+        let mut n_atoms = 0u32;
+        for (s, _, n) in &parsed {
+            for (p, args) in s.iter().chain(n) {
+                let mut k = 0usize;
+                for &a in args {
+                    k = k * n_obj + a as usize;
+                }
+                let slot = &mut tables[*p as usize][k];
+                if *slot == NONE {
+                    *slot = n_atoms;
+                    n_atoms += 1;
+                }
+            }
+        }
+        let words = (n_atoms as usize).div_ceil(64).max(1);
+        let mut g = Ground {
+            preds,
+            arity: param_types.iter().map(|t| t.len()).collect(),
+            param_types,
+            is_state,
+            actions,
+            action_types,
+            objects,
+            obj_type,
+            tables,
+            n_atoms: n_atoms as usize,
+            exps: Vec::new(),
+        };
+        let mut copies: FxHashMap<(Vec<u64>, Option<(u16, Vec<Obj>)>), usize> =
+            FxHashMap::default();
+        for (s, a, n) in parsed {
+            let mut sv = vec![0u64; words];
+            let mut nv = vec![0u64; words];
+            for (p, args) in &s {
+                let i = g.atom(*p, args);
+                sv[(i >> 6) as usize] |= 1 << (i & 63);
+            }
+            for (p, args) in &n {
+                let i = g.atom(*p, args);
+                nv[(i >> 6) as usize] |= 1 << (i & 63);
+            }
+            let c = copies.entry((sv.clone(), a.clone())).or_insert(0);
+            *c += 1;
+            if *c > n_max.max(1) {
+                continue;
+            }
+            g.exps.push(GExp {
+                state: sv,
+                next: nv,
+                action: a,
+            });
+        }
+        Ok(g)
+    }
+}
+
+/// A relational atom over variables: one propositional feature.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Feature {
+    pub pred: u16,
+    pub vars: Vec<u8>,
+}
+
+/// The propositional data of step 3.
+pub struct Propositional {
+    pub features: Vec<Feature>,
+    /// Index 0 is `noop`; others are (action symbol, variables).
+    pub actions: Vec<Option<(u16, Vec<u8>)>>,
+    /// (state, next, action) → count.
+    pub rows: Vec<(u128, u128, u16, u32)>,
+}
+
+/// Steps 2 and 3: relational experiences over at most ω variables, as
+/// propositional rows (identical rows merged, with their counts).
+pub fn propositional(g: &Ground, omega: usize) -> Result<Propositional, String> {
+    let mut features: Vec<Feature> = Vec::new();
+    let mut fix: FxHashMap<Feature, usize> = FxHashMap::default();
+    let mut actions: Vec<Option<(u16, Vec<u8>)>> = vec![None];
+    let mut aix: FxHashMap<Option<(u16, Vec<u8>)>, u16> = FxHashMap::default();
+    aix.insert(None, 0);
+    let mut rows: FxHashMap<(u128, u128, u16), u32> = FxHashMap::default();
+    let n_obj = g.objects.len();
+    // The true atoms of every state, decoded once.
+    let mut atom_of: Vec<(u16, Vec<Obj>)> = vec![(0, Vec::new()); g.n_atoms];
+    for (p, table) in g.tables.iter().enumerate() {
+        for (k, &id) in table.iter().enumerate() {
+            if id != NONE {
+                let mut args = vec![0 as Obj; g.arity[p]];
+                let mut r = k;
+                for slot in args.iter_mut().rev() {
+                    *slot = (r % n_obj.max(1)) as Obj;
+                    r /= n_obj.max(1);
+                }
+                atom_of[id as usize] = (p as u16, args);
+            }
+        }
+    }
+    let ones = |v: &[u64]| -> Vec<u32> {
+        let mut out = Vec::new();
+        for (w, &x) in v.iter().enumerate() {
+            let mut x = x;
+            while x != 0 {
+                let b = x.trailing_zeros();
+                out.push((w as u32) * 64 + b);
+                x &= x - 1;
+            }
+        }
+        out
+    };
+    let mut overflow = false;
+    for e in &g.exps {
+        let mut var_of = vec![u8::MAX; n_obj];
+        let mut bound: Vec<Obj> = Vec::new();
+        let pattern = e.action.as_ref().map(|(a, os)| {
+            let vars = os
+                .iter()
+                .map(|&o| {
+                    if var_of[o as usize] == u8::MAX {
+                        var_of[o as usize] = bound.len() as u8;
+                        bound.push(o);
+                    }
+                    var_of[o as usize]
+                })
+                .collect::<Vec<u8>>();
+            (*a, vars)
+        });
+        let act = *aix.entry(pattern.clone()).or_insert_with(|| {
+            actions.push(pattern.clone());
+            (actions.len() - 1) as u16
+        });
+        let s_atoms = ones(&e.state);
+        let n_atoms = ones(&e.next);
+        let rest: Vec<Obj> = (0..n_obj as Obj)
+            .filter(|&o| var_of[o as usize] == u8::MAX)
+            .collect();
+        let free = omega.saturating_sub(bound.len()).min(rest.len());
+        // Every ordered choice of `free` objects of `rest`.
+        for choice in ordered_choices(rest.len(), free) {
+            let mut vo = var_of.clone();
+            for (i, &c) in choice.iter().enumerate() {
+                vo[rest[c] as usize] = (bound.len() + i) as u8;
+            }
+            let mut enc = |atoms: &[u32]| -> u128 {
+                let mut bits = 0u128;
+                'a: for &id in atoms {
+                    let (p, args) = &atom_of[id as usize];
+                    let mut vars = Vec::with_capacity(args.len());
+                    for &o in args {
+                        let v = vo[o as usize];
+                        if v == u8::MAX {
+                            continue 'a;
+                        }
+                        vars.push(v);
+                    }
+                    let f = Feature { pred: *p, vars };
+                    let i = match fix.get(&f) {
+                        Some(&i) => i,
+                        None => {
+                            features.push(f.clone());
+                            fix.insert(f, features.len() - 1);
+                            features.len() - 1
+                        }
+                    };
+                    if i >= 128 {
+                        overflow = true;
+                        continue;
+                    }
+                    bits |= 1u128 << i;
+                }
+                bits
+            };
+            let s = enc(&s_atoms);
+            let n = enc(&n_atoms);
+            *rows.entry((s, n, act)).or_insert(0) += 1;
+        }
+    }
+    if overflow {
+        return Err(format!(
+            "more than 128 relational atoms over {omega} variables ({}); lower --omega",
+            features.len()
+        ));
+    }
+    let mut rows: Vec<(u128, u128, u16, u32)> = rows
+        .into_iter()
+        .map(|((s, n, a), c)| (s, n, a, c))
+        .collect();
+    rows.sort_unstable();
+    Ok(Propositional {
+        features,
+        actions,
+        rows,
+    })
+}
+
+/// Every ordered choice of `len` distinct indices below `n`.
+pub fn ordered_choices(n: usize, len: usize) -> Vec<Vec<usize>> {
+    fn go(n: usize, len: usize, cur: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+        if cur.len() == len {
+            out.push(cur.clone());
+            return;
+        }
+        for i in 0..n {
+            if !cur.contains(&i) {
+                cur.push(i);
+                go(n, len, cur, out);
+                cur.pop();
+            }
+        }
+    }
+    let mut out = Vec::new();
+    go(n, len.min(n), &mut Vec::new(), &mut out);
+    out
+}
+
+/// A rule body over the features: positive and negative features, and the
+/// action value (None: any action, an exogenous effect).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Body {
+    pub pos: u128,
+    pub neg: u128,
+    pub action: Option<u16>,
+}
+
+impl Body {
+    pub fn len(&self) -> usize {
+        (self.pos.count_ones() + self.neg.count_ones()) as usize + self.action.is_some() as usize
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    fn matches(&self, s: u128, a: u16) -> bool {
+        s & self.pos == self.pos && s & self.neg == 0 && self.action.is_none_or(|x| x == a)
+    }
+    /// `self` is at least as general as `other`.
+    pub fn subsumes(&self, other: &Body) -> bool {
+        self.pos & !other.pos == 0
+            && self.neg & !other.neg == 0
+            && (self.action.is_none() || self.action == other.action)
+    }
+}
+
+/// The likelihood-ratio statistic of splitting (n, k) into (n1, k1) and
+/// the rest: 2 Σ [k ln(p̂_side / p̂) + (n − k) ln((1 − p̂_side) / (1 − p̂))].
+pub fn g_squared(n: f64, k: f64, n1: f64, k1: f64) -> f64 {
+    let xlogy = |x: f64, y: f64| if x <= 0.0 { 0.0 } else { x * y.ln() };
+    let ll = |n: f64, k: f64| {
+        if n <= 0.0 {
+            return 0.0;
+        }
+        let p = k / n;
+        xlogy(k, p) + xlogy(n - k, 1.0 - p)
+    };
+    (2.0 * (ll(n1, k1) + ll(n - n1, k - k1) - ll(n, k))).max(0.0)
+}
+
+/// Step 4 for one target: the feature `head` changing to `value`.
+///
+/// GULA starts from the most general rule and replaces every rule that
+/// matches a negative example by its least specialisations, keeping only
+/// rules no kept rule subsumes; what remains are the minimal rules. With
+/// several outcomes per state (and one sample of most states), "matches a
+/// negative" becomes: a one-literal split of the rule's instances changes
+/// the frequency of the change significantly (G² above
+/// `params.significance`). On deterministic, consistent data any split
+/// that separates changes from non-changes is significant at threshold 0,
+/// and the result is GULA's: the minimal bodies that match positives and
+/// no negative (a test checks this against brute force). The rules that
+/// were refuted on the way (and saw the change) are returned too, marked
+/// impure, when `params.tree` is set: they are the more general operators
+/// the subsumption tree may prefer. Rules are
+/// examined breadth-first, so each kept one is minimal; rules that never
+/// see the change are dropped.
+pub fn candidates(
+    data: &Propositional,
+    head: usize,
+    value: bool,
+    params: &Params,
+    deadline: Option<Instant>,
+) -> Vec<(Body, u32, u32, bool)> {
+    // Instances: rows where the head differs from `value`, merged over
+    // next states into (state, action) → (n, k).
+    let hb = 1u128 << head;
+    let mut inst: FxHashMap<(u128, u16), (u32, u32)> = FxHashMap::default();
+    for &(s, n, a, c) in &data.rows {
+        if (s & hb != 0) == value {
+            continue;
+        }
+        let e = inst.entry((s, a)).or_insert((0, 0));
+        e.0 += c;
+        if (n & hb != 0) == value {
+            e.1 += c;
+        }
+    }
+    let mut inst: Vec<(u128, u16, u32, u32)> = inst
+        .into_iter()
+        .map(|((s, a), (n, k))| (s, a, n, k))
+        .collect();
+    inst.sort_unstable();
+    let nf = data.features.len().min(128);
+    let na = data.actions.len();
+    let mut kept: Vec<(Body, u32, u32)> = Vec::new();
+    let mut general: Vec<(Body, u32, u32)> = Vec::new();
+    let mut seen: FxHashSet<Body> = FxHashSet::default();
+    let mut queue: VecDeque<Body> = VecDeque::new();
+    let root = Body {
+        pos: 0,
+        neg: 0,
+        action: None,
+    };
+    queue.push_back(root);
+    seen.insert(root);
+    let mut nodes = 0usize;
+    let mut fn_ = vec![0u64; nf];
+    let mut fk = vec![0u64; nf];
+    let mut an = vec![0u64; na];
+    let mut ak = vec![0u64; na];
+    while let Some(b) = queue.pop_front() {
+        nodes += 1;
+        if nodes > params.max_nodes || deadline.is_some_and(|d| Instant::now() > d) {
+            break;
+        }
+        if kept.iter().any(|(k, _, _)| k.subsumes(&b)) {
+            continue;
+        }
+        fn_.iter_mut().for_each(|x| *x = 0);
+        fk.iter_mut().for_each(|x| *x = 0);
+        an.iter_mut().for_each(|x| *x = 0);
+        ak.iter_mut().for_each(|x| *x = 0);
+        let (mut n, mut k) = (0u64, 0u64);
+        for &(s, a, cn, ck) in &inst {
+            if !b.matches(s, a) {
+                continue;
+            }
+            n += cn as u64;
+            k += ck as u64;
+            an[a as usize] += cn as u64;
+            ak[a as usize] += ck as u64;
+            let mut x = s;
+            while x != 0 {
+                let f = x.trailing_zeros() as usize;
+                fn_[f] += cn as u64;
+                fk[f] += ck as u64;
+                x &= x - 1;
+            }
+        }
+        if k == 0 {
+            continue;
+        }
+        let (nn, kk) = (n as f64, k as f64);
+        let mut splits: Vec<Body> = Vec::new();
+        let used = b.pos | b.neg | hb;
+        for f in 0..nf {
+            if used >> f & 1 == 1 || fn_[f] == 0 || fn_[f] == n {
+                continue;
+            }
+            if g_squared(nn, kk, fn_[f] as f64, fk[f] as f64) > params.significance {
+                splits.push(Body {
+                    pos: b.pos | 1 << f,
+                    ..b
+                });
+                splits.push(Body {
+                    neg: b.neg | 1 << f,
+                    ..b
+                });
+            }
+        }
+        if b.action.is_none() {
+            for a in 0..na {
+                if an[a] == 0 || an[a] == n {
+                    continue;
+                }
+                if g_squared(nn, kk, an[a] as f64, ak[a] as f64) > params.significance {
+                    splits.push(Body {
+                        action: Some(a as u16),
+                        ..b
+                    });
+                }
+            }
+        }
+        if splits.is_empty() || b.len() >= params.max_body {
+            kept.push((b, n as u32, k as u32));
+            continue;
+        }
+        general.push((b, n as u32, k as u32));
+        for c in splits {
+            if seen.insert(c) && !kept.iter().any(|(k, _, _)| k.subsumes(&c)) {
+                queue.push_back(c);
+            }
+        }
+    }
+    let mut out: Vec<(Body, u32, u32, bool)> =
+        kept.into_iter().map(|(b, n, k)| (b, n, k, true)).collect();
+    if params.tree {
+        out.extend(general.into_iter().map(|(b, n, k)| (b, n, k, false)));
+    }
+    out
+}
+
+/// GULA proper (pylfit's `gula.py`, with LF1T's removal of subsumed
+/// rules) on the target's instances: positives are (state, action) rows in
+/// which the change happened at least once, negatives the others. Starting
+/// from the most general rule, every rule that matches a negative is
+/// replaced by its least specialisations that no longer match it (one
+/// literal the negative lacks, or an action other than its), keeping those
+/// that still match a positive, are within `max_body`, and that no kept
+/// rule subsumes. The result is every minimal rule that matches positives
+/// and no negative (up to `max_nodes` rules).
+pub fn gula(
+    data: &Propositional,
+    head: usize,
+    value: bool,
+    params: &Params,
+    deadline: Option<Instant>,
+) -> Vec<Body> {
+    let hb = 1u128 << head;
+    let mut pos: FxHashSet<(u128, u16)> = FxHashSet::default();
+    let mut all: FxHashSet<(u128, u16)> = FxHashSet::default();
+    for &(s, n, a, _) in &data.rows {
+        if (s & hb != 0) == value {
+            continue;
+        }
+        all.insert((s, a));
+        if (n & hb != 0) == value {
+            pos.insert((s, a));
+        }
+    }
+    let mut positives: Vec<(u128, u16)> = pos.iter().copied().collect();
+    positives.sort_unstable();
+    let mut negatives: Vec<(u128, u16)> = all.difference(&pos).copied().collect();
+    negatives.sort_unstable();
+    if positives.is_empty() {
+        return Vec::new();
+    }
+    let nf = data.features.len().min(128);
+    let na = data.actions.len() as u16;
+    let mut rules: Vec<Body> = vec![Body {
+        pos: 0,
+        neg: 0,
+        action: None,
+    }];
+    let useful = |b: &Body| positives.iter().any(|&(s, a)| b.matches(s, a));
+    for &(ns, na_) in &negatives {
+        if deadline.is_some_and(|d| Instant::now() > d) {
+            break;
+        }
+        let (matching, rest): (Vec<Body>, Vec<Body>) =
+            rules.into_iter().partition(|r| r.matches(ns, na_));
+        rules = rest;
+        for r in matching {
+            let mut specs: Vec<Body> = Vec::new();
+            if r.len() < params.max_body {
+                for f in 0..nf {
+                    let m = 1u128 << f;
+                    if (r.pos | r.neg | hb) & m != 0 {
+                        continue;
+                    }
+                    specs.push(if ns & m != 0 {
+                        Body {
+                            neg: r.neg | m,
+                            ..r
+                        }
+                    } else {
+                        Body {
+                            pos: r.pos | m,
+                            ..r
+                        }
+                    });
+                }
+                if r.action.is_none() {
+                    for a in (0..na).filter(|&a| a != na_) {
+                        specs.push(Body {
+                            action: Some(a),
+                            ..r
+                        });
+                    }
+                }
+            }
+            for c in specs {
+                if rules.len() >= params.max_nodes {
+                    break;
+                }
+                if rules.iter().any(|k| k.subsumes(&c)) || !useful(&c) {
+                    continue;
+                }
+                rules.retain(|k| !c.subsumes(k));
+                rules.push(c);
+            }
+        }
+    }
+    rules
+}
+
+/// Steps 2–5: the candidate operators, lifted, renamed canonically and
+/// merged.
+pub fn lift_candidates(
+    g: &Ground,
+    data: &Propositional,
+    params: &Params,
+    deadline: Option<Instant>,
+) -> Vec<Operator> {
+    let mut out: Vec<Operator> = Vec::new();
+    let mut seen: FxHashSet<String> = FxHashSet::default();
+    for (h, f) in data.features.iter().enumerate().take(128) {
+        if !g.is_state[f.pred as usize] {
+            continue;
+        }
+        let mut distinct = f.vars.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        if distinct.len() != f.vars.len() {
+            continue;
+        }
+        for value in [true, false] {
+            let stat = candidates(data, h, value, params, deadline);
+            let exact = gula(data, h, value, params, deadline);
+            for b in stat.into_iter().map(|c| c.0).chain(exact) {
+                if let Some(op) = Operator::lift(g, data, h, value, &b) {
+                    if seen.insert(op.key()) {
+                        out.push(op);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The whole learner: the operators, and the indexed experiences their
+/// numbers refer to.
+pub fn learn(
+    exps: &[Experience],
+    skel: &Skeleton,
+    params: &Params,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<(Learned, Ground), String> {
+    if exps.is_empty() {
+        return Err("no experiences to learn from".into());
+    }
+    let start = Instant::now();
+    let deadline = params.time_limit.map(|t| start + t);
+    let g = Ground::build(exps, skel, params.n_max)?;
+    let data = propositional(&g, params.omega)?;
+    let cands = lift_candidates(&g, &data, params, deadline);
+    let n_cands = cands.len();
+    let sel = super::select::select_all(&g, cands, params, deadline, progress);
+    Ok((
+        Learned {
+            operators: sel.operators,
+            candidates: n_cands,
+            score: sel.score,
+            timed_out: sel.timed_out,
+        },
+        g,
+    ))
+}

@@ -1,0 +1,505 @@
+//! Operator selection (thesis Alg. 8 and 9, algorithms.md §5), on the
+//! ground experiences.
+//!
+//! The score of a set O of operators is
+//! `s(O) = (1/|E|) Σ_e log P(e | O) − α Σ_o size(o) / Conf(E, ε)`, with
+//! `Conf(E, ε) = 1 − exp(−2ε²|E|)` over all the experiences (the thesis
+//! leaves open whether |E| counts all of them or those an operator covers;
+//! per operator, the term buries every rarely seen action). It
+//! decomposes over heads (a predicate and the value it changes to), so
+//! each head is selected on its own. An instance is a ground fluent that
+//! could change to the head's value in one experience. Its likelihood:
+//! - covered by one operator (or by several that agree on p): p if it
+//!   changed, 1 − p if not;
+//! - covered by operators that disagree (a conflict): `p_min`;
+//! - covered by none: 1 if it did not change, `p_min` if it did (the
+//!   heuristic s_h gives a change some candidate covers 1 − δ instead).
+//!
+//! Alg. 8 is a best-first search over unions of sets, bounded to the κ best
+//! by s_h; Alg. 9 runs it on the leaves of the subsumption tree and on the
+//! chosen leaves with their parents, pruning leaves until nothing changes.
+//! Both stop at the deadline with the best set so far.
+
+use super::lfit::{Ground, Obj, Params};
+use super::operators::{Act, Operator};
+use rustc_hash::FxHashSet;
+use std::time::Instant;
+
+pub struct Selection {
+    pub operators: Vec<Operator>,
+    pub score: f64,
+    pub timed_out: bool,
+}
+
+struct Inst {
+    exp: u32,
+    args: Vec<Obj>,
+}
+
+/// Does `o` apply to the ground fluent `args` of its head in experience
+/// `e`? Variables bind distinct objects.
+pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> bool {
+    const FREE: Obj = Obj::MAX;
+    let nv = o.var_types.len();
+    let mut bind: Vec<Obj> = vec![FREE; nv];
+    for (&v, &a) in o.head.1.iter().zip(args) {
+        if bind[v as usize] != FREE && bind[v as usize] != a {
+            return false;
+        }
+        bind[v as usize] = a;
+    }
+    match &o.action {
+        Act::Any => {}
+        Act::Noop => {
+            if e.action.is_some() {
+                return false;
+            }
+        }
+        Act::Do(s, vars) => {
+            let Some((es, eargs)) = &e.action else {
+                return false;
+            };
+            if es != s {
+                return false;
+            }
+            for (&v, &a) in vars.iter().zip(eargs) {
+                if bind[v as usize] != FREE && bind[v as usize] != a {
+                    return false;
+                }
+                bind[v as usize] = a;
+            }
+        }
+    }
+    // Distinct objects.
+    for i in 0..nv {
+        for j in i + 1..nv {
+            if bind[i] != FREE && bind[i] == bind[j] {
+                return false;
+            }
+        }
+    }
+    let free: Vec<usize> = (0..nv).filter(|&v| bind[v] == FREE).collect();
+    let check = |bind: &[Obj], upto: usize| -> bool {
+        // Literals whose variables are all bound.
+        o.body.iter().all(|(positive, p, vars)| {
+            if vars.iter().any(|&v| bind[v as usize] == FREE) {
+                return true;
+            }
+            let _ = upto;
+            let args: Vec<Obj> = vars.iter().map(|&v| bind[v as usize]).collect();
+            g.holds(&e.state, *p, &args) == *positive
+        })
+    };
+    if !check(&bind, 0) {
+        return false;
+    }
+    fn go(
+        g: &Ground,
+        o: &Operator,
+        free: &[usize],
+        d: usize,
+        bind: &mut Vec<Obj>,
+        check: &dyn Fn(&[Obj], usize) -> bool,
+    ) -> bool {
+        if d == free.len() {
+            return true;
+        }
+        let v = free[d];
+        for obj in 0..g.objects.len() as Obj {
+            if g.obj_type[obj as usize] != o.var_types[v] || bind.contains(&obj) {
+                continue;
+            }
+            bind[v] = obj;
+            if check(bind, d) && go(g, o, free, d + 1, bind, check) {
+                bind[v] = Obj::MAX;
+                return true;
+            }
+            bind[v] = Obj::MAX;
+        }
+        false
+    }
+    go(g, o, &free, 0, &mut bind, &check)
+}
+
+/// One head's instances and candidates, with everything the score needs.
+struct Group {
+    words: usize,
+    changed: Vec<u64>,
+    /// Changes that some candidate covers.
+    coverable: Vec<u64>,
+    /// Changes no candidate covers (a constant of the score).
+    hopeless: f64,
+    covers: Vec<Vec<u64>>,
+    p: Vec<f64>,
+    pen: Vec<f64>,
+    n_exps: f64,
+    ln_pmin: f64,
+    ln_heur: f64,
+    alpha: f64,
+}
+
+fn popcnt(v: impl Iterator<Item = u64>) -> f64 {
+    v.map(|x| x.count_ones() as f64).sum()
+}
+
+impl Group {
+    fn score(&self, set: &[usize], heuristic: bool) -> f64 {
+        let w = self.words;
+        let mut once = vec![0u64; w];
+        let mut multi = vec![0u64; w];
+        for &o in set {
+            for (i, &c) in self.covers[o].iter().enumerate() {
+                multi[i] |= once[i] & c;
+                once[i] |= c;
+            }
+        }
+        let mut ll = 0.0;
+        for &o in set {
+            let (lp, lq) = (
+                self.p[o].max(1e-300).ln(),
+                (1.0 - self.p[o]).max(self.ln_pmin.exp()).ln(),
+            );
+            let c = &self.covers[o];
+            let n = popcnt((0..w).map(|i| c[i] & once[i] & !multi[i]));
+            let k = popcnt((0..w).map(|i| c[i] & once[i] & !multi[i] & self.changed[i]));
+            ll += k * lp + (n - k) * lq;
+        }
+        for (i, &m) in multi.iter().enumerate() {
+            let mut m = m;
+            while m != 0 {
+                let b = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let bit = i * 64 + b;
+                let ps: Vec<f64> = set
+                    .iter()
+                    .filter(|&&o| self.covers[o][i] >> b & 1 == 1)
+                    .map(|&o| self.p[o])
+                    .collect();
+                let agree = ps.iter().all(|&p| (p - ps[0]).abs() < 1e-9);
+                let ch = self.changed[bit / 64] >> (bit % 64) & 1 == 1;
+                ll += if !agree {
+                    self.ln_pmin
+                } else if ch {
+                    ps[0].max(1e-300).ln()
+                } else {
+                    (1.0 - ps[0]).max(self.ln_pmin.exp()).ln()
+                };
+            }
+        }
+        let unc = popcnt((0..w).map(|i| self.coverable[i] & !once[i] & !multi[i]));
+        ll += unc
+            * if heuristic {
+                self.ln_heur
+            } else {
+                self.ln_pmin
+            };
+        ll += self.hopeless * self.ln_pmin;
+        let pen: f64 = set.iter().map(|&o| self.pen[o]).sum();
+        ll / self.n_exps - self.alpha * pen
+    }
+}
+
+/// Alg. 8 over the candidates `cands` (indices into the group): the best
+/// set found, its score, and whether the deadline stopped it.
+fn alg8(
+    grp: &Group,
+    cands: &[usize],
+    kappa: usize,
+    deadline: Option<Instant>,
+) -> (Vec<usize>, f64, bool) {
+    struct Entry {
+        set: Vec<usize>,
+        sh: f64,
+    }
+    let mut best: (Vec<usize>, f64) = (Vec::new(), grp.score(&[], false));
+    let mut seen: FxHashSet<Vec<usize>> = FxHashSet::default();
+    let mut gamma: Vec<Entry> = Vec::new();
+    for &c in cands {
+        let set = vec![c];
+        if !seen.insert(set.clone()) {
+            continue;
+        }
+        let s = grp.score(&set, false);
+        if s > best.1 {
+            best = (set.clone(), s);
+        }
+        gamma.push(Entry {
+            sh: grp.score(&set, true),
+            set,
+        });
+    }
+    let mut timed_out = false;
+    let mut rounds = 0usize;
+    loop {
+        if deadline.is_some_and(|d| Instant::now() > d) {
+            timed_out = true;
+            break;
+        }
+        rounds += 1;
+        if rounds > 20_000 {
+            break;
+        }
+        let Some((ix, top)) = gamma
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.sh.total_cmp(&b.1.sh).then(b.0.cmp(&a.0)))
+            .map(|(i, e)| (i, e.sh))
+        else {
+            break;
+        };
+        if top <= best.1 + 1e-12 {
+            break;
+        }
+        let o = gamma.swap_remove(ix);
+        let mut fresh: Vec<Entry> = Vec::new();
+        for other in &gamma {
+            let mut n: Vec<usize> = o.set.iter().chain(&other.set).copied().collect();
+            n.sort_unstable();
+            n.dedup();
+            if !seen.insert(n.clone()) {
+                continue;
+            }
+            let s = grp.score(&n, false);
+            if s > best.1 {
+                best = (n.clone(), s);
+            }
+            let sh = grp.score(&n, true);
+            if sh > best.1 {
+                fresh.push(Entry { set: n, sh });
+            }
+        }
+        gamma.extend(fresh);
+        if gamma.len() > kappa {
+            gamma.sort_by(|a, b| b.sh.total_cmp(&a.sh).then_with(|| a.set.cmp(&b.set)));
+            gamma.truncate(kappa);
+        }
+    }
+    (best.0, best.1, timed_out)
+}
+
+/// o_j is more specific than o_i: the same head, o_i's action condition is
+/// "any" or the same, and o_i's body literals are among o_j's.
+fn more_specific(ops: &[Operator], i: usize, j: usize) -> bool {
+    let (a, b) = (&ops[i], &ops[j]);
+    i != j
+        && (a.action == Act::Any || a.action == b.action)
+        && a.body.iter().all(|l| b.body.contains(l))
+        && a.size() < b.size()
+}
+
+/// Alg. 9 over the group's candidates (`ops`, all of one head).
+fn alg9(
+    grp: &Group,
+    ops: &[Operator],
+    kappa: usize,
+    deadline: Option<Instant>,
+) -> (Vec<usize>, bool) {
+    let n = ops.len();
+    let mut alive = vec![true; n];
+    // child[i]: the candidates directly below i (more specific, with no
+    // alive candidate in between).
+    let children = |alive: &[bool]| -> Vec<Vec<usize>> {
+        let mut ch = vec![Vec::new(); n];
+        for i in (0..n).filter(|&i| alive[i]) {
+            for j in (0..n).filter(|&j| alive[j] && more_specific(ops, i, j)) {
+                let between = (0..n)
+                    .any(|k| alive[k] && more_specific(ops, i, k) && more_specific(ops, k, j));
+                if !between {
+                    ch[i].push(j);
+                }
+            }
+        }
+        ch
+    };
+    let mut timed_out = false;
+    for _round in 0..64 {
+        let ch = children(&alive);
+        let leaves: Vec<usize> = (0..n).filter(|&i| alive[i] && ch[i].is_empty()).collect();
+        let (l_star, _, t1) = alg8(grp, &leaves, kappa, deadline);
+        let mut changed = false;
+        for &l in &leaves {
+            if !l_star.contains(&l) {
+                alive[l] = false;
+                changed = true;
+            }
+        }
+        let ch = children(&alive);
+        let mut p: Vec<usize> = l_star.clone();
+        for i in (0..n).filter(|&i| alive[i]) {
+            if ch[i].iter().any(|c| l_star.contains(c)) && !p.contains(&i) {
+                p.push(i);
+            }
+        }
+        p.sort_unstable();
+        let (p_star, _, t2) = alg8(grp, &p, kappa, deadline);
+        let leaves: Vec<usize> = (0..n).filter(|&i| alive[i] && ch[i].is_empty()).collect();
+        for &l in &leaves {
+            if !p_star.contains(&l) {
+                alive[l] = false;
+                changed = true;
+            }
+        }
+        if t1 || t2 {
+            timed_out = true;
+            break;
+        }
+        if !changed {
+            break;
+        }
+    }
+    let ch = children(&alive);
+    let leaves: Vec<usize> = (0..n).filter(|&i| alive[i] && ch[i].is_empty()).collect();
+    // The leaves are the answer; a leaf set that a final Alg. 8 can
+    // improve on (conflicts among leaves) is narrowed by it.
+    let (best, _, t) = alg8(grp, &leaves, kappa, deadline);
+    (best, timed_out || t)
+}
+
+/// Selection over every head.
+pub fn select_all(
+    g: &Ground,
+    cands: Vec<Operator>,
+    params: &Params,
+    deadline: Option<Instant>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Selection {
+    let mut heads: Vec<(u16, bool)> = cands.iter().map(|o| (o.head.0, o.value)).collect();
+    heads.sort_unstable();
+    heads.dedup();
+    let mut out: Vec<Operator> = Vec::new();
+    let mut total = 0.0;
+    let mut timed_out = false;
+    let n_exps = g.exps.len().max(1) as f64;
+    for (hi, &(pred, value)) in heads.iter().enumerate() {
+        progress(hi, heads.len());
+        // Instances: every grounding of the head that could change.
+        let types = &g.param_types[pred as usize];
+        let pools: Vec<Vec<Obj>> = types.iter().map(|t| g.objects_of(t)).collect();
+        let mut tuples: Vec<Vec<Obj>> = vec![Vec::new()];
+        for pool in &pools {
+            tuples = tuples
+                .into_iter()
+                .flat_map(|t| {
+                    pool.iter().map(move |&o| {
+                        let mut t = t.clone();
+                        t.push(o);
+                        t
+                    })
+                })
+                .collect();
+        }
+        let mut insts: Vec<Inst> = Vec::new();
+        let mut changed_flags: Vec<bool> = Vec::new();
+        for (ei, e) in g.exps.iter().enumerate() {
+            for t in &tuples {
+                let id = g.atom(pred, t);
+                let now = g.holds(&e.state, pred, t);
+                if now == value {
+                    continue;
+                }
+                let next = id != u32::MAX && {
+                    let _ = id;
+                    g.holds(&e.next, pred, t)
+                };
+                insts.push(Inst {
+                    exp: ei as u32,
+                    args: t.clone(),
+                });
+                changed_flags.push(next == value);
+            }
+        }
+        let words = insts.len().div_ceil(64).max(1);
+        let mut changed = vec![0u64; words];
+        for (i, &c) in changed_flags.iter().enumerate() {
+            if c {
+                changed[i / 64] |= 1 << (i % 64);
+            }
+        }
+        let mut ops: Vec<Operator> = Vec::new();
+        let mut cover_sets: Vec<Vec<u64>> = Vec::new();
+        for o in cands
+            .iter()
+            .filter(|o| o.head.0 == pred && o.value == value)
+        {
+            let mut c = vec![0u64; words];
+            let (mut n, mut k) = (0usize, 0usize);
+            for (i, inst) in insts.iter().enumerate() {
+                if covers(g, o, &g.exps[inst.exp as usize], &inst.args) {
+                    c[i / 64] |= 1 << (i % 64);
+                    n += 1;
+                    k += changed_flags[i] as usize;
+                }
+            }
+            if k == 0 {
+                continue;
+            }
+            let mut o = o.clone();
+            o.probability = k as f64 / n as f64;
+            o.covered = n;
+            ops.push(o);
+            cover_sets.push(c);
+        }
+        let mut coverable = vec![0u64; words];
+        for c in &cover_sets {
+            for i in 0..words {
+                coverable[i] |= c[i] & changed[i];
+            }
+        }
+        let hopeless = popcnt((0..words).map(|i| changed[i] & !coverable[i]));
+        // Conf(E, ε) over all the experiences: the fewer there are, the
+        // more a literal costs.
+        let conf = 1.0 - (-2.0 * params.epsilon * params.epsilon * n_exps).exp();
+        let grp = Group {
+            words,
+            p: ops.iter().map(|o| o.probability).collect(),
+            pen: ops
+                .iter()
+                .map(|o| o.size() as f64 / conf.max(1e-9))
+                .collect(),
+            changed,
+            coverable,
+            hopeless,
+            covers: cover_sets,
+            n_exps,
+            ln_pmin: params.p_min.ln(),
+            ln_heur: (1.0 - params.delta).max(1e-300).ln(),
+            alpha: params.alpha,
+        };
+        let all: Vec<usize> = (0..ops.len()).collect();
+        if std::env::var_os("LFIT_DEBUG").is_some() {
+            eprintln!(
+                "head {}={value}: {} instances, {} changes, empty {:.4}",
+                g.preds[pred as usize],
+                insts.len(),
+                popcnt(grp.changed.iter().copied()),
+                grp.score(&[], false)
+            );
+            for (i, o) in ops.iter().enumerate() {
+                eprintln!(
+                    "  [{i}] {:.4} {:.4} n={} {}",
+                    grp.score(&[i], false),
+                    grp.score(&[i], true),
+                    o.covered,
+                    o.display()
+                );
+            }
+        }
+        let (chosen, t) = if params.tree {
+            alg9(&grp, &ops, params.kappa, deadline)
+        } else {
+            let (b, _, t) = alg8(&grp, &all, params.kappa, deadline);
+            (b, t)
+        };
+        timed_out |= t;
+        total += grp.score(&chosen, false);
+        for i in chosen {
+            out.push(ops[i].clone());
+        }
+    }
+    progress(heads.len(), heads.len());
+    Selection {
+        operators: out,
+        score: total,
+        timed_out,
+    }
+}
