@@ -154,7 +154,7 @@ struct LearnArgs {
     /// learned operators are written into (lfit; a file or a folder).
     #[arg(long, value_name = "DOMAIN", num_args = 1..)]
     skeleton: Vec<PathBuf>,
-    /// The complexity penalty per literal (default: 0.5 for pasula, 0.02
+    /// The complexity penalty per literal (default: 0.5 for pasula, 0.005
     /// for lfit).
     #[arg(long)]
     alpha: Option<f64>,
@@ -202,7 +202,7 @@ struct LfitArgs {
 impl LfitArgs {
     fn params(&self, alpha: Option<f64>) -> relplan::learn::lfit::Params {
         relplan::learn::lfit::Params {
-            alpha: alpha.unwrap_or(0.02),
+            alpha: alpha.unwrap_or(relplan::learn::lfit::Params::default().alpha),
             epsilon: self.epsilon,
             omega: self.omega,
             delta: self.delta,

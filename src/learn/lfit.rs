@@ -30,7 +30,9 @@ use std::collections::VecDeque;
 use std::time::Instant;
 
 /// The learner's parameters (defaults: the thesis's Tireworld row of
-/// algorithms.md §8, with ω = 3 so that Crossing and Elevators fit).
+/// algorithms.md §8, but ω = 3 so that Crossing and Elevators fit, and α
+/// on our scale: 0.005 learns all three thesis domains, where the
+/// thesis's 0.015–0.025 leaves the rarer changes of Elevators unexplained).
 #[derive(Clone, Debug)]
 pub struct Params {
     /// Complexity penalty per literal (α).
@@ -58,6 +60,8 @@ pub struct Params {
     pub max_body: usize,
     /// At most this many rules examined per target.
     pub max_nodes: usize,
+    /// At most this many sets expanded by one run of Alg. 8.
+    pub max_rounds: usize,
     /// Stop the selection (anytime) when this much time has passed.
     pub time_limit: Option<std::time::Duration>,
 }
@@ -65,7 +69,7 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         Params {
-            alpha: 0.02,
+            alpha: 0.005,
             epsilon: 0.1,
             omega: 3,
             delta: 0.05,
@@ -76,6 +80,7 @@ impl Default for Params {
             significance: 10.83,
             max_body: 6,
             max_nodes: 4000,
+            max_rounds: 500,
             time_limit: None,
         }
     }

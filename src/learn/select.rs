@@ -86,8 +86,11 @@ pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> 
                 return true;
             }
             let _ = upto;
-            let args: Vec<Obj> = vars.iter().map(|&v| bind[v as usize]).collect();
-            g.holds(&e.state, *p, &args) == *positive
+            let mut args = [0 as Obj; 8];
+            for (slot, &v) in args.iter_mut().zip(vars) {
+                *slot = bind[v as usize];
+            }
+            g.holds(&e.state, *p, &args[..vars.len()]) == *positive
         })
     };
     if !check(&bind, 0) {
@@ -131,7 +134,11 @@ struct Group {
     hopeless: f64,
     covers: Vec<Vec<u64>>,
     p: Vec<f64>,
+    /// ln p and ln(1 − p), floored at p_min.
+    lp: Vec<f64>,
+    lq: Vec<f64>,
     pen: Vec<f64>,
+    scratch: std::cell::RefCell<(Vec<u64>, Vec<u64>)>,
     n_exps: f64,
     ln_pmin: f64,
     ln_heur: f64,
@@ -143,10 +150,15 @@ fn popcnt(v: impl Iterator<Item = u64>) -> f64 {
 }
 
 impl Group {
-    fn score(&self, set: &[usize], heuristic: bool) -> f64 {
+    /// The score s and the heuristic s_h of a set.
+    fn scores(&self, set: &[usize]) -> (f64, f64) {
         let w = self.words;
-        let mut once = vec![0u64; w];
-        let mut multi = vec![0u64; w];
+        let mut scratch = self.scratch.borrow_mut();
+        let (once, multi) = &mut *scratch;
+        once.clear();
+        once.resize(w, 0);
+        multi.clear();
+        multi.resize(w, 0);
         for &o in set {
             for (i, &c) in self.covers[o].iter().enumerate() {
                 multi[i] |= once[i] & c;
@@ -155,47 +167,58 @@ impl Group {
         }
         let mut ll = 0.0;
         for &o in set {
-            let (lp, lq) = (
-                self.p[o].max(1e-300).ln(),
-                (1.0 - self.p[o]).max(self.ln_pmin.exp()).ln(),
-            );
             let c = &self.covers[o];
-            let n = popcnt((0..w).map(|i| c[i] & once[i] & !multi[i]));
-            let k = popcnt((0..w).map(|i| c[i] & once[i] & !multi[i] & self.changed[i]));
-            ll += k * lp + (n - k) * lq;
+            let (mut n, mut k) = (0u32, 0u32);
+            for i in 0..w {
+                let sole = c[i] & once[i] & !multi[i];
+                n += sole.count_ones();
+                k += (sole & self.changed[i]).count_ones();
+            }
+            ll += k as f64 * self.lp[o] + (n - k) as f64 * self.lq[o];
         }
         for (i, &m) in multi.iter().enumerate() {
             let mut m = m;
             while m != 0 {
                 let b = m.trailing_zeros() as usize;
                 m &= m - 1;
-                let bit = i * 64 + b;
-                let ps: Vec<f64> = set
-                    .iter()
-                    .filter(|&&o| self.covers[o][i] >> b & 1 == 1)
-                    .map(|&o| self.p[o])
-                    .collect();
-                let agree = ps.iter().all(|&p| (p - ps[0]).abs() < 1e-9);
-                let ch = self.changed[bit / 64] >> (bit % 64) & 1 == 1;
+                let mut first: Option<usize> = None;
+                let mut agree = true;
+                for &o in set {
+                    if self.covers[o][i] >> b & 1 == 1 {
+                        match first {
+                            None => first = Some(o),
+                            Some(f) => agree &= (self.p[o] - self.p[f]).abs() < 1e-9,
+                        }
+                    }
+                }
+                let f = first.unwrap_or(0);
+                let ch = self.changed[i] >> b & 1 == 1;
                 ll += if !agree {
                     self.ln_pmin
                 } else if ch {
-                    ps[0].max(1e-300).ln()
+                    self.lp[f]
                 } else {
-                    (1.0 - ps[0]).max(self.ln_pmin.exp()).ln()
+                    self.lq[f]
                 };
             }
         }
-        let unc = popcnt((0..w).map(|i| self.coverable[i] & !once[i] & !multi[i]));
-        ll += unc
-            * if heuristic {
-                self.ln_heur
-            } else {
-                self.ln_pmin
-            };
+        let unc = popcnt((0..w).map(|i| self.coverable[i] & !once[i]));
         ll += self.hopeless * self.ln_pmin;
         let pen: f64 = set.iter().map(|&o| self.pen[o]).sum();
-        ll / self.n_exps - self.alpha * pen
+        let base = ll / self.n_exps - self.alpha * pen;
+        (
+            base + unc * self.ln_pmin / self.n_exps,
+            base + unc * self.ln_heur / self.n_exps,
+        )
+    }
+
+    fn score(&self, set: &[usize], heuristic: bool) -> f64 {
+        let (s, h) = self.scores(set);
+        if heuristic {
+            h
+        } else {
+            s
+        }
     }
 }
 
@@ -205,6 +228,7 @@ fn alg8(
     grp: &Group,
     cands: &[usize],
     kappa: usize,
+    max_rounds: usize,
     deadline: Option<Instant>,
 ) -> (Vec<usize>, f64, bool) {
     struct Entry {
@@ -219,14 +243,11 @@ fn alg8(
         if !seen.insert(set.clone()) {
             continue;
         }
-        let s = grp.score(&set, false);
+        let (s, sh) = grp.scores(&set);
         if s > best.1 {
             best = (set.clone(), s);
         }
-        gamma.push(Entry {
-            sh: grp.score(&set, true),
-            set,
-        });
+        gamma.push(Entry { sh, set });
     }
     let mut timed_out = false;
     let mut rounds = 0usize;
@@ -236,7 +257,7 @@ fn alg8(
             break;
         }
         rounds += 1;
-        if rounds > 20_000 {
+        if rounds > max_rounds {
             break;
         }
         let Some((ix, top)) = gamma
@@ -259,11 +280,10 @@ fn alg8(
             if !seen.insert(n.clone()) {
                 continue;
             }
-            let s = grp.score(&n, false);
+            let (s, sh) = grp.scores(&n);
             if s > best.1 {
                 best = (n.clone(), s);
             }
-            let sh = grp.score(&n, true);
             if sh > best.1 {
                 fresh.push(Entry { set: n, sh });
             }
@@ -292,30 +312,37 @@ fn alg9(
     grp: &Group,
     ops: &[Operator],
     kappa: usize,
+    max_rounds: usize,
     deadline: Option<Instant>,
 ) -> (Vec<usize>, bool) {
     let n = ops.len();
     let mut alive = vec![true; n];
-    // child[i]: the candidates directly below i (more specific, with no
-    // alive candidate in between).
-    let children = |alive: &[bool]| -> Vec<Vec<usize>> {
-        let mut ch = vec![Vec::new(); n];
-        for i in (0..n).filter(|&i| alive[i]) {
-            for j in (0..n).filter(|&j| alive[j] && more_specific(ops, i, j)) {
-                let between = (0..n)
-                    .any(|k| alive[k] && more_specific(ops, i, k) && more_specific(ops, k, j));
-                if !between {
-                    ch[i].push(j);
-                }
+    // The tree's edges (algorithms.md §5): i → j when j's body (with its
+    // action) extends i's by exactly one literal.
+    let mut edges: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, e) in edges.iter_mut().enumerate() {
+        for j in 0..n {
+            if ops[j].size() == ops[i].size() + 1 && more_specific(ops, i, j) {
+                e.push(j);
             }
         }
-        ch
+    }
+    let children = |alive: &[bool]| -> Vec<Vec<usize>> {
+        (0..n)
+            .map(|i| {
+                if alive[i] {
+                    edges[i].iter().copied().filter(|&j| alive[j]).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect()
     };
     let mut timed_out = false;
     for _round in 0..64 {
         let ch = children(&alive);
         let leaves: Vec<usize> = (0..n).filter(|&i| alive[i] && ch[i].is_empty()).collect();
-        let (l_star, _, t1) = alg8(grp, &leaves, kappa, deadline);
+        let (l_star, _, t1) = alg8(grp, &leaves, kappa, max_rounds, deadline);
         let mut changed = false;
         for &l in &leaves {
             if !l_star.contains(&l) {
@@ -331,7 +358,7 @@ fn alg9(
             }
         }
         p.sort_unstable();
-        let (p_star, _, t2) = alg8(grp, &p, kappa, deadline);
+        let (p_star, _, t2) = alg8(grp, &p, kappa, max_rounds, deadline);
         let leaves: Vec<usize> = (0..n).filter(|&i| alive[i] && ch[i].is_empty()).collect();
         for &l in &leaves {
             if !p_star.contains(&l) {
@@ -351,7 +378,7 @@ fn alg9(
     let leaves: Vec<usize> = (0..n).filter(|&i| alive[i] && ch[i].is_empty()).collect();
     // The leaves are the answer; a leaf set that a final Alg. 8 can
     // improve on (conflicts among leaves) is narrowed by it.
-    let (best, _, t) = alg8(grp, &leaves, kappa, deadline);
+    let (best, _, t) = alg8(grp, &leaves, kappa, max_rounds, deadline);
     (best, timed_out || t)
 }
 
@@ -452,6 +479,15 @@ pub fn select_all(
         let grp = Group {
             words,
             p: ops.iter().map(|o| o.probability).collect(),
+            lp: ops
+                .iter()
+                .map(|o| o.probability.max(params.p_min).ln())
+                .collect(),
+            lq: ops
+                .iter()
+                .map(|o| (1.0 - o.probability).max(params.p_min).ln())
+                .collect(),
+            scratch: Default::default(),
             pen: ops
                 .iter()
                 .map(|o| o.size() as f64 / conf.max(1e-9))
@@ -485,9 +521,9 @@ pub fn select_all(
             }
         }
         let (chosen, t) = if params.tree {
-            alg9(&grp, &ops, params.kappa, deadline)
+            alg9(&grp, &ops, params.kappa, params.max_rounds, deadline)
         } else {
-            let (b, _, t) = alg8(&grp, &all, params.kappa, deadline);
+            let (b, _, t) = alg8(&grp, &all, params.kappa, params.max_rounds, deadline);
             (b, t)
         };
         timed_out |= t;
