@@ -324,7 +324,9 @@ fn learning_curve_writes_its_files_and_falls() {
     let t = load(&[root().join("domains/cleaning")], Some("cleaning_2"));
     let dir = tmp("curve");
     let cfg = relplan::learn::eval::CurveConfig {
-        learner: "pasula".into(),
+        learners: vec!["pasula".into()],
+        lfit: Default::default(),
+        domain: vec![root().join("domains/cleaning")],
         sizes: vec![5, 150],
         runs: 2,
         test: 200,
@@ -358,7 +360,7 @@ fn learning_curve_writes_its_files_and_falls() {
         pts.iter().map(|p| p.mean.to_bits()).collect::<Vec<_>>()
     );
     let bad = relplan::learn::eval::CurveConfig {
-        learner: "lfit".into(),
+        learners: vec!["gula".into()],
         ..cfg
     };
     assert!(relplan::learn::eval::learning_curve(&t, &bad, &|| {})

@@ -223,8 +223,9 @@ struct LearnEvalArgs {
     domain: Vec<PathBuf>,
     #[arg(long)]
     instance: Option<String>,
-    #[arg(long, default_value = "pasula")]
-    learner: String,
+    /// pasula, lfit, or both (`pasula,lfit`: one curve each, in one plot).
+    #[arg(long, value_delimiter = ',', default_value = "pasula")]
+    learner: Vec<String>,
     /// Numbers of training experiences.
     #[arg(long, value_delimiter = ',', default_value = "25,50,100,200,400")]
     sizes: Vec<usize>,
@@ -234,8 +235,14 @@ struct LearnEvalArgs {
     /// Fresh experiences the distance is measured on.
     #[arg(long, default_value_t = 1000)]
     test: usize,
+    /// Pasula's complexity penalty per literal.
     #[arg(long, default_value_t = 0.5)]
     alpha: f64,
+    /// The thesis learner's complexity penalty per literal.
+    #[arg(long, default_value_t = relplan::learn::lfit::Params::default().alpha)]
+    lfit_alpha: f64,
+    #[command(flatten)]
+    lfit: LfitArgs,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Runs in parallel (default: every core).
@@ -1162,7 +1169,9 @@ fn learn_eval(args: LearnEvalArgs) -> Result<i32> {
         Err(e) => return Ok(report_load_error(e)),
     };
     let cfg = relplan::learn::eval::CurveConfig {
-        learner: args.learner,
+        learners: args.learner,
+        lfit: args.lfit.params(Some(args.lfit_alpha)),
+        domain: args.domain.clone(),
         sizes: args.sizes,
         runs: args.runs,
         test: args.test,
@@ -1173,7 +1182,7 @@ fn learn_eval(args: LearnEvalArgs) -> Result<i32> {
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         out: args.output.clone(),
     };
-    let bar = indicatif::ProgressBar::new((cfg.sizes.len() * cfg.runs) as u64);
+    let bar = indicatif::ProgressBar::new((cfg.learners.len() * cfg.sizes.len() * cfg.runs) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "learning curve [{bar:30}] {pos}/{len} runs, {elapsed}",
@@ -1191,17 +1200,17 @@ fn learn_eval(args: LearnEvalArgs) -> Result<i32> {
         }
     };
     println!(
-        "{}: {} learner, distance on {} fresh experiences",
-        task.instance, cfg.learner, cfg.test
+        "{}: distance of the learned model on {} fresh experiences",
+        task.instance, cfg.test
     );
     println!(
-        "{:>8} {:>5} {:>10} {:>8} {:>9}",
-        "size", "runs", "distance", "se", "s/run"
+        "{:>8} {:>8} {:>5} {:>10} {:>8} {:>9}",
+        "learner", "size", "runs", "distance", "se", "s/run"
     );
     for p in &points {
         println!(
-            "{:>8} {:>5} {:>10.4} {:>8.4} {:>9.2}",
-            p.size, p.runs, p.mean, p.se, p.seconds
+            "{:>8} {:>8} {:>5} {:>10.4} {:>8.4} {:>9.2}",
+            p.learner, p.size, p.runs, p.mean, p.se, p.seconds
         );
     }
     println!(

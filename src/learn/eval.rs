@@ -3,9 +3,12 @@
 //! and the learned one, on one fixed set of fresh random experiences.
 //!
 //! Run r at size n learns from the thesis's random experiences drawn with
-//! seed (seed, n, r); the test set is drawn with its own seed. Runs are
-//! independent of each other and of the order they are scheduled in.
-//! `curve.csv` (one line per run), `summary.csv` and `curve.svg` are
+//! seed (seed, n, r), the same for every learner; the test set is drawn
+//! with its own seed. Runs are independent of each other and of the order
+//! they are scheduled in. Pasula's rules are compared with the truth
+//! through their own semantics; the thesis learner's operators through the
+//! RDDL domain it writes, grounded on the instance. `curve.csv` (one line
+//! per run), `summary.csv` and `curve.svg` (one line per learner) are
 //! written before the summary is returned.
 
 use super::experience;
@@ -15,19 +18,26 @@ use std::path::PathBuf;
 
 #[derive(Clone, Debug)]
 pub struct CurveConfig {
-    pub learner: String,
+    /// `pasula`, `lfit`, or both.
+    pub learners: Vec<String>,
     pub sizes: Vec<usize>,
     pub runs: usize,
     /// Fresh experiences the distance is measured on.
     pub test: usize,
     pub seed: u64,
+    /// Pasula's α (the thesis learner's is in `lfit`).
     pub alpha: f64,
+    pub lfit: super::lfit::Params,
+    /// The true model's files: the thesis learner's skeleton is its domain,
+    /// and its learned domain is grounded on the instance among them.
+    pub domain: Vec<PathBuf>,
     pub jobs: usize,
     pub out: PathBuf,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CurveRun {
+    pub learner: String,
     pub size: usize,
     pub run: usize,
     pub distance: f64,
@@ -37,6 +47,7 @@ pub struct CurveRun {
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CurvePoint {
+    pub learner: String,
     pub size: usize,
     pub runs: usize,
     pub mean: f64,
@@ -45,30 +56,36 @@ pub struct CurvePoint {
     pub seconds: f64,
 }
 
-/// The learning curve of `cfg.learner` on `task`.
+/// The learning curves of `cfg.learners` on `task`.
 pub fn learning_curve(
     task: &GroundTask,
     cfg: &CurveConfig,
     on_run: &(dyn Fn() + Sync),
 ) -> Result<Vec<CurvePoint>, String> {
-    if cfg.learner != "pasula" {
-        return Err(format!(
-            "unknown learner `{}` (expected: pasula)",
-            cfg.learner
-        ));
-    }
-    if cfg.sizes.is_empty() || cfg.runs == 0 || cfg.test == 0 {
-        return Err("give at least one size, one run and one test experience".into());
-    }
-    let test = experience::record_random(task, cfg.test, cfg.seed ^ 0x7E57_5E7, &mut || {})
-        .map_err(|e| e.to_string())?;
-    let mut jobs: Vec<(usize, usize)> = Vec::new();
-    for &n in &cfg.sizes {
-        for r in 0..cfg.runs {
-            jobs.push((n, r));
+    for l in &cfg.learners {
+        if l != "pasula" && l != "lfit" {
+            return Err(format!("unknown learner `{l}` (expected: pasula or lfit)"));
         }
     }
-    jobs.sort_by_key(|&(n, r)| (std::cmp::Reverse(n), r));
+    if cfg.learners.is_empty() || cfg.sizes.is_empty() || cfg.runs == 0 || cfg.test == 0 {
+        return Err("give at least one learner, size, run and test experience".into());
+    }
+    let skeleton = if cfg.learners.iter().any(|l| l == "lfit") {
+        Some(super::operators::Skeleton::from_paths(&cfg.domain)?)
+    } else {
+        None
+    };
+    let test = experience::record_random(task, cfg.test, cfg.seed ^ 0x7E57_5E7, &mut || {})
+        .map_err(|e| e.to_string())?;
+    let mut jobs: Vec<(usize, usize, usize)> = Vec::new();
+    for (li, _) in cfg.learners.iter().enumerate() {
+        for &n in &cfg.sizes {
+            for r in 0..cfg.runs {
+                jobs.push((li, n, r));
+            }
+        }
+    }
+    jobs.sort_by_key(|&(li, n, r)| (std::cmp::Reverse(n), li, r));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.jobs.max(1))
         .build()
@@ -79,7 +96,7 @@ pub fn learning_curve(
     };
     let results: Vec<Result<CurveRun, String>> = pool.install(|| {
         jobs.par_iter()
-            .map(|&(n, r)| {
+            .map(|&(li, n, r)| {
                 let start = std::time::Instant::now();
                 let seed = cfg
                     .seed
@@ -88,50 +105,60 @@ pub fn learning_curve(
                     .wrapping_add(r as u64);
                 let exps = experience::record_random(task, n, seed, &mut || {})
                     .map_err(|e| e.to_string())?;
-                let learned = super::pasula::learn(&exps, &params, &mut |_, _| {})?;
-                let distance = super::rules_distance(task, &learned.rules, &test)
-                    .map_err(|e| e.to_string())?;
+                let learner = cfg.learners[li].clone();
+                let (distance, rules) = if learner == "pasula" {
+                    let learned = super::pasula::learn(&exps, &params, &mut |_, _| {})?;
+                    let d = super::rules_distance(task, &learned.rules, &test)
+                        .map_err(|e| e.to_string())?;
+                    (d, learned.rules.rules.len())
+                } else {
+                    let skel = skeleton.as_ref().ok_or("no skeleton")?;
+                    let (learned, ground) =
+                        super::lfit::learn(&exps, skel, &cfg.lfit, &mut |_, _| {})?;
+                    let text = super::operators::to_rddl(skel, &ground, &learned.operators, "")?;
+                    let model = super::ground_learned(&cfg.domain, &text, &task.instance)?;
+                    let (d, _) = super::variational_distance(task, &model, &test)
+                        .map_err(|e| e.to_string())?;
+                    (d, learned.operators.len())
+                };
                 on_run();
                 Ok(CurveRun {
+                    learner,
                     size: n,
                     run: r,
                     distance,
-                    rules: learned.rules.rules.len(),
+                    rules,
                     seconds: start.elapsed().as_secs_f64(),
                 })
             })
             .collect()
     });
     let mut runs: Vec<CurveRun> = results.into_iter().collect::<Result<_, _>>()?;
-    runs.sort_by_key(|r| (r.size, r.run));
+    runs.sort_by(|a, b| (&a.learner, a.size, a.run).cmp(&(&b.learner, b.size, b.run)));
     let mut sizes = cfg.sizes.clone();
     sizes.sort_unstable();
     sizes.dedup();
-    let points: Vec<CurvePoint> = sizes
-        .iter()
-        .map(|&n| {
-            let ds: Vec<f64> = runs
+    let mut points: Vec<CurvePoint> = Vec::new();
+    for learner in &cfg.learners {
+        for &n in &sizes {
+            let mine: Vec<&CurveRun> = runs
                 .iter()
-                .filter(|r| r.size == n)
-                .map(|r| r.distance)
+                .filter(|r| r.size == n && &r.learner == learner)
                 .collect();
+            let ds: Vec<f64> = mine.iter().map(|r| r.distance).collect();
             let (mean, sd, se) = crate::sim::run::summary(&ds);
-            let secs = runs
-                .iter()
-                .filter(|r| r.size == n)
-                .map(|r| r.seconds)
-                .sum::<f64>()
-                / ds.len().max(1) as f64;
-            CurvePoint {
+            let secs = mine.iter().map(|r| r.seconds).sum::<f64>() / ds.len().max(1) as f64;
+            points.push(CurvePoint {
+                learner: learner.clone(),
                 size: n,
                 runs: ds.len(),
                 mean,
                 sd,
                 se,
                 seconds: secs,
-            }
-        })
-        .collect();
+            });
+        }
+    }
     std::fs::create_dir_all(&cfg.out).map_err(|e| format!("{}: {e}", cfg.out.display()))?;
     let write = |name: &str, text: String| -> Result<(), String> {
         let p = cfg.out.join(name);
@@ -141,7 +168,7 @@ pub fn learning_curve(
     for r in &runs {
         csv.push_str(&format!(
             "{},{},{},{},{:.6},{},{:.4}\n",
-            task.instance, cfg.learner, r.size, r.run, r.distance, r.rules, r.seconds
+            task.instance, r.learner, r.size, r.run, r.distance, r.rules, r.seconds
         ));
     }
     write("curve.csv", csv)?;
@@ -149,7 +176,7 @@ pub fn learning_curve(
     for p in &points {
         csv.push_str(&format!(
             "{},{},{},{},{:.6},{:.6},{:.6},{:.4}\n",
-            task.instance, cfg.learner, p.size, p.runs, p.mean, p.sd, p.se, p.seconds
+            task.instance, p.learner, p.size, p.runs, p.mean, p.sd, p.se, p.seconds
         ));
     }
     write("summary.csv", csv)?;
@@ -162,13 +189,18 @@ pub fn learning_curve(
         ),
         "training experiences",
         "distance (mean ± se)",
-        &[crate::plot::Series {
-            label: cfg.learner.clone(),
-            points: points
-                .iter()
-                .map(|p| (p.size as f64, p.mean, p.se))
-                .collect(),
-        }],
+        &cfg
+            .learners
+            .iter()
+            .map(|l| crate::plot::Series {
+                label: l.clone(),
+                points: points
+                    .iter()
+                    .filter(|p| &p.learner == l)
+                    .map(|p| (p.size as f64, p.mean, p.se))
+                    .collect(),
+            })
+            .collect::<Vec<_>>(),
         false,
     )
     .map_err(|e| format!("{}: {e}", svg.display()))?;

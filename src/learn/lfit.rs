@@ -838,3 +838,141 @@ pub fn learn(
         g,
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// GULA's result is every minimal body that matches a positive and no
+    /// negative: checked against brute force on random deterministic data
+    /// (feature 0 is the head; the change is a random DNF of the others
+    /// and the action).
+    #[test]
+    fn gula_finds_every_minimal_consistent_rule() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let nf = 5usize;
+        for round in 0..30 {
+            // A random DNF over features 1..nf and action values 0..3.
+            let terms: Vec<Body> = (0..rng.random_range(1..3u64))
+                .map(|_| {
+                    let mut b = Body {
+                        pos: 0,
+                        neg: 0,
+                        action: None,
+                    };
+                    for f in 1..nf {
+                        match rng.random_range(0..4u64) {
+                            0 => b.pos |= 1 << f,
+                            1 => b.neg |= 1 << f,
+                            _ => {}
+                        }
+                    }
+                    if rng.random_range(0..2u64) == 0 {
+                        b.action = Some(rng.random_range(0..3u64) as u16);
+                    }
+                    b
+                })
+                .collect();
+            let mut rows = Vec::new();
+            for _ in 0..40 {
+                let s = (rng.random_range(0..(1u64 << nf)) as u128) & !1;
+                let a = rng.random_range(0..3u64) as u16;
+                let n = if terms.iter().any(|t| t.matches(s, a)) {
+                    s | 1
+                } else {
+                    s
+                };
+                rows.push((s, n, a, 1));
+            }
+            let data = Propositional {
+                features: (0..nf)
+                    .map(|i| Feature {
+                        pred: i as u16,
+                        vars: vec![],
+                    })
+                    .collect(),
+                actions: vec![None, Some((0, vec![])), Some((1, vec![]))],
+                rows,
+            };
+            let params = Params {
+                max_nodes: 1_000_000,
+                ..Default::default()
+            };
+            let mut got = gula(&data, 0, true, &params, None);
+            // Brute force.
+            let pos: Vec<(u128, u16)> = data
+                .rows
+                .iter()
+                .filter(|r| r.1 & 1 == 1)
+                .map(|r| (r.0, r.2))
+                .collect();
+            let neg: Vec<(u128, u16)> = data
+                .rows
+                .iter()
+                .filter(|r| r.1 & 1 == 0)
+                .map(|r| (r.0, r.2))
+                .collect();
+            let mut valid: Vec<Body> = Vec::new();
+            for code in 0..3usize.pow((nf - 1) as u32) {
+                let mut b = Body {
+                    pos: 0,
+                    neg: 0,
+                    action: None,
+                };
+                let mut c = code;
+                for f in 1..nf {
+                    match c % 3 {
+                        1 => b.pos |= 1 << f,
+                        2 => b.neg |= 1 << f,
+                        _ => {}
+                    }
+                    c /= 3;
+                }
+                for action in [None, Some(0), Some(1), Some(2)] {
+                    let b = Body { action, ..b };
+                    if b.len() <= params.max_body
+                        && pos.iter().any(|&(s, a)| b.matches(s, a))
+                        && !neg.iter().any(|&(s, a)| b.matches(s, a))
+                    {
+                        valid.push(b);
+                    }
+                }
+            }
+            let mut minimal: Vec<Body> = valid
+                .iter()
+                .filter(|b| !valid.iter().any(|o| o != *b && o.subsumes(b)))
+                .copied()
+                .collect();
+            let key = |b: &Body| (b.pos, b.neg, b.action);
+            got.sort_by_key(key);
+            minimal.sort_by_key(key);
+            if pos.is_empty() {
+                assert!(got.is_empty());
+            } else {
+                assert_eq!(got, minimal, "round {round}");
+            }
+        }
+    }
+
+    #[test]
+    fn g_squared_is_zero_without_a_difference_and_grows_with_one() {
+        assert!(g_squared(100.0, 50.0, 50.0, 25.0).abs() < 1e-12);
+        assert!(g_squared(100.0, 50.0, 50.0, 50.0) > 100.0);
+        // 2 · (k ln …) by hand for a 10/0 against 0/10 split.
+        let want = 2.0 * 20.0 * 2f64.ln();
+        assert!((g_squared(20.0, 10.0, 10.0, 10.0) - want).abs() < 1e-9);
+    }
+
+    #[test]
+    fn ordered_choices_are_all_the_permutations() {
+        assert_eq!(ordered_choices(3, 2).len(), 6);
+        assert_eq!(ordered_choices(4, 3).len(), 24);
+        assert_eq!(ordered_choices(2, 0), vec![Vec::<usize>::new()]);
+        let all = ordered_choices(4, 2);
+        let mut uniq = all.clone();
+        uniq.sort();
+        uniq.dedup();
+        assert_eq!(uniq.len(), all.len());
+    }
+}

@@ -539,3 +539,91 @@ pub fn select_all(
         timed_out,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn group(rng: &mut rand::rngs::StdRng, n_ops: usize, delta: f64) -> Group {
+        let n_inst = 60usize;
+        let mut changed = 0u64;
+        for i in 0..n_inst {
+            if rng.random_range(0..3u64) == 0 {
+                changed |= 1 << i;
+            }
+        }
+        let mut covers = Vec::new();
+        let mut p = Vec::new();
+        for _ in 0..n_ops {
+            let mut c = 0u64;
+            for i in 0..n_inst {
+                if rng.random_range(0..3u64) == 0 {
+                    c |= 1 << i;
+                }
+            }
+            let n = c.count_ones().max(1) as f64;
+            p.push((c & changed).count_ones() as f64 / n);
+            covers.push(vec![c]);
+        }
+        let coverable = vec![covers.iter().fold(0, |a, c| a | c[0]) & changed];
+        let hopeless = (changed & !coverable[0]).count_ones() as f64;
+        let p_min: f64 = 1e-10;
+        Group {
+            words: 1,
+            changed: vec![changed],
+            coverable,
+            hopeless,
+            covers,
+            lp: p.iter().map(|&x: &f64| x.max(p_min).ln()).collect(),
+            lq: p.iter().map(|&x: &f64| (1.0 - x).max(p_min).ln()).collect(),
+            p,
+            pen: (0..n_ops).map(|_| rng.random_range(1..5u64) as f64).collect(),
+            scratch: Default::default(),
+            n_exps: 20.0,
+            ln_pmin: p_min.ln(),
+            ln_heur: (1.0 - delta).ln(),
+            alpha: 0.05,
+        }
+    }
+
+    /// With δ = 0 the heuristic bounds every superset's score, so Alg. 8
+    /// must find the best of all subsets (checked by enumerating them).
+    #[test]
+    fn alg8_with_an_admissible_heuristic_finds_the_best_subset() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        for _ in 0..40 {
+            let n_ops = 7;
+            let grp = group(&mut rng, n_ops, 0.0);
+            let mut best = f64::NEG_INFINITY;
+            for mask in 0u32..(1 << n_ops) {
+                let set: Vec<usize> = (0..n_ops).filter(|&i| mask >> i & 1 == 1).collect();
+                best = best.max(grp.score(&set, false));
+            }
+            let all: Vec<usize> = (0..n_ops).collect();
+            let (set, s, timed_out) = alg8(&grp, &all, 10_000, 100_000, None);
+            assert!(!timed_out);
+            assert!((s - best).abs() < 1e-9, "alg8 {s} ({set:?}) vs best {best}");
+            assert!((grp.score(&set, false) - s).abs() < 1e-12);
+        }
+    }
+
+    /// The heuristic is an upper bound of the score of every superset.
+    #[test]
+    fn the_heuristic_bounds_supersets() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(8);
+        for _ in 0..20 {
+            let grp = group(&mut rng, 6, 0.0);
+            for mask in 0u32..64 {
+                let set: Vec<usize> = (0..6).filter(|&i| mask >> i & 1 == 1).collect();
+                let h = grp.score(&set, true);
+                for sup in 0u32..64 {
+                    if sup & mask == mask {
+                        let s2: Vec<usize> = (0..6).filter(|&i| sup >> i & 1 == 1).collect();
+                        assert!(grp.score(&s2, false) <= h + 1e-9);
+                    }
+                }
+            }
+        }
+    }
+}
