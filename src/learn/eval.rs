@@ -189,8 +189,7 @@ pub fn learning_curve(
         ),
         "training experiences",
         "distance (mean ± se)",
-        &cfg
-            .learners
+        &cfg.learners
             .iter()
             .map(|l| crate::plot::Series {
                 label: l.clone(),

@@ -249,6 +249,37 @@ fn alg8(
         }
         gamma.push(Entry { sh, set });
     }
+    // A greedy incumbent (add the operator that raises the score most,
+    // while one does): Alg. 8 then only expands sets whose heuristic beats
+    // it, and never returns less.
+    let mut greedy: Vec<usize> = Vec::new();
+    let mut greedy_s = grp.score(&[], false);
+    loop {
+        let mut step: Option<(usize, f64)> = None;
+        for &c in cands {
+            if greedy.contains(&c) {
+                continue;
+            }
+            let mut t = greedy.clone();
+            t.push(c);
+            t.sort_unstable();
+            let s = grp.score(&t, false);
+            if s > greedy_s + 1e-12 && step.is_none_or(|(_, b)| s > b) {
+                step = Some((c, s));
+            }
+        }
+        let Some((c, s)) = step else {
+            break;
+        };
+        greedy.push(c);
+        greedy.sort_unstable();
+        greedy_s = s;
+    }
+    if greedy_s > best.1 {
+        best = (greedy.clone(), greedy_s);
+    }
+    seen.insert(greedy);
+    gamma.retain(|e| e.sh > best.1);
     let mut timed_out = false;
     let mut rounds = 0usize;
     loop {
@@ -289,6 +320,8 @@ fn alg8(
             }
         }
         gamma.extend(fresh);
+        let bar = best.1;
+        gamma.retain(|e| e.sh > bar);
         if gamma.len() > kappa {
             gamma.sort_by(|a, b| b.sh.total_cmp(&a.sh).then_with(|| a.set.cmp(&b.set)));
             gamma.truncate(kappa);
@@ -359,8 +392,10 @@ fn alg9(
         }
         p.sort_unstable();
         let (p_star, _, t2) = alg8(grp, &p, kappa, max_rounds, deadline);
-        let leaves: Vec<usize> = (0..n).filter(|&i| alive[i] && ch[i].is_empty()).collect();
-        for &l in &leaves {
+        // "The leaves" here are L*: a chosen leaf whose parent serves
+        // better goes. (Leaves that the first pruning uncovered wait for
+        // the next round, where they are considered.)
+        for &l in &l_star {
             if !p_star.contains(&l) {
                 alive[l] = false;
                 changed = true;
@@ -578,7 +613,9 @@ mod tests {
             lp: p.iter().map(|&x: &f64| x.max(p_min).ln()).collect(),
             lq: p.iter().map(|&x: &f64| (1.0 - x).max(p_min).ln()).collect(),
             p,
-            pen: (0..n_ops).map(|_| rng.random_range(1..5u64) as f64).collect(),
+            pen: (0..n_ops)
+                .map(|_| rng.random_range(1..5u64) as f64)
+                .collect(),
             scratch: Default::default(),
             n_exps: 20.0,
             ln_pmin: p_min.ln(),
