@@ -369,6 +369,22 @@ fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
         "2",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Pasula's rules as PPDDL, by the file's extension; they check.
+    let pddl = dir.join("learned.pddl");
+    let o = relplan(&["learn", exp.to_str().unwrap(), "-o", pddl.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(&pddl)
+        .unwrap()
+        .contains("(define (domain"));
+    let check = Command::new(env!("CARGO_BIN_EXE_rddl-check"))
+        .arg(&pddl)
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stdout)
+    );
     // Without a skeleton: a usage error that says what to add.
     let o = relplan(&[
         "learn",

@@ -103,14 +103,14 @@ enum Command {
     Record(RecordArgs),
     /// Learn a model from experiences (JSON lines from `relplan record`).
     #[command(
-        after_help = "Examples:\n  relplan learn exp.jsonl --learner pasula -o learned.rules\n  relplan learn exp.jsonl -o learned.rules --eval domains/triangle-tireworld --instance triangle_tireworld_1"
+        after_help = "Examples:\n  relplan learn exp.jsonl --learner pasula -o learned.rules\n  relplan learn exp.jsonl --learner pasula -o learned.pddl\n  relplan learn exp.jsonl --learner lfit --skeleton domains/crossing-traffic/domain.rddl -o learned.rddl\n  relplan learn exp.jsonl --learner lfit --skeleton domains/triangle-tireworld --omega 2 -o learned.rddl --eval domains/triangle-tireworld --instance triangle_tireworld_1"
     )]
     Learn(LearnArgs),
     /// A learning curve: the learned model's distance to the true one
     /// against the number of training experiences (CSV and SVG).
     #[command(
         name = "learn-eval",
-        after_help = "Examples:\n  relplan learn-eval --domain domains/cleaning --instance cleaning_4 --sizes 25,50,100,200 -o curves/cleaning\n  relplan learn-eval --domain domains/triangle-tireworld --instance triangle_tireworld_1 --runs 5 -o curves/tireworld"
+        after_help = "Examples:\n  relplan learn-eval --domain domains/cleaning --instance cleaning_4 --sizes 25,50,100,200 -o curves/cleaning\n  relplan learn-eval --domain domains/crossing-traffic --instance crossing_traffic_3 --learner pasula,lfit -o curves/crossing\n  relplan learn-eval --domain domains/triangle-tireworld --instance triangle_tireworld_1 --runs 5 -o curves/tireworld"
     )]
     LearnEval(LearnEvalArgs),
     /// Run an experiment of the thesis; results go to CSV, JSON and SVG.
@@ -645,6 +645,18 @@ enum BenchWhat {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// The thesis learner's time on Elevators with 25 experiences per
+    /// action, against the thesis's "over 3 minutes" (goal: under 10 s).
+    Learn {
+        #[arg(long, default_value = "domains/elevators")]
+        domain: PathBuf,
+        #[arg(long, value_delimiter = ',', default_value = "elevators_3,elevators_5")]
+        instances: Vec<String>,
+        #[arg(long, default_value_t = 25)]
+        per_action: usize,
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+    },
     /// Simulator steps per second (noop and random) on six IPPC 2011 domains,
     /// with the ratio to rddlsim's and pyRDDLGym's figures.
     Sim {
@@ -917,6 +929,24 @@ fn run(cli: Cli) -> Result<i32> {
             print!("{report}");
             Ok(0)
         }
+        Command::Bench(BenchArgs {
+            what:
+                BenchWhat::Learn {
+                    domain,
+                    instances,
+                    per_action,
+                    repeat,
+                },
+        }) => match relplan::bench::learn(&domain, &instances, per_action, repeat) {
+            Ok(report) => {
+                print!("{report}");
+                Ok(0)
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                Ok(EXIT_SIM_ERROR)
+            }
+        },
         Command::Bench(BenchArgs {
             what:
                 BenchWhat::Prada {
@@ -1385,6 +1415,43 @@ fn learn(args: LearnArgs) -> Result<i32> {
         );
         return Ok(EXIT_SIM_ERROR);
     }
+    // The file's extension chooses the format: PPDDL for .pddl/.ppddl,
+    // libPRADA's rules otherwise.
+    let ext = args
+        .output
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    let text = if ext == "pddl" || ext == "ppddl" {
+        let stem = args
+            .output
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "learned".into());
+        let pddl = match relplan::ndr::to_ppddl::to_ppddl(&learned.rules, &stem) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("error: cannot write the rules as PPDDL: {e}");
+                return Ok(lint::EXIT_ERRORS);
+            }
+        };
+        let report = lint::check_texts(
+            &[("learned.pddl", &pddl)],
+            &relplan::model::CheckOptions { warnings: false },
+        );
+        if report.diags.has_errors() {
+            eprintln!("internal error: the learned rules as PPDDL do not check; please report it");
+            return Ok(EXIT_SIM_ERROR);
+        }
+        pddl
+    } else if ext == "rddl" {
+        eprintln!(
+            "error: Pasula's rules are written as libPRADA rules (.rules) or PPDDL (.pddl)\n  help: their outcomes change several fluents together; `--learner lfit --skeleton DOMAIN.rddl` writes RDDL, and `relplan convert` turns a PPDDL domain with a problem into RDDL"
+        );
+        return Ok(lint::EXIT_USAGE);
+    } else {
+        text
+    };
     write_output(Some(&args.output), &text)?;
     println!(
         "learned {} rules from {} experiences in {:.2} s ({} changes, score {:.3}); wrote {}",
