@@ -414,3 +414,94 @@ fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
     assert!(err.contains("bad.rddl:3:"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Compares NDR rules' ground semantics with their RDDL translation on the
+/// skeleton, simulated exactly, on the states and actions of `n` random
+/// experiences.
+fn rules_and_rddl_agree(
+    dir: &str,
+    instance: &str,
+    rules: &relplan::ndr::RuleFile,
+    n: usize,
+) -> usize {
+    use relplan::ndr::semantics::{transition, NState};
+    use std::collections::BTreeMap;
+    let truth = load(dir, instance);
+    let text = relplan::learn::operators::rules_to_rddl(&skeleton(dir), rules, "").unwrap();
+    let model = relplan::learn::ground_learned(&[root().join(dir)], &text, instance).unwrap();
+    let codec = experience::Codec::new(&model).unwrap();
+    let mut sim = relplan::sim::Simulator::new(&model);
+    let atom = |l: &str| -> (String, Vec<String>) {
+        let (p, args) = experience::split_literal(l);
+        (p.to_string(), args.into_iter().map(String::from).collect())
+    };
+    let exps = experience::record_random(&truth, n, 21, &mut || {}).unwrap();
+    let mut objects: Vec<String> = exps
+        .iter()
+        .flat_map(|e| e.state.iter().chain(&e.next))
+        .flat_map(|l| atom(l).1)
+        .collect();
+    objects.sort();
+    objects.dedup();
+    let mut compared = 0;
+    for e in &exps {
+        let s = codec.state(&e.state).unwrap();
+        let a = codec.action(&e.action).unwrap();
+        let mut ours: BTreeMap<Vec<(String, Vec<String>)>, f64> = BTreeMap::new();
+        for o in sim.outcomes(&s, &a, 100_000).unwrap() {
+            let next: NState = codec.literals(&o.next).iter().map(|l| atom(l)).collect();
+            *ours.entry(next.into_iter().collect()).or_default() += o.prob;
+        }
+        let ns: NState = e.state.iter().map(|l| atom(l)).collect();
+        let mut theirs: BTreeMap<Vec<(String, Vec<String>)>, f64> = BTreeMap::new();
+        for (p, next) in transition(rules, &ns, &atom(&e.action), &objects) {
+            *theirs.entry(next.into_iter().collect()).or_default() += p;
+        }
+        theirs.retain(|_, p| *p > 1e-12);
+        ours.retain(|_, p| *p > 1e-12);
+        assert_eq!(
+            ours.keys().collect::<Vec<_>>(),
+            theirs.keys().collect::<Vec<_>>(),
+            "{} in {:?}",
+            e.action,
+            e.state
+        );
+        for (k, p) in &ours {
+            assert!(
+                (p - theirs[k]).abs() < 1e-6,
+                "{} in {:?}: {p} vs {}",
+                e.action,
+                e.state,
+                theirs[k]
+            );
+        }
+        compared += 1;
+    }
+    compared
+}
+
+#[test]
+fn ndr_rules_written_as_rddl_keep_their_meaning() {
+    // The hand-written cleaning rules (deictic variables, several rules per
+    // action) on the cleaning skeleton.
+    let rules =
+        relplan::ndr::read_checked(&root().join("domains/cleaning/cleaning.rules")).unwrap();
+    assert_eq!(
+        rules_and_rddl_agree("domains/cleaning", "cleaning_4", &rules, 60),
+        60
+    );
+    // Pasula's rules learned on Triangle Tireworld (constants, noop).
+    let truth = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let exps = experience::record_random(&truth, 150, 3, &mut || {}).unwrap();
+    let learned =
+        relplan::learn::pasula::learn(&exps, &Default::default(), &mut |_, _| {}).unwrap();
+    assert_eq!(
+        rules_and_rddl_agree(
+            "domains/triangle-tireworld",
+            "triangle_tireworld_1",
+            &learned.rules,
+            80
+        ),
+        80
+    );
+}

@@ -151,7 +151,8 @@ struct LearnArgs {
     #[arg(long, default_value = "pasula")]
     learner: String,
     /// The RDDL domain whose types, fluents, reward and constraints the
-    /// learned operators are written into (lfit; a file or a folder).
+    /// learned model is written into (lfit; pasula with `-o FILE.rddl`; a
+    /// file or a folder).
     #[arg(long, value_name = "DOMAIN", num_args = 1..)]
     skeleton: Vec<PathBuf>,
     /// The complexity penalty per literal (default: 0.5 for pasula, 0.005
@@ -160,8 +161,8 @@ struct LearnArgs {
     alpha: Option<f64>,
     #[command(flatten)]
     lfit: LfitArgs,
-    /// Write the learned model here (pasula: libPRADA's rule format; lfit:
-    /// an RDDL domain).
+    /// Write the learned model here (pasula: libPRADA's rule format, PPDDL
+    /// for .pddl, RDDL for .rddl; lfit: an RDDL domain).
     #[arg(short, long, value_name = "FILE")]
     output: PathBuf,
     /// Also measure the average variational distance to this true model,
@@ -1415,8 +1416,8 @@ fn learn(args: LearnArgs) -> Result<i32> {
         );
         return Ok(EXIT_SIM_ERROR);
     }
-    // The file's extension chooses the format: PPDDL for .pddl/.ppddl,
-    // libPRADA's rules otherwise.
+    // The file's extension chooses the format: PPDDL for .pddl/.ppddl, RDDL
+    // on the skeleton for .rddl, libPRADA's rules otherwise.
     let ext = args
         .output
         .extension()
@@ -1445,10 +1446,31 @@ fn learn(args: LearnArgs) -> Result<i32> {
         }
         pddl
     } else if ext == "rddl" {
-        eprintln!(
-            "error: Pasula's rules are written as libPRADA rules (.rules) or PPDDL (.pddl)\n  help: their outcomes change several fluents together; `--learner lfit --skeleton DOMAIN.rddl` writes RDDL, and `relplan convert` turns a PPDDL domain with a problem into RDDL"
+        if args.skeleton.is_empty() {
+            eprintln!(
+                "error: writing the rules as RDDL needs the domain to write them into\n  help: add --skeleton DOMAIN.rddl (its types, fluents and reward are kept; its cpfs are not read)"
+            );
+            return Ok(lint::EXIT_USAGE);
+        }
+        let skel = match relplan::learn::operators::Skeleton::from_paths(&args.skeleton) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("{e}");
+                return Ok(lint::EXIT_ERRORS);
+            }
+        };
+        let header = format!(
+            "NDR rules learned by `relplan learn --learner pasula` from {} experiences ({}),\nwritten as RDDL (one outcome draw per rule).",
+            exps.len(),
+            args.experiences.display()
         );
-        return Ok(lint::EXIT_USAGE);
+        match relplan::learn::operators::rules_to_rddl(&skel, &learned.rules, &header) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(EXIT_SIM_ERROR);
+            }
+        }
     } else {
         text
     };

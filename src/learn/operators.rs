@@ -197,7 +197,7 @@ impl Operator {
         };
         assign(&hf.vars, &g.param_types[hf.pred as usize], &mut ty);
         if let Act::Do(sym, vars) = &action {
-            let types = action_types(g, *sym);
+            let types = g.action_types[*sym as usize].clone();
             if !assign(vars, &types, &mut ty) {
                 return None;
             }
@@ -352,10 +352,6 @@ impl Operator {
     }
 }
 
-pub fn action_types(g: &Ground, sym: u16) -> Vec<String> {
-    g.action_types[sym as usize].clone()
-}
-
 /// The operators as an RDDL domain on the skeleton. The result is read
 /// back and checked; an error means a bug here, and says what failed.
 pub fn to_rddl(
@@ -409,10 +405,7 @@ pub fn to_rddl(
                 } else {
                     bernoulli(1.0 - o.probability)
                 };
-                text.push_str(&format!(
-                    "if ({}) then {outcome} else ",
-                    condition(g, o, &f.params)
-                ));
+                text.push_str(&format!("if ({}) then {outcome} else ", condition(g, o)));
             }
             text.push_str(if value { "false" } else { "true" });
             text
@@ -434,25 +427,7 @@ pub fn to_rddl(
     if diags.has_errors() {
         return Err("internal error: a generated cpf does not parse".into());
     }
-    let mut text = String::new();
-    for line in header.lines() {
-        text.push_str(&format!("// {line}\n"));
-    }
-    text.push_str(&crate::syntax::printer::print_file(&ast));
-    // Read back and check before anyone sees it.
-    let report = crate::lint::check_texts(
-        &[("learned.rddl", &text)],
-        &crate::model::CheckOptions { warnings: false },
-    );
-    if report.diags.has_errors() {
-        let mut msg = String::from("internal error: the learned domain does not check:\n");
-        for d in report.diags.items.iter().filter(|d| d.is_error()) {
-            msg.push_str(&crate::diag::render(d, &report.sources, false));
-            msg.push('\n');
-        }
-        return Err(msg);
-    }
-    Ok(text)
+    finish(ast, header)
 }
 
 fn bernoulli(p: f64) -> String {
@@ -469,7 +444,7 @@ fn bernoulli(p: f64) -> String {
 }
 
 /// The operator's condition over the cpf's parameters `?x0…`.
-fn condition(g: &Ground, o: &Operator, _params: &[String]) -> String {
+fn condition(g: &Ground, o: &Operator) -> String {
     let nh = o.head.1.len();
     let mut conj: Vec<String> = Vec::new();
     let atom = |name: &str, vars: &[u8]| -> String {
@@ -497,13 +472,13 @@ fn condition(g: &Ground, o: &Operator, _params: &[String]) -> String {
         Act::Any => {}
         Act::Noop => {
             for (s, name) in g.actions.iter().enumerate() {
-                let types = action_types(g, s as u16);
+                let types = g.action_types[s].clone();
                 if types.is_empty() {
                     conj.push(format!("~{name}"));
                 } else {
                     let vs: Vec<String> = (0..types.len()).map(|i| format!("?n{i}")).collect();
                     conj.push(format!(
-                        "~exists_{{{}}} [{name}({})]",
+                        "(~exists_{{{}}} [{name}({})])",
                         vs.iter()
                             .zip(&types)
                             .map(|(v, t)| format!("{v} : {t}"))
@@ -535,4 +510,486 @@ fn condition(g: &Ground, o: &Operator, _params: &[String]) -> String {
     } else {
         body
     }
+}
+
+/// NDR rules (Pasula's learner) as an RDDL domain on the skeleton, with
+/// the rules' ground meaning (`ndr::semantics`) kept:
+/// - per rule, an interm enum fluent `ndr_outcome_<i>` draws the rule's
+///   outcome (its noise and no-change merged into `@r<i>_none`) at every
+///   step; it matters only when the rule applies;
+/// - rule i applies when the action is its action, its context holds under
+///   exactly one binding of its deictic variables, and no other rule of
+///   the same action applies (otherwise the default rule does: no change);
+/// - a state fluent turns true if the applying rule's drawn outcome adds
+///   it (under that binding), false if the outcome deletes it (adding
+///   wins, as the semantics applies deletions first), and keeps its value
+///   otherwise.
+///
+/// Variables range over the objects of their type (the type of the first
+/// place they fill), where the rules' own semantics ranges over all
+/// objects; the two agree whenever a deictic variable appears in a
+/// positive context literal, as the learner's rules have it. The text is
+/// read back and checked before it is returned.
+pub fn rules_to_rddl(
+    skel: &Skeleton,
+    rules: &crate::ndr::RuleFile,
+    header: &str,
+) -> Result<String, String> {
+    use crate::ndr::{NdrRule, OutcomeKind, Term};
+    use std::collections::BTreeMap;
+    let noop = FluentDecl {
+        name: "noop".into(),
+        params: Vec::new(),
+        state: false,
+        action: true,
+        boolean: true,
+    };
+    let decl = |name: &str| {
+        skel.fluents
+            .iter()
+            .find(|f| f.name == name)
+            .or((name == "noop").then_some(&noop))
+    };
+    // `noop`: no action fluent is set.
+    let no_action = skel
+        .fluents
+        .iter()
+        .filter(|f| f.action)
+        .map(|f| {
+            if f.params.is_empty() {
+                format!("~{}", f.name)
+            } else {
+                let vs: Vec<String> = (0..f.params.len()).map(|i| format!("?n{i}")).collect();
+                format!(
+                    "(~exists_{{{}}} [{}({})])",
+                    vs.iter()
+                        .zip(&f.params)
+                        .map(|(v, t)| format!("{v} : {t}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    f.name,
+                    vs.join(", ")
+                )
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ^ ");
+    for r in &rules.rules {
+        if r.is_default() {
+            if r.outcomes
+                .iter()
+                .any(|o| matches!(&o.kind, OutcomeKind::Changes(ls) if !ls.is_empty()))
+            {
+                return Err(
+                    "the default rule changes literals; only no-change and noise can be written"
+                        .into(),
+                );
+            }
+            continue;
+        }
+        if r.action.name == "noop" && r.action.args.is_empty() {
+            continue;
+        }
+        let a = decl(&r.action.name)
+            .filter(|f| f.action)
+            .ok_or_else(|| format!("`{}` is not an action of the skeleton", r.action.name))?;
+        if a.params.len() != r.action.args.len() {
+            return Err(format!(
+                "`{}` takes {} arguments",
+                r.action.name,
+                a.params.len()
+            ));
+        }
+    }
+    let live: Vec<(usize, &NdrRule)> = rules
+        .rules
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| !r.is_default())
+        .collect();
+    // Per rule: the type of each variable.
+    let mut var_types: Vec<BTreeMap<String, String>> = Vec::new();
+    for (_, r) in &live {
+        let mut t: BTreeMap<String, String> = BTreeMap::new();
+        let a = decl(&r.action.name).expect("checked above");
+        for (arg, ty) in r.action.args.iter().zip(&a.params) {
+            if let Term::Var(v) = arg {
+                t.entry(v.clone()).or_insert_with(|| ty.clone());
+            }
+        }
+        let lits = r
+            .context
+            .iter()
+            .chain(r.outcomes.iter().flat_map(|o| match &o.kind {
+                OutcomeKind::Changes(ls) => ls.as_slice(),
+                _ => &[],
+            }));
+        for l in lits {
+            let f = decl(&l.atom.name)
+                .filter(|f| !f.action && f.boolean)
+                .ok_or_else(|| {
+                    format!("`{}` is not a boolean fluent of the skeleton", l.atom.name)
+                })?;
+            if f.params.len() != l.atom.args.len() {
+                return Err(format!(
+                    "`{}` takes {} arguments",
+                    l.atom.name,
+                    f.params.len()
+                ));
+            }
+            for (arg, ty) in l.atom.args.iter().zip(&f.params) {
+                if let Term::Var(v) = arg {
+                    t.entry(v.clone()).or_insert_with(|| ty.clone());
+                }
+            }
+        }
+        var_types.push(t);
+    }
+    let term = |t: &Term, names: &BTreeMap<String, String>| -> String {
+        match t {
+            Term::Var(v) => names.get(v).cloned().unwrap_or_else(|| format!("?{v}")),
+            Term::Const(c) => format!("${c}"),
+        }
+    };
+    let atom = |name: &str, args: &[Term], names: &BTreeMap<String, String>| -> String {
+        if args.is_empty() {
+            name.to_string()
+        } else {
+            format!(
+                "{name}({})",
+                args.iter()
+                    .map(|a| term(a, names))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
+    };
+    // The action's places are ?a1…; rule k's variables are named with
+    // `prefix` for its deictic ones.
+    let action_vars = |r: &NdrRule| -> Vec<String> {
+        let mut out = Vec::new();
+        for a in &r.action.args {
+            if let Term::Var(v) = a {
+                if !out.contains(v) {
+                    out.push(v.clone());
+                }
+            }
+        }
+        out
+    };
+    let deictic = |r: &NdrRule| -> Vec<String> {
+        let av = action_vars(r);
+        let mut out: Vec<String> = Vec::new();
+        for l in &r.context {
+            for t in &l.atom.args {
+                if let Term::Var(v) = t {
+                    if !av.contains(v) && !out.contains(v) {
+                        out.push(v.clone());
+                    }
+                }
+            }
+        }
+        out
+    };
+    // The action's arguments as ?a1…: equalities for repeated variables and
+    // constants, the names of the action variables, and distinctness.
+    let bind_action = |r: &NdrRule| -> (Vec<String>, BTreeMap<String, String>) {
+        let mut conds = Vec::new();
+        let mut names: BTreeMap<String, String> = BTreeMap::new();
+        for (p, a) in r.action.args.iter().enumerate() {
+            let slot = format!("?a{}", p + 1);
+            match a {
+                Term::Const(c) => conds.push(format!("({slot} == ${c})")),
+                Term::Var(v) => match names.get(v) {
+                    Some(first) => conds.push(format!("({slot} == {first})")),
+                    None => {
+                        names.insert(v.clone(), slot);
+                    }
+                },
+            }
+        }
+        (conds, names)
+    };
+    // "Rule k's context holds under exactly one binding of its deictic
+    // variables", over the action's places.
+    let covers = |k: usize,
+                  prefix: &str,
+                  with_binding: bool|
+     -> (String, Vec<(String, String)>, BTreeMap<String, String>) {
+        let (_, r) = live[k];
+        let types = &var_types[k];
+        let (mut conds, mut names) = bind_action(r);
+        let av: Vec<String> = action_vars(r);
+        for (i, x) in av.iter().enumerate() {
+            for y in &av[i + 1..] {
+                if types.get(x) == types.get(y) {
+                    conds.push(format!("({} ~= {})", names[x], names[y]));
+                }
+            }
+        }
+        let d = deictic(r);
+        let mut quant: Vec<(String, String)> = Vec::new();
+        for (i, v) in d.iter().enumerate() {
+            let n = format!("?{prefix}{}", i + 1);
+            quant.push((n.clone(), types.get(v).cloned().unwrap_or_default()));
+            names.insert(v.clone(), n);
+        }
+        let ctx = |names: &BTreeMap<String, String>| -> String {
+            let mut parts: Vec<String> = Vec::new();
+            // Distinct objects for distinct variables of one type.
+            let all: Vec<&String> = av.iter().chain(&d).collect();
+            for (i, x) in all.iter().enumerate() {
+                for y in &all[i + 1..] {
+                    if d.contains(y) && types.get(*x) == types.get(*y) {
+                        parts.push(format!("({} ~= {})", names[*x], names[*y]));
+                    }
+                }
+            }
+            for l in &r.context {
+                parts.push(format!(
+                    "{}{}",
+                    if l.positive { "" } else { "~" },
+                    atom(&l.atom.name, &l.atom.args, names)
+                ));
+            }
+            if parts.is_empty() {
+                "true".into()
+            } else {
+                parts.join(" ^ ")
+            }
+        };
+        let body = ctx(&names);
+        let unique = if d.is_empty() {
+            body.clone()
+        } else {
+            // Another binding D' ≠ D under which the context holds too.
+            let mut other = names.clone();
+            let mut q2 = Vec::new();
+            let mut differs = Vec::new();
+            for (i, v) in d.iter().enumerate() {
+                let n = format!("?{prefix}{}b", i + 1);
+                q2.push(format!(
+                    "{n} : {}",
+                    types.get(v).cloned().unwrap_or_default()
+                ));
+                differs.push(format!("({n} ~= {})", names[v]));
+                other.insert(v.clone(), n);
+            }
+            let second = format!(
+                "(~exists_{{{}}} [({}) ^ {}])",
+                q2.join(", "),
+                differs.join(" | "),
+                ctx(&other)
+            );
+            if with_binding {
+                format!("{body} ^ {second}")
+            } else {
+                format!(
+                    "exists_{{{}}} [{body} ^ {second}]",
+                    quant
+                        .iter()
+                        .map(|(n, t)| format!("{n} : {t}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }
+        };
+        conds.push(format!("({unique})"));
+        let action = {
+            let a = decl(&r.action.name).expect("checked above");
+            if r.action.name == "noop" {
+                if no_action.is_empty() {
+                    "true".to_string()
+                } else {
+                    format!("({no_action})")
+                }
+            } else if a.params.is_empty() {
+                r.action.name.clone()
+            } else {
+                format!(
+                    "{}({})",
+                    r.action.name,
+                    (1..=a.params.len())
+                        .map(|p| format!("?a{p}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }
+        };
+        conds.insert(0, action);
+        (
+            conds.join(" ^ "),
+            if with_binding { quant } else { Vec::new() },
+            names,
+        )
+    };
+    // Rule k applies (and no other rule of its action does).
+    let sole = |k: usize| -> (String, Vec<(String, String)>, BTreeMap<String, String>) {
+        let (c, quant, names) = covers(k, "d", true);
+        let mut parts = vec![c];
+        for (j, (_, other)) in live.iter().enumerate() {
+            if j != k && other.action.name == live[k].1.action.name {
+                parts.push(format!("~({})", covers(j, &format!("o{j}_"), false).0));
+            }
+        }
+        (parts.join(" ^ "), quant, names)
+    };
+    let mut types = String::new();
+    let mut pvars = String::new();
+    let mut cpfs = String::new();
+    for (k, (i, r)) in live.iter().enumerate() {
+        let mut values = Vec::new();
+        let mut probs = Vec::new();
+        let mut none = 0.0;
+        for (j, o) in r.outcomes.iter().enumerate() {
+            match &o.kind {
+                OutcomeKind::Changes(ls) if !ls.is_empty() => {
+                    values.push(format!("@r{i}_o{j}"));
+                    probs.push(o.prob);
+                }
+                _ => none += o.prob,
+            }
+        }
+        none += (1.0 - r.outcomes.iter().map(|o| o.prob).sum::<f64>()).max(0.0);
+        values.push(format!("@r{i}_none"));
+        probs.push(none);
+        let _ = k;
+        types.push_str(&format!("ndr_outcome_{i}_t : {{{}}};\n", values.join(", ")));
+        pvars.push_str(&format!(
+            "ndr_outcome_{i} : {{ interm-fluent, ndr_outcome_{i}_t, level = 1 }};\n"
+        ));
+        let total: f64 = probs.iter().sum();
+        cpfs.push_str(&format!(
+            "ndr_outcome_{i} = Discrete(ndr_outcome_{i}_t, {});\n",
+            values
+                .iter()
+                .zip(&probs)
+                .map(|(v, p)| format!(
+                    "{v} : {}",
+                    crate::syntax::printer::real(p / total.max(1e-300))
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let state_bool: Vec<&FluentDecl> = skel
+        .fluents
+        .iter()
+        .filter(|f| f.state && f.boolean)
+        .collect();
+    for f in &state_bool {
+        let ys: Vec<String> = (1..=f.params.len()).map(|p| format!("?y{p}")).collect();
+        let cur = if ys.is_empty() {
+            f.name.clone()
+        } else {
+            format!("{}({})", f.name, ys.join(", "))
+        };
+        let mut adds = Vec::new();
+        let mut dels = Vec::new();
+        for (k, (i, r)) in live.iter().enumerate() {
+            for (j, o) in r.outcomes.iter().enumerate() {
+                let OutcomeKind::Changes(ls) = &o.kind else {
+                    continue;
+                };
+                for l in ls.iter().filter(|l| l.atom.name == f.name) {
+                    let (cond, quant, names) = sole(k);
+                    let mut eqs: Vec<String> = Vec::new();
+                    for (t, y) in l.atom.args.iter().zip(&ys) {
+                        eqs.push(format!("({} == {y})", term(t, &names)));
+                    }
+                    let a = decl(&r.action.name).expect("checked above");
+                    let mut q: Vec<String> = a
+                        .params
+                        .iter()
+                        .enumerate()
+                        .map(|(p, t)| format!("?a{} : {t}", p + 1))
+                        .collect();
+                    q.extend(quant.iter().map(|(n, t)| format!("{n} : {t}")));
+                    let inner = format!(
+                        "{cond}{}{}",
+                        if eqs.is_empty() { "" } else { " ^ " },
+                        eqs.join(" ^ ")
+                    );
+                    let body = if q.is_empty() {
+                        inner
+                    } else {
+                        format!("exists_{{{}}} [{inner}]", q.join(", "))
+                    };
+                    let c = format!("((ndr_outcome_{i} == @r{i}_o{j}) ^ {body})");
+                    if l.positive {
+                        adds.push(c);
+                    } else {
+                        dels.push(c);
+                    }
+                }
+            }
+        }
+        let head = if ys.is_empty() {
+            format!("{}'", f.name)
+        } else {
+            format!("{}'({})", f.name, ys.join(", "))
+        };
+        if adds.is_empty() && dels.is_empty() {
+            cpfs.push_str(&format!("{head} = {cur};\n"));
+            continue;
+        }
+        let or = |v: &[String]| {
+            if v.is_empty() {
+                "false".to_string()
+            } else {
+                v.join(" | ")
+            }
+        };
+        cpfs.push_str(&format!(
+            "{head} = if ({}) then true else if ({}) then false else {cur};\n",
+            or(&adds),
+            or(&dels)
+        ));
+    }
+    // Parse the new parts, and put them into the skeleton.
+    let snippet = format!("domain ndr_parts {{\ntypes {{\n{types}}};\npvariables {{\n{pvars}}};\ncpfs {{\n{cpfs}}};\n}}\n");
+    let mut diags = Diagnostics::new();
+    let parts = crate::syntax::parser::parse_file(FileId(0), &snippet, &mut diags);
+    if diags.has_errors() {
+        return Err(format!(
+            "internal error: the rules' RDDL does not parse:\n{snippet}"
+        ));
+    }
+    let Some(Block::Domain(pd)) = parts.blocks.into_iter().next() else {
+        return Err("internal error: no domain in the generated parts".into());
+    };
+    let mut ast = skel.ast.clone();
+    ast.blocks.retain(|b| matches!(b, Block::Domain(_)));
+    let Some(Block::Domain(d)) = ast.blocks.first_mut() else {
+        return Err("the skeleton has no domain".into());
+    };
+    d.cpfs
+        .retain(|c| !state_bool.iter().any(|f| f.name == c.head.name.name));
+    d.types.extend(pd.types);
+    d.pvariables.extend(pd.pvariables);
+    d.cpfs.extend(pd.cpfs);
+    finish(ast, header)
+}
+
+/// Prints the domain with the header as comments, reads it back and checks
+/// it.
+fn finish(ast: RddlFile, header: &str) -> Result<String, String> {
+    let mut text = String::new();
+    for line in header.lines() {
+        text.push_str(&format!("// {line}\n"));
+    }
+    text.push_str(&crate::syntax::printer::print_file(&ast));
+    let report = crate::lint::check_texts(
+        &[("learned.rddl", &text)],
+        &crate::model::CheckOptions { warnings: false },
+    );
+    if report.diags.has_errors() {
+        let mut msg = String::from("internal error: the learned domain does not check:\n");
+        for d in report.diags.items.iter().filter(|d| d.is_error()) {
+            msg.push_str(&crate::diag::render(d, &report.sources, false));
+            msg.push('\n');
+        }
+        return Err(msg);
+    }
+    Ok(text)
 }

@@ -79,13 +79,12 @@ pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> 
         }
     }
     let free: Vec<usize> = (0..nv).filter(|&v| bind[v] == FREE).collect();
-    let check = |bind: &[Obj], upto: usize| -> bool {
-        // Literals whose variables are all bound.
+    // The literals whose variables are all bound hold.
+    let check = |bind: &[Obj]| -> bool {
         o.body.iter().all(|(positive, p, vars)| {
             if vars.iter().any(|&v| bind[v as usize] == FREE) {
                 return true;
             }
-            let _ = upto;
             let mut args = [0 as Obj; 8];
             for (slot, &v) in args.iter_mut().zip(vars) {
                 *slot = bind[v as usize];
@@ -93,7 +92,7 @@ pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> 
             g.holds(&e.state, *p, &args[..vars.len()]) == *positive
         })
     };
-    if !check(&bind, 0) {
+    if !check(&bind) {
         return false;
     }
     fn go(
@@ -102,7 +101,7 @@ pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> 
         free: &[usize],
         d: usize,
         bind: &mut Vec<Obj>,
-        check: &dyn Fn(&[Obj], usize) -> bool,
+        check: &dyn Fn(&[Obj]) -> bool,
     ) -> bool {
         if d == free.len() {
             return true;
@@ -113,7 +112,7 @@ pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> 
                 continue;
             }
             bind[v] = obj;
-            if check(bind, d) && go(g, o, free, d + 1, bind, check) {
+            if check(bind) && go(g, o, free, d + 1, bind, check) {
                 bind[v] = Obj::MAX;
                 return true;
             }
@@ -454,15 +453,10 @@ pub fn select_all(
         let mut changed_flags: Vec<bool> = Vec::new();
         for (ei, e) in g.exps.iter().enumerate() {
             for t in &tuples {
-                let id = g.atom(pred, t);
-                let now = g.holds(&e.state, pred, t);
-                if now == value {
+                if g.holds(&e.state, pred, t) == value {
                     continue;
                 }
-                let next = id != u32::MAX && {
-                    let _ = id;
-                    g.holds(&e.next, pred, t)
-                };
+                let next = g.holds(&e.next, pred, t);
                 insts.push(Inst {
                     exp: ei as u32,
                     args: t.clone(),
@@ -537,23 +531,20 @@ pub fn select_all(
             alpha: params.alpha,
         };
         let all: Vec<usize> = (0..ops.len()).collect();
-        if std::env::var_os("LFIT_DEBUG").is_some() {
-            eprintln!(
-                "head {}={value}: {} instances, {} changes, empty {:.4}",
-                g.preds[pred as usize],
-                insts.len(),
-                popcnt(grp.changed.iter().copied()),
-                grp.score(&[], false)
+        tracing::debug!(
+            "lfit: head {}={value}: {} instances, {} changes, {} candidates",
+            g.preds[pred as usize],
+            insts.len(),
+            popcnt(grp.changed.iter().copied()),
+            ops.len()
+        );
+        for (i, o) in ops.iter().enumerate() {
+            tracing::trace!(
+                "  [{i}] s {:.4} s_h {:.4} {}",
+                grp.score(&[i], false),
+                grp.score(&[i], true),
+                o.display()
             );
-            for (i, o) in ops.iter().enumerate() {
-                eprintln!(
-                    "  [{i}] {:.4} {:.4} n={} {}",
-                    grp.score(&[i], false),
-                    grp.score(&[i], true),
-                    o.covered,
-                    o.display()
-                );
-            }
         }
         let (chosen, t) = if params.tree {
             alg9(&grp, &ops, params.kappa, params.max_rounds, deadline)
