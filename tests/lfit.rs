@@ -305,6 +305,18 @@ fn relplan(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+fn rddl_check_passes(file: &Path) {
+    let check = Command::new(env!("CARGO_BIN_EXE_rddl-check"))
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stdout)
+    );
+}
+
 #[test]
 fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
     let dir = tmp("cli");
@@ -347,15 +359,7 @@ fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(stdout.contains("learned") && stdout.contains("average variational distance"));
-    let check = Command::new(env!("CARGO_BIN_EXE_rddl-check"))
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        check.status.success(),
-        "{}",
-        String::from_utf8_lossy(&check.stdout)
-    );
+    rddl_check_passes(&out);
     // Our planners run on it, with the instance's files.
     let o = relplan(&[
         "plan",
@@ -376,15 +380,7 @@ fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
     assert!(std::fs::read_to_string(&pddl)
         .unwrap()
         .contains("(define (domain"));
-    let check = Command::new(env!("CARGO_BIN_EXE_rddl-check"))
-        .arg(&pddl)
-        .output()
-        .unwrap();
-    assert!(
-        check.status.success(),
-        "{}",
-        String::from_utf8_lossy(&check.stdout)
-    );
+    rddl_check_passes(&pddl);
     // Without a skeleton: a usage error that says what to add.
     let o = relplan(&[
         "learn",

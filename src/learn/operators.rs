@@ -268,20 +268,7 @@ impl Operator {
             .iter()
             .map(|&v| ty[v as usize].clone().unwrap_or_default())
             .collect();
-        let name = |p: u16, vars: &[u8], names: &[String]| -> String {
-            if vars.is_empty() {
-                names[p as usize].clone()
-            } else {
-                format!(
-                    "{}({})",
-                    names[p as usize],
-                    vars.iter()
-                        .map(|v| format!("?x{v}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            }
-        };
+        let name = |p: u16, vs: &[u8], names: &[String]| call(&names[p as usize], &vars(vs));
         let head_name = name(hf.pred, &head_vars, &g.preds);
         let action_name = match &action {
             Act::Any => None,
@@ -378,16 +365,8 @@ pub fn to_rddl(
             continue;
         };
         let params: Vec<String> = (0..f.params.len()).map(|i| format!("?x{i}")).collect();
-        let head = if params.is_empty() {
-            format!("{}'", f.name)
-        } else {
-            format!("{}'({})", f.name, params.join(", "))
-        };
-        let cur = if params.is_empty() {
-            f.name.clone()
-        } else {
-            format!("{}({})", f.name, params.join(", "))
-        };
+        let head = call(&format!("{}'", f.name), &params);
+        let cur = call(&f.name, &params);
         let chain = |value: bool| -> String {
             let mut mine: Vec<&Operator> = ops
                 .iter()
@@ -430,6 +409,21 @@ pub fn to_rddl(
     finish(ast, header)
 }
 
+/// `name` or `name(a, b, …)`: a fluent over its arguments, as RDDL and
+/// people write it.
+fn call<S: AsRef<str>>(name: &str, args: &[S]) -> String {
+    if args.is_empty() {
+        name.to_string()
+    } else {
+        let args: Vec<&str> = args.iter().map(|a| a.as_ref()).collect();
+        format!("{name}({})", args.join(", "))
+    }
+}
+
+fn vars(vs: &[u8]) -> Vec<String> {
+    vs.iter().map(|v| format!("?x{v}")).collect()
+}
+
 fn bernoulli(p: f64) -> String {
     if p >= 1.0 - 1e-12 {
         "true".into()
@@ -447,19 +441,7 @@ fn bernoulli(p: f64) -> String {
 fn condition(g: &Ground, o: &Operator) -> String {
     let nh = o.head.1.len();
     let mut conj: Vec<String> = Vec::new();
-    let atom = |name: &str, vars: &[u8]| -> String {
-        if vars.is_empty() {
-            name.to_string()
-        } else {
-            format!(
-                "{name}({})",
-                vars.iter()
-                    .map(|v| format!("?x{v}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        }
-    };
+    let atom = |name: &str, vs: &[u8]| call(name, &vars(vs));
     // Distinct objects for variables of one type.
     for i in 0..o.var_types.len() {
         for j in (i + 1)..o.var_types.len() {
@@ -617,14 +599,7 @@ pub fn rules_to_rddl(
                 t.entry(v.clone()).or_insert_with(|| ty.clone());
             }
         }
-        let lits = r
-            .context
-            .iter()
-            .chain(r.outcomes.iter().flat_map(|o| match &o.kind {
-                OutcomeKind::Changes(ls) => ls.as_slice(),
-                _ => &[],
-            }));
-        for l in lits {
+        for l in r.literals() {
             let f = decl(&l.atom.name)
                 .filter(|f| !f.action && f.boolean)
                 .ok_or_else(|| {
@@ -651,18 +626,11 @@ pub fn rules_to_rddl(
             Term::Const(c) => format!("${c}"),
         }
     };
-    let atom = |name: &str, args: &[Term], names: &BTreeMap<String, String>| -> String {
-        if args.is_empty() {
-            name.to_string()
-        } else {
-            format!(
-                "{name}({})",
-                args.iter()
-                    .map(|a| term(a, names))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        }
+    let atom = |name: &str, args: &[Term], names: &BTreeMap<String, String>| {
+        call(
+            name,
+            &args.iter().map(|a| term(a, names)).collect::<Vec<_>>(),
+        )
     };
     // The action's places are ?a1…; rule k's variables are named with
     // `prefix` for its deictic ones.
@@ -879,11 +847,7 @@ pub fn rules_to_rddl(
         .collect();
     for f in &state_bool {
         let ys: Vec<String> = (1..=f.params.len()).map(|p| format!("?y{p}")).collect();
-        let cur = if ys.is_empty() {
-            f.name.clone()
-        } else {
-            format!("{}({})", f.name, ys.join(", "))
-        };
+        let cur = call(&f.name, &ys);
         let mut adds = Vec::new();
         let mut dels = Vec::new();
         for (k, (i, r)) in live.iter().enumerate() {
@@ -924,11 +888,7 @@ pub fn rules_to_rddl(
                 }
             }
         }
-        let head = if ys.is_empty() {
-            format!("{}'", f.name)
-        } else {
-            format!("{}'({})", f.name, ys.join(", "))
-        };
+        let head = call(&format!("{}'", f.name), &ys);
         if adds.is_empty() && dels.is_empty() {
             cpfs.push_str(&format!("{head} = {cur};\n"));
             continue;

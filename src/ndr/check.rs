@@ -43,14 +43,7 @@ pub fn check(f: &RuleFile, diags: &mut Diagnostics) {
         } else {
             see(&r.action.name, r.action.args.len(), r.action.span, diags);
         }
-        let lits = r
-            .context
-            .iter()
-            .chain(r.outcomes.iter().flat_map(|o| match &o.kind {
-                OutcomeKind::Changes(ls) => ls.as_slice(),
-                _ => &[],
-            }));
-        for l in lits {
+        for l in r.literals() {
             see(&l.atom.name, l.atom.args.len(), l.atom.span, diags);
         }
         // Probabilities.

@@ -41,6 +41,16 @@ pub struct NdrRule {
 }
 
 impl NdrRule {
+    /// The context literals, then every outcome's changes.
+    pub fn literals(&self) -> impl Iterator<Item = &Literal> {
+        self.context
+            .iter()
+            .chain(self.outcomes.iter().flat_map(|o| match &o.kind {
+                OutcomeKind::Changes(ls) => ls.as_slice(),
+                _ => &[],
+            }))
+    }
+
     /// The default rule, `default()`, which applies when no other rule (or
     /// more than one) covers an action.
     pub fn is_default(&self) -> bool {
