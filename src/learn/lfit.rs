@@ -821,6 +821,9 @@ pub fn learn(
     if exps.is_empty() {
         return Err("no experiences to learn from".into());
     }
+    if params.omega == 0 || params.omega > 8 {
+        return Err(format!("ω = {} variables: give 1 to 8", params.omega));
+    }
     let start = Instant::now();
     let deadline = params.time_limit.map(|t| start + t);
     let g = Ground::build(exps, skel, params.n_max)?;

@@ -464,25 +464,20 @@ pub fn select_all(
                 changed_flags.push(next == value);
             }
         }
-        let words = insts.len().div_ceil(64).max(1);
-        let mut changed = vec![0u64; words];
-        for (i, &c) in changed_flags.iter().enumerate() {
-            if c {
-                changed[i / 64] |= 1 << (i % 64);
-            }
-        }
+        // Each candidate's instances, then the bitsets over the instances
+        // some candidate covers (the others score the same in every set:
+        // an uncovered change is `p_min`, anything else 1).
         let mut ops: Vec<Operator> = Vec::new();
-        let mut cover_sets: Vec<Vec<u64>> = Vec::new();
+        let mut lists: Vec<Vec<u32>> = Vec::new();
         for o in cands
             .iter()
             .filter(|o| o.head.0 == pred && o.value == value)
         {
-            let mut c = vec![0u64; words];
-            let (mut n, mut k) = (0usize, 0usize);
+            let mut list = Vec::new();
+            let mut k = 0usize;
             for (i, inst) in insts.iter().enumerate() {
                 if covers(g, o, &g.exps[inst.exp as usize], &inst.args) {
-                    c[i / 64] |= 1 << (i % 64);
-                    n += 1;
+                    list.push(i as u32);
                     k += changed_flags[i] as usize;
                 }
             }
@@ -490,18 +485,45 @@ pub fn select_all(
                 continue;
             }
             let mut o = o.clone();
-            o.probability = k as f64 / n as f64;
-            o.covered = n;
+            o.probability = k as f64 / list.len() as f64;
+            o.covered = list.len();
             ops.push(o);
-            cover_sets.push(c);
+            lists.push(list);
         }
-        let mut coverable = vec![0u64; words];
-        for c in &cover_sets {
-            for i in 0..words {
-                coverable[i] |= c[i] & changed[i];
+        let mut slot: Vec<u32> = vec![u32::MAX; insts.len()];
+        let mut n_slots = 0u32;
+        for list in &lists {
+            for &i in list {
+                if slot[i as usize] == u32::MAX {
+                    slot[i as usize] = n_slots;
+                    n_slots += 1;
+                }
             }
         }
-        let hopeless = popcnt((0..words).map(|i| changed[i] & !coverable[i]));
+        let words = (n_slots as usize).div_ceil(64).max(1);
+        let mut changed = vec![0u64; words];
+        let mut hopeless = 0.0;
+        for (i, &c) in changed_flags.iter().enumerate() {
+            if c {
+                match slot[i] {
+                    u32::MAX => hopeless += 1.0,
+                    j => changed[j as usize / 64] |= 1 << (j % 64),
+                }
+            }
+        }
+        let cover_sets: Vec<Vec<u64>> = lists
+            .iter()
+            .map(|list| {
+                let mut c = vec![0u64; words];
+                for &i in list {
+                    let j = slot[i as usize] as usize;
+                    c[j / 64] |= 1 << (j % 64);
+                }
+                c
+            })
+            .collect();
+        // Every change among the slots is one some candidate covers.
+        let coverable = changed.clone();
         // Conf(E, ε) over all the experiences: the fewer there are, the
         // more a literal costs.
         let conf = 1.0 - (-2.0 * params.epsilon * params.epsilon * n_exps).exp();
