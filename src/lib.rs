@@ -23,6 +23,7 @@ pub mod plan;
 pub mod plot;
 pub mod ppddl;
 pub mod protocol;
+pub mod rl;
 pub mod sim;
 pub mod source;
 pub mod syntax;

@@ -73,6 +73,26 @@ fn checked(paths: &[PathBuf], verb: &str) -> Result<lint::SetReport, LoadError> 
     Ok(report)
 }
 
+/// The names of the instances (RDDL instances, then PPDDL problems) among
+/// the files, in the files' order.
+pub fn instance_names(paths: &[PathBuf]) -> Result<Vec<String>, LoadError> {
+    let report = checked(paths, "read")?;
+    let mut names: Vec<String> = report
+        .model
+        .instances
+        .iter()
+        .map(|i| i.name.clone())
+        .collect();
+    names.extend(
+        report
+            .ppddl
+            .problems
+            .iter()
+            .map(|p| p.problem.name.name.clone()),
+    );
+    Ok(names)
+}
+
 /// Checks the files and grounds the named instance (or the only one).
 pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, LoadError> {
     let report = checked(paths, "ground")?;

@@ -116,6 +116,12 @@ enum Command {
     /// Run an experiment of the thesis; results go to CSV, JSON and SVG.
     #[command(subcommand)]
     Experiment(ExperimentWhat),
+    /// Learn by acting with a teacher in the loop (REX, REX-D): per-episode
+    /// CSV and an SVG plot.
+    #[command(
+        after_help = "Examples:\n  relplan rl --algo rex-d --domain domains/triangle-tireworld --problem triangle_tireworld_1 --episodes 10 --runs 5 -o results/rexd\n  relplan rl --algo rex --domain domains/exploding-blocksworld --problem exploding_blocksworld_5_s1 --episodes 10 --runs 3 -o results/rex"
+    )]
+    Rl(RlArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -250,6 +256,38 @@ struct LearnEvalArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// The folder for curve.csv, summary.csv and curve.svg.
+    #[arg(short, long, value_name = "DIR")]
+    output: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct RlArgs {
+    /// rex (no teacher) or rex-d (asks the teacher when it has no plan).
+    #[arg(long, default_value = "rex-d")]
+    algo: String,
+    /// The domain: RDDL files or a folder.
+    #[arg(long, value_name = "FILES", num_args = 1.., required = true)]
+    domain: Vec<PathBuf>,
+    /// The instance (default: the domain's first).
+    #[arg(long)]
+    problem: Option<String>,
+    #[arg(long, default_value_t = 10)]
+    episodes: usize,
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// An action is known once its rule covers ζ experiences.
+    #[arg(long, default_value_t = 2)]
+    zeta: usize,
+    #[arg(long, default_value_t = 100)]
+    max_actions: usize,
+    /// PRADA's samples on the learned rules.
+    #[arg(long, default_value_t = 1000)]
+    samples: usize,
+    /// Runs in parallel (default: every core).
+    #[arg(long)]
+    jobs: Option<usize>,
     #[arg(short, long, value_name = "DIR")]
     output: PathBuf,
 }
@@ -896,6 +934,7 @@ fn run(cli: Cli) -> Result<i32> {
         Command::Experiment(ExperimentWhat::Cleaning(args)) => experiment_cleaning(args),
         Command::Record(args) => record(args),
         Command::Learn(args) => learn(args),
+        Command::Rl(args) => rl(args),
         Command::LearnEval(args) => learn_eval(args),
         Command::Plan(args) => plan(args),
         Command::Serve(args) => serve(args),
@@ -1191,6 +1230,85 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
             stats.steps_per_second
         );
     }
+    Ok(0)
+}
+
+fn rl(args: RlArgs) -> Result<i32> {
+    let Some(algo) = relplan::rl::Algo::parse(&args.algo) else {
+        eprintln!(
+            "error: unknown algorithm `{}` (expected: rex or rex-d)",
+            args.algo
+        );
+        return Ok(lint::EXIT_USAGE);
+    };
+    let problem = match &args.problem {
+        Some(p) => p.clone(),
+        None => match relplan::load::instance_names(&args.domain) {
+            Ok(names) if !names.is_empty() => names[0].clone(),
+            Ok(_) => {
+                eprintln!("error: the domain has no instance");
+                return Ok(lint::EXIT_USAGE);
+            }
+            Err(e) => return Ok(report_load_error(e)),
+        },
+    };
+    let task = match relplan::load::load(&args.domain, Some(&problem)) {
+        Ok(t) => t,
+        Err(e) => return Ok(report_load_error(e)),
+    };
+    let cfg = relplan::rl::Config {
+        algo,
+        episodes: args.episodes,
+        zeta: args.zeta,
+        max_actions: args.max_actions,
+        samples: args.samples,
+        seed: args.seed,
+        ..Default::default()
+    };
+    let bar = indicatif::ProgressBar::new(args.runs as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} runs, {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{} on {}", algo.name(), task.instance));
+    let tick = || bar.inc(1);
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let means = relplan::rl::experiment(&task, &cfg, args.runs, jobs, &args.output, &tick);
+    bar.finish_and_clear();
+    let means = match means {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(EXIT_SIM_ERROR);
+        }
+    };
+    println!(
+        "{} on {}, {} runs (means per episode)",
+        algo.name(),
+        task.instance,
+        args.runs
+    );
+    println!(
+        "{:>8} {:>8} {:>12} {:>15} {:>9} {:>8}",
+        "episode", "actions", "exploratory", "demonstrations", "reward", "success"
+    );
+    for m in &means {
+        println!(
+            "{:>8} {:>8.1} {:>12.2} {:>15.2} {:>9.2} {:>7.0}%",
+            m.episode,
+            m.actions,
+            m.exploratory,
+            m.demonstrations,
+            m.reward,
+            100.0 * m.success
+        );
+    }
+    println!(
+        "wrote {}/episodes.csv, summary.csv and rl.svg",
+        args.output.display()
+    );
     Ok(0)
 }
 

@@ -277,7 +277,8 @@ pub fn record_policy(
 }
 
 /// The legal single actions (and noop) in `s`.
-fn legal_actions(sim: &mut Simulator, s: &[f64]) -> Vec<Option<usize>> {
+/// Doing nothing (`None`) and every single action that is legal in `s`.
+pub fn legal_actions(sim: &mut Simulator, s: &[f64]) -> Vec<Option<usize>> {
     let task = sim.task;
     let mut out = vec![None];
     for i in 0..task.actions.len() {
