@@ -902,11 +902,9 @@ pub fn learn(
             continue;
         };
         let text = operators::to_rddl(&skel, &ground, &learned.operators, "")?;
-        let model = crate::learn::ground_learned(&[domain.to_path_buf()], &text, instance)?;
         let test =
             experience::record_random(&task, 500, 0x7E57, &mut || {}).map_err(|e| e.to_string())?;
-        let (d, _) =
-            crate::learn::variational_distance(&task, &model, &test).map_err(|e| e.to_string())?;
+        let d = crate::learn::learned_distance(&[domain.to_path_buf()], &text, &task, &test)?;
         let _ = writeln!(
             out,
             "  {instance:<16} {n:>5} experiences {:>8.2} s   {:>6.1}x faster than the thesis's {THESIS_LEARN_SECONDS:.0} s, {:.2}x the goal of {LEARN_GOAL_SECONDS:.0} s   ({} candidates, {} operators, distance {d:.3})",

@@ -77,32 +77,17 @@ fn checked(paths: &[PathBuf], verb: &str) -> Result<lint::SetReport, LoadError> 
 /// the files, in the files' order.
 pub fn instance_names(paths: &[PathBuf]) -> Result<Vec<String>, LoadError> {
     let report = checked(paths, "read")?;
-    let mut names: Vec<String> = report
-        .model
-        .instances
-        .iter()
-        .map(|i| i.name.clone())
-        .collect();
-    names.extend(
-        report
-            .ppddl
-            .problems
-            .iter()
-            .map(|p| p.problem.name.name.clone()),
-    );
-    Ok(names)
+    Ok(names_of(&report).into_iter().map(String::from).collect())
 }
 
-/// Checks the files and grounds the named instance (or the only one).
-pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, LoadError> {
-    let report = checked(paths, "ground")?;
+/// The report's RDDL instances, then its PPDDL problems.
+fn names_of(report: &lint::SetReport) -> Vec<&str> {
     let mut names: Vec<&str> = report
         .model
         .instances
         .iter()
         .map(|i| i.name.as_str())
         .collect();
-    let n_rddl = names.len();
     names.extend(
         report
             .ppddl
@@ -110,6 +95,14 @@ pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, Loa
             .iter()
             .map(|p| p.problem.name.name.as_str()),
     );
+    names
+}
+
+/// Checks the files and grounds the named instance (or the only one).
+pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, LoadError> {
+    let report = checked(paths, "ground")?;
+    let names = names_of(&report);
+    let n_rddl = report.model.instances.len();
     let index = match instance {
         Some(n) => names.iter().position(|x| *x == n).ok_or_else(|| {
             usage(format!(

@@ -427,10 +427,7 @@ fn rules_and_rddl_agree(
     let model = relplan::learn::ground_learned(&[root().join(dir)], &text, instance).unwrap();
     let codec = experience::Codec::new(&model).unwrap();
     let mut sim = relplan::sim::Simulator::new(&model);
-    let atom = |l: &str| -> (String, Vec<String>) {
-        let (p, args) = experience::split_literal(l);
-        (p.to_string(), args.into_iter().map(String::from).collect())
-    };
+    let atom = experience::literal_atom;
     let exps = experience::record_random(&truth, n, 21, &mut || {}).unwrap();
     let mut objects: Vec<String> = exps
         .iter()

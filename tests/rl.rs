@@ -85,8 +85,8 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
             .map(|m| (m.actions.to_bits(), m.reward.to_bits()))
             .collect::<Vec<_>>()
     );
-    // Every episode starts at the initial state: the first action of every
-    // episode is recorded from it, so actions are at least 1 until a dead end.
+    // Every episode starts again from the initial state, where some action
+    // is legal: no episode is empty.
     assert!(a.iter().all(|m| m.actions >= 1.0));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1448,18 +1448,6 @@ fn learn_lfit(args: LearnArgs) -> Result<i32> {
             Ok(t) => t,
             Err(e) => return Ok(report_load_error(e)),
         };
-        let model =
-            match relplan::learn::ground_learned(std::slice::from_ref(dir), &text, &truth.instance)
-            {
-                Ok(t) => t,
-                Err(e) => {
-                    eprintln!(
-                        "error: the learned domain does not ground on {}: {e}",
-                        truth.instance
-                    );
-                    return Ok(EXIT_SIM_ERROR);
-                }
-            };
         let fresh = match experience::record_random(&truth, args.eval_steps, 0xE7A1, &mut || {}) {
             Ok(x) => x,
             Err(e) => {
@@ -1467,8 +1455,8 @@ fn learn_lfit(args: LearnArgs) -> Result<i32> {
                 return Ok(EXIT_SIM_ERROR);
             }
         };
-        match relplan::learn::variational_distance(&truth, &model, &fresh) {
-            Ok((d, _)) => println!(
+        match relplan::learn::learned_distance(std::slice::from_ref(dir), &text, &truth, &fresh) {
+            Ok(d) => println!(
                 "average variational distance to {} on {} fresh experiences: {d:.4}",
                 truth.instance,
                 fresh.len()

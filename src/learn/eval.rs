@@ -116,9 +116,7 @@ pub fn learning_curve(
                     let (learned, ground) =
                         super::lfit::learn(&exps, skel, &cfg.lfit, &mut |_, _| {})?;
                     let text = super::operators::to_rddl(skel, &ground, &learned.operators, "")?;
-                    let model = super::ground_learned(&cfg.domain, &text, &task.instance)?;
-                    let (d, _) = super::variational_distance(task, &model, &test)
-                        .map_err(|e| e.to_string())?;
+                    let d = super::learned_distance(&cfg.domain, &text, task, &test)?;
                     (d, learned.operators.len())
                 };
                 on_run();

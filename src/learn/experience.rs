@@ -66,6 +66,12 @@ pub const NOOP: &str = "noop";
 /// Reads experiences; a bad line is reported with its position and what a
 /// line must look like. Blank lines and lines starting with `#` are
 /// skipped.
+/// [`split_literal`], owned: the form of the NDR semantics' ground atoms.
+pub fn literal_atom(text: &str) -> (String, Vec<String>) {
+    let (p, args) = split_literal(text);
+    (p.to_string(), args.into_iter().map(String::from).collect())
+}
+
 pub fn read(path: &Path) -> Result<Vec<Experience>, ExperienceError> {
     let text =
         std::fs::read(path).map_err(|e| ExperienceError::Io(path.display().to_string(), e))?;

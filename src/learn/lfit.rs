@@ -546,10 +546,10 @@ pub fn g_squared(n: f64, k: f64, n1: f64, k1: f64) -> f64 {
 /// several outcomes per state (and one sample of most states), "matches a
 /// negative" becomes: a one-literal split of the rule's instances changes
 /// the frequency of the change significantly (G² above
-/// `params.significance`). On deterministic, consistent data any split
-/// that separates changes from non-changes is significant at threshold 0,
-/// and the result is GULA's: the minimal bodies that match positives and
-/// no negative (a test checks this against brute force). The rules that
+/// `params.significance`); the rule is specialised on the literals whose
+/// split is significant. Unlike GULA, this misses interactions that no
+/// single literal shows (a change that needs two literals together, each
+/// alone uninformative); [`gula`] runs beside it for those. The rules that
 /// were refuted on the way (and saw the change) are returned too, marked
 /// impure, when `params.tree` is set: they are the more general operators
 /// the subsumption tree may prefer. Rules are

@@ -53,10 +53,7 @@ pub fn variational_distance(
 /// mentions.
 pub fn rules_probability(rules: &crate::ndr::RuleFile, e: &Experience) -> f64 {
     use crate::ndr::semantics::{transition, NState};
-    let atom = |l: &String| -> (String, Vec<String>) {
-        let (p, args) = experience::split_literal(l);
-        (p.to_string(), args.into_iter().map(String::from).collect())
-    };
+    let atom = |l: &String| experience::literal_atom(l);
     let s: NState = e.state.iter().map(atom).collect();
     let next: NState = e.next.iter().map(atom).collect();
     let a = atom(&e.action);
@@ -119,4 +116,22 @@ pub fn ground_learned(
         .map(|(a, b)| (a.as_str(), b.as_str()))
         .collect();
     crate::load::load_texts(&refs, instance).map_err(|e| e.to_string())
+}
+
+/// [`variational_distance`] between the true task and a learned RDDL
+/// domain grounded on the same instance (from the files at `paths`).
+pub fn learned_distance(
+    paths: &[std::path::PathBuf],
+    learned: &str,
+    truth: &GroundTask,
+    exps: &[Experience],
+) -> Result<f64, String> {
+    let model = ground_learned(paths, learned, &truth.instance).map_err(|e| {
+        format!(
+            "the learned domain does not ground on {}: {e}",
+            truth.instance
+        )
+    })?;
+    let (d, _) = variational_distance(truth, &model, exps).map_err(|e| e.to_string())?;
+    Ok(d)
 }

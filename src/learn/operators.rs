@@ -24,7 +24,7 @@
 use super::lfit::{Body, Ground, Propositional};
 use crate::diag::Diagnostics;
 use crate::source::FileId;
-use crate::syntax::ast::{Block, ExprKind, FluentKind, RddlFile};
+use crate::syntax::ast::{Block, FluentKind, RddlFile};
 
 /// One declared fluent of the skeleton.
 #[derive(Clone, Debug)]
@@ -347,26 +347,15 @@ pub fn to_rddl(
     ops: &[Operator],
     header: &str,
 ) -> Result<String, String> {
-    let mut ast = skel.ast.clone();
-    ast.blocks.retain(|b| matches!(b, Block::Domain(_)));
-    let Some(Block::Domain(d)) = ast.blocks.first_mut() else {
-        return Err("the skeleton has no domain".into());
-    };
-    let mut diags = Diagnostics::new();
-    let state_bool: Vec<&FluentDecl> = skel
-        .fluents
-        .iter()
-        .filter(|f| f.state && f.boolean)
-        .collect();
-    d.cpfs
-        .retain(|c| !state_bool.iter().any(|f| f.name == c.head.name.name));
-    for f in &state_bool {
-        let Some(pi) = g.preds.iter().position(|p| *p == f.name) else {
-            continue;
-        };
+    let mut cpfs = String::new();
+    for f in state_bools(skel) {
         let params: Vec<String> = (0..f.params.len()).map(|i| format!("?x{i}")).collect();
         let head = call(&format!("{}'", f.name), &params);
         let cur = call(&f.name, &params);
+        let Some(pi) = g.preds.iter().position(|p| *p == f.name) else {
+            cpfs.push_str(&format!("{head} = {cur};\n"));
+            continue;
+        };
         let chain = |value: bool| -> String {
             let mut mine: Vec<&Operator> = ops
                 .iter()
@@ -389,24 +378,76 @@ pub fn to_rddl(
             text.push_str(if value { "false" } else { "true" });
             text
         };
-        let expr = format!("if ({cur}) then [{}] else [{}]", chain(false), chain(true));
-        let e = crate::syntax::parser::parse_expr(FileId(0), &expr, &mut diags)
-            .ok_or_else(|| format!("internal error: cpf of {} does not parse: {expr}", f.name))?;
-        let h = crate::syntax::parser::parse_expr(FileId(0), &head, &mut diags)
-            .ok_or_else(|| format!("internal error: head {head} does not parse"))?;
-        let ExprKind::PVar(pv) = h.kind else {
-            return Err(format!("internal error: head {head} is not a fluent"));
-        };
-        d.cpfs.push(crate::syntax::ast::Cpf {
-            head: pv,
-            expr: e,
-            span: Default::default(),
-        });
+        cpfs.push_str(&format!(
+            "{head} = if ({cur}) then [{}] else [{}];\n",
+            chain(false),
+            chain(true)
+        ));
     }
+    assemble(skel, "", "", &cpfs, header)
+}
+
+/// The skeleton's boolean state fluents: the ones a learned model gives
+/// cpfs to.
+fn state_bools(skel: &Skeleton) -> Vec<&FluentDecl> {
+    skel.fluents
+        .iter()
+        .filter(|f| f.state && f.boolean)
+        .collect()
+}
+
+/// The skeleton's domain with the generated types, fluents and cpfs (RDDL
+/// text) in place of its boolean state fluents' cpfs; printed with the
+/// header as comments, read back and checked.
+fn assemble(
+    skel: &Skeleton,
+    types: &str,
+    pvars: &str,
+    cpfs: &str,
+    header: &str,
+) -> Result<String, String> {
+    let snippet = format!(
+        "domain learned_parts {{\ntypes {{\n{types}}};\npvariables {{\n{pvars}}};\ncpfs {{\n{cpfs}}};\n}}\n"
+    );
+    let mut diags = Diagnostics::new();
+    let parts = crate::syntax::parser::parse_file(FileId(0), &snippet, &mut diags);
     if diags.has_errors() {
-        return Err("internal error: a generated cpf does not parse".into());
+        return Err(format!(
+            "internal error: the generated RDDL does not parse:\n{snippet}"
+        ));
     }
-    finish(ast, header)
+    let Some(Block::Domain(pd)) = parts.blocks.into_iter().next() else {
+        return Err("internal error: no domain in the generated parts".into());
+    };
+    let mut ast = skel.ast.clone();
+    ast.blocks.retain(|b| matches!(b, Block::Domain(_)));
+    let Some(Block::Domain(d)) = ast.blocks.first_mut() else {
+        return Err("the skeleton has no domain".into());
+    };
+    let learned = state_bools(skel);
+    d.cpfs
+        .retain(|c| !learned.iter().any(|f| f.name == c.head.name.name));
+    d.types.extend(pd.types);
+    d.pvariables.extend(pd.pvariables);
+    d.cpfs.extend(pd.cpfs);
+    let mut text = String::new();
+    for line in header.lines() {
+        text.push_str(&format!("// {line}\n"));
+    }
+    text.push_str(&crate::syntax::printer::print_file(&ast));
+    let report = crate::lint::check_texts(
+        &[("learned.rddl", &text)],
+        &crate::model::CheckOptions { warnings: false },
+    );
+    if report.diags.has_errors() {
+        let mut msg = String::from("internal error: the learned domain does not check:\n");
+        for d in report.diags.items.iter().filter(|d| d.is_error()) {
+            msg.push_str(&crate::diag::render(d, &report.sources, false));
+            msg.push('\n');
+        }
+        return Err(msg);
+    }
+    Ok(text)
 }
 
 /// `name` or `name(a, b, …)`: a fluent over its arguments, as RDDL and
@@ -840,12 +881,7 @@ pub fn rules_to_rddl(
                 .join(", ")
         ));
     }
-    let state_bool: Vec<&FluentDecl> = skel
-        .fluents
-        .iter()
-        .filter(|f| f.state && f.boolean)
-        .collect();
-    for f in &state_bool {
+    for f in state_bools(skel) {
         let ys: Vec<String> = (1..=f.params.len()).map(|p| format!("?y{p}")).collect();
         let cur = call(&f.name, &ys);
         let mut adds = Vec::new();
@@ -906,50 +942,5 @@ pub fn rules_to_rddl(
             or(&dels)
         ));
     }
-    // Parse the new parts, and put them into the skeleton.
-    let snippet = format!("domain ndr_parts {{\ntypes {{\n{types}}};\npvariables {{\n{pvars}}};\ncpfs {{\n{cpfs}}};\n}}\n");
-    let mut diags = Diagnostics::new();
-    let parts = crate::syntax::parser::parse_file(FileId(0), &snippet, &mut diags);
-    if diags.has_errors() {
-        return Err(format!(
-            "internal error: the rules' RDDL does not parse:\n{snippet}"
-        ));
-    }
-    let Some(Block::Domain(pd)) = parts.blocks.into_iter().next() else {
-        return Err("internal error: no domain in the generated parts".into());
-    };
-    let mut ast = skel.ast.clone();
-    ast.blocks.retain(|b| matches!(b, Block::Domain(_)));
-    let Some(Block::Domain(d)) = ast.blocks.first_mut() else {
-        return Err("the skeleton has no domain".into());
-    };
-    d.cpfs
-        .retain(|c| !state_bool.iter().any(|f| f.name == c.head.name.name));
-    d.types.extend(pd.types);
-    d.pvariables.extend(pd.pvariables);
-    d.cpfs.extend(pd.cpfs);
-    finish(ast, header)
-}
-
-/// Prints the domain with the header as comments, reads it back and checks
-/// it.
-fn finish(ast: RddlFile, header: &str) -> Result<String, String> {
-    let mut text = String::new();
-    for line in header.lines() {
-        text.push_str(&format!("// {line}\n"));
-    }
-    text.push_str(&crate::syntax::printer::print_file(&ast));
-    let report = crate::lint::check_texts(
-        &[("learned.rddl", &text)],
-        &crate::model::CheckOptions { warnings: false },
-    );
-    if report.diags.has_errors() {
-        let mut msg = String::from("internal error: the learned domain does not check:\n");
-        for d in report.diags.items.iter().filter(|d| d.is_error()) {
-            msg.push_str(&crate::diag::render(d, &report.sources, false));
-            msg.push('\n');
-        }
-        return Err(msg);
-    }
-    Ok(text)
+    assemble(skel, &types, &pvars, &cpfs, header)
 }

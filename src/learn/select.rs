@@ -126,9 +126,9 @@ pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> 
 /// One head's instances and candidates, with everything the score needs.
 struct Group {
     words: usize,
+    /// The changes among the instances; every instance here is covered by
+    /// some candidate.
     changed: Vec<u64>,
-    /// Changes that some candidate covers.
-    coverable: Vec<u64>,
     /// Changes no candidate covers (a constant of the score).
     hopeless: f64,
     covers: Vec<Vec<u64>>,
@@ -201,7 +201,7 @@ impl Group {
                 };
             }
         }
-        let unc = popcnt((0..w).map(|i| self.coverable[i] & !once[i]));
+        let unc = popcnt((0..w).map(|i| self.changed[i] & !once[i]));
         ll += self.hopeless * self.ln_pmin;
         let pen: f64 = set.iter().map(|&o| self.pen[o]).sum();
         let base = ll / self.n_exps - self.alpha * pen;
@@ -522,8 +522,6 @@ pub fn select_all(
                 c
             })
             .collect();
-        // Every change among the slots is one some candidate covers.
-        let coverable = changed.clone();
         // Conf(E, ε) over all the experiences: the fewer there are, the
         // more a literal costs.
         let conf = 1.0 - (-2.0 * params.epsilon * params.epsilon * n_exps).exp();
@@ -544,7 +542,6 @@ pub fn select_all(
                 .map(|o| o.size() as f64 / conf.max(1e-9))
                 .collect(),
             changed,
-            coverable,
             hopeless,
             covers: cover_sets,
             n_exps,
@@ -614,13 +611,15 @@ mod tests {
             p.push((c & changed).count_ones() as f64 / n);
             covers.push(vec![c]);
         }
-        let coverable = vec![covers.iter().fold(0, |a, c| a | c[0]) & changed];
-        let hopeless = (changed & !coverable[0]).count_ones() as f64;
+        // As in `select_all`: the changes no candidate covers are counted
+        // apart, and the instances are those some candidate covers.
+        let covered = covers.iter().fold(0, |a, c| a | c[0]);
+        let hopeless = (changed & !covered).count_ones() as f64;
+        let changed = changed & covered;
         let p_min: f64 = 1e-10;
         Group {
             words: 1,
             changed: vec![changed],
-            coverable,
             hopeless,
             covers,
             lp: p.iter().map(|&x: &f64| x.max(p_min).ln()).collect(),

@@ -153,11 +153,6 @@ impl Teacher for AutoTeacher<'_> {
     }
 }
 
-fn atom(l: &str) -> (String, Vec<String>) {
-    let (p, args) = experience::split_literal(l);
-    (p.to_string(), args.into_iter().map(String::from).collect())
-}
-
 /// The relational counts of a rule set over the experiences: per rule
 /// (by index), and per action symbol for the default rule.
 struct Counts {
@@ -177,8 +172,12 @@ fn counts(rules: &RuleFile, exps: &[Experience], objects: &[String]) -> Counts {
 }
 
 fn add_count(c: &mut Counts, rules: &RuleFile, e: &Experience, objects: &[String]) {
-    let s: NState = e.state.iter().map(|l| atom(l)).collect();
-    let a = atom(&e.action);
+    let s: NState = e
+        .state
+        .iter()
+        .map(|l| experience::literal_atom(l))
+        .collect();
+    let a = experience::literal_atom(&e.action);
     match covering(rules, &s, &a, objects).as_slice() {
         [(i, _)] => *c.per_rule.entry(*i).or_default() += 1,
         _ => *c.default_per_action.entry(a.0).or_default() += 1,
@@ -217,14 +216,19 @@ pub fn run(
     let mut objects: Vec<String> = codec
         .literals(&task.init)
         .iter()
-        .flat_map(|l| atom(l).1)
-        .chain(task.actions.iter().flat_map(|a| atom(&a.name).1))
+        .flat_map(|l| experience::literal_atom(l).1)
+        .chain(
+            task.actions
+                .iter()
+                .flat_map(|a| experience::literal_atom(&a.name).1),
+        )
         .collect();
     objects.sort();
     objects.dedup();
     let mut exps: Vec<Experience> = Vec::new();
     let mut rules = RuleFile::default();
     let mut learned_on = usize::MAX;
+    let mut model: Option<crate::plan::prada::RuleModel> = None;
     let mut count = Counts {
         per_rule: BTreeMap::new(),
         default_per_action: BTreeMap::new(),
@@ -267,6 +271,7 @@ pub fn run(
                     || learned_on == usize::MAX
                 {
                     rules = crate::learn::pasula::learn(&exps, &params, &mut |_, _| {})?.rules;
+                    model = None;
                     learned_on = exps.len();
                     count = counts(&rules, &exps, &objects);
                 } else {
@@ -274,10 +279,22 @@ pub fn run(
                 }
             }
             let c = &count;
-            let ns: NState = codec.literals(&s).iter().map(|l| atom(l)).collect();
+            let ns: NState = codec
+                .literals(&s)
+                .iter()
+                .map(|l| experience::literal_atom(l))
+                .collect();
             let ks: Vec<usize> = legal
                 .iter()
-                .map(|&a| known(c, &rules, &ns, &atom(&task.actions[a].name), &objects))
+                .map(|&a| {
+                    known(
+                        c,
+                        &rules,
+                        &ns,
+                        &experience::literal_atom(&task.actions[a].name),
+                        &objects,
+                    )
+                })
                 .collect();
             let least = *ks.iter().min().unwrap_or(&0);
             let steps_left = (cfg.max_actions - step) as u64;
@@ -291,7 +308,18 @@ pub fn run(
                 e.exploratory += 1;
                 Some(pool[rng.random_range(0..pool.len() as u64) as usize])
             } else {
-                match plan_first(task, &rules, &s, cfg, steps_left, &mut rng)? {
+                // The planning model is built once per learned rule set.
+                if model.is_none() && !rules.rules.is_empty() {
+                    model = Some(
+                        crate::plan::prada::RuleModel::new(task, &rules)
+                            .map_err(|e| e.to_string())?,
+                    );
+                }
+                let planned = match model.as_mut() {
+                    Some(m) => plan_first(m, &s, cfg, steps_left, &mut rng)?,
+                    None => None,
+                };
+                match planned {
                     Some(a) => Some(a),
                     None => {
                         match cfg.algo {
@@ -369,25 +397,20 @@ fn at_goal(sim: &mut Simulator, goal: Option<usize>, s: &[f64]) -> bool {
 /// PRADA on the learned rules from `s`: the plan's first action, if there
 /// is a plan.
 fn plan_first(
-    task: &GroundTask,
-    rules: &RuleFile,
+    model: &mut crate::plan::prada::RuleModel,
     s: &[f64],
     cfg: &Config,
     steps_left: u64,
     rng: &mut SimRng,
 ) -> Result<Option<usize>, String> {
-    use crate::plan::prada::{prada, BeliefModel, Params, RuleModel};
-    if rules.rules.is_empty() {
-        return Ok(None);
-    }
-    let mut model = RuleModel::new(task, rules).map_err(|e| e.to_string())?;
+    use crate::plan::prada::{prada, BeliefModel, Params};
     let b = model.belief_of(s);
     let params = Params {
         samples: cfg.samples,
         ..Params::default()
     };
     let horizon = cfg.horizon.min(steps_left as usize).max(1);
-    let plan = prada(&mut model, &b, horizon, &params, rng)?;
+    let plan = prada(model, &b, horizon, &params, rng)?;
     Ok(plan.actions.first().map(|&m| model.actions()[m]))
 }
 
