@@ -116,10 +116,10 @@ enum Command {
     /// Run an experiment of the thesis; results go to CSV, JSON and SVG.
     #[command(subcommand)]
     Experiment(ExperimentWhat),
-    /// Learn by acting with a teacher in the loop (REX, REX-D): per-episode
-    /// CSV and an SVG plot.
+    /// Learn by acting with a teacher in the loop (REX, REX-D, V-MIN):
+    /// per-episode CSV and an SVG plot.
     #[command(
-        after_help = "Examples:\n  relplan rl --algo rex-d --domain domains/triangle-tireworld --problem triangle_tireworld_1 --episodes 10 --runs 5 -o results/rexd\n  relplan rl --algo rex --domain domains/exploding-blocksworld --problem exploding_blocksworld_5_s1 --episodes 10 --runs 3 -o results/rex"
+        after_help = "Examples:\n  relplan rl --algo rex-d --domain domains/exploding-blocksworld --problem exploding_blocksworld_5_s1 --episodes 10 --runs 5 -o results/rexd\n  relplan rl --algo v-min --vmin 85 --domain domains/triangle-tireworld --problem triangle_tireworld_vmin_1 --episodes 10 -o results/vmin\n  relplan rl --algo rex-d --dead-ends --domain domains/triangle-tireworld --problem triangle_tireworld_1 -o results/dead-ends\n  relplan rl --algo rex-d --teacher human --runs 1 --domain domains/cranfield --problem cranfield_det -o results/human"
     )]
     Rl(RlArgs),
 }
@@ -262,9 +262,42 @@ struct LearnEvalArgs {
 
 #[derive(clap::Args, Debug)]
 struct RlArgs {
-    /// rex (no teacher) or rex-d (asks the teacher when it has no plan).
+    /// rex (E³, no teacher), rex-rmax (R-MAX, no teacher), rex-d (asks the
+    /// teacher when it has no plan) or v-min (asks when no plan is worth
+    /// V_min).
     #[arg(long, default_value = "rex-d")]
     algo: String,
+    /// V-MIN's V_min: the least value of a plan the agent accepts.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    vmin: f64,
+    /// Changes to V_min during the run: EPISODE:VALUE, comma-separated
+    /// (`21:2.2,41:3.2`: from episode 21 on 2.2, from 41 on 3.2).
+    #[arg(long, value_name = "E:X,...", value_delimiter = ',')]
+    vmin_at: Vec<String>,
+    /// The reward a plan earns for applying a rule the agent does not know
+    /// yet (rex-rmax, v-min).
+    #[arg(long, default_value_t = 100.0)]
+    rmax: f64,
+    /// PRADA's horizon on the learned rules.
+    #[arg(long, default_value_t = 10)]
+    horizon: usize,
+    /// Do not look for excuses (no guidance, no rule alternatives).
+    #[arg(long)]
+    no_excuses: bool,
+    /// Dead-end avoidance (thesis Alg. 5).
+    #[arg(long)]
+    dead_ends: bool,
+    /// The agent's planner on its learned rules: auto (value iteration
+    /// when the reachable states are few, else PRADA), prada or vi.
+    #[arg(long, default_value = "auto")]
+    planner: String,
+    /// Pasula's complexity penalty α for the learned rules.
+    #[arg(long, default_value_t = 0.5)]
+    alpha: f64,
+    /// auto (plans with the true model) or human (asks at the terminal;
+    /// one run at a time).
+    #[arg(long, default_value = "auto")]
+    teacher: String,
     /// The domain: RDDL files or a folder.
     #[arg(long, value_name = "FILES", num_args = 1.., required = true)]
     domain: Vec<PathBuf>,
@@ -1236,10 +1269,43 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
 fn rl(args: RlArgs) -> Result<i32> {
     let Some(algo) = relplan::rl::Algo::parse(&args.algo) else {
         eprintln!(
-            "error: unknown algorithm `{}` (expected: rex or rex-d)",
-            args.algo
+            "error: unknown algorithm `{}` (expected: {})",
+            args.algo,
+            relplan::rl::Algo::NAMES
         );
         return Ok(lint::EXIT_USAGE);
+    };
+    let mut vmin_at = Vec::new();
+    for x in &args.vmin_at {
+        let parsed = x.split_once(':').and_then(|(e, v)| {
+            Some((
+                e.trim().parse::<usize>().ok()?,
+                v.trim().parse::<f64>().ok()?,
+            ))
+        });
+        match parsed {
+            Some((e, v)) if e >= 1 && v.is_finite() => vmin_at.push((e, v)),
+            _ => {
+                eprintln!("error: --vmin-at takes EPISODE:VALUE pairs such as 21:2.2, not `{x}`");
+                return Ok(lint::EXIT_USAGE);
+            }
+        }
+    }
+    vmin_at.sort_by_key(|p| p.0);
+    let Some(planner) = relplan::rl::Planner::parse(&args.planner) else {
+        eprintln!(
+            "error: unknown planner `{}` (expected: auto, prada or vi)",
+            args.planner
+        );
+        return Ok(lint::EXIT_USAGE);
+    };
+    let human = match args.teacher.as_str() {
+        "auto" => false,
+        "human" => true,
+        other => {
+            eprintln!("error: unknown teacher `{other}` (expected: auto or human)");
+            return Ok(lint::EXIT_USAGE);
+        }
     };
     let problem = match &args.problem {
         Some(p) => p.clone(),
@@ -1262,10 +1328,22 @@ fn rl(args: RlArgs) -> Result<i32> {
         zeta: args.zeta,
         max_actions: args.max_actions,
         samples: args.samples,
+        horizon: args.horizon,
         seed: args.seed,
+        vmin: args.vmin,
+        vmin_at,
+        rmax: args.rmax,
+        excuses: !args.no_excuses,
+        dead_ends: args.dead_ends,
+        alpha: args.alpha,
+        planner,
         ..Default::default()
     };
-    let bar = indicatif::ProgressBar::new(args.runs as u64);
+    let bar = if human {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(args.runs as u64)
+    };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} runs, {elapsed}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -1275,7 +1353,19 @@ fn rl(args: RlArgs) -> Result<i32> {
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let means = relplan::rl::experiment(&task, &cfg, args.runs, jobs, &args.output, &tick);
+    let means = if human {
+        // One run at a time, all on this terminal.
+        relplan::rl::experiment_with(&task, &cfg, args.runs, 1, &args.output, &tick, &|| {
+            let t = relplan::rl::TerminalTeacher::new(
+                &task,
+                std::io::BufReader::new(std::io::stdin()),
+                std::io::stdout(),
+            )?;
+            Ok(Box::new(t))
+        })
+    } else {
+        relplan::rl::experiment(&task, &cfg, args.runs, jobs, &args.output, &tick)
+    };
     bar.finish_and_clear();
     let means = match means {
         Ok(m) => m,

@@ -112,6 +112,11 @@ pub trait BeliefModel {
     /// is the probability that every literal holds after it (libPRADA's
     /// literal-list reward).
     fn set_goal(&mut self, literals: &[GoalLiteral]) -> Result<(), String>;
+    /// Whether doing nothing leaves the belief as it is (then PRADA values
+    /// the rest of a horizon from one step).
+    fn noop_is_stationary(&self) -> bool {
+        true
+    }
 }
 
 /// A goal literal: (positive, predicate, arguments).
@@ -244,6 +249,15 @@ pub struct RuleModel<'t> {
     /// Every rule's context, flattened: `ctx[ctx_at[r]..ctx_at[r + 1]]`.
     ctx: Vec<(u32, bool)>,
     ctx_at: Vec<u32>,
+    /// R-MAX's optimism (see [`RuleModel::set_bonus`]): the extra reward of
+    /// applying each ground rule, and of each action's default rule.
+    bonus: Vec<f64>,
+    default_bonus: Vec<f64>,
+    /// Model actions the planner may not choose (dead-end avoidance's
+    /// "replan without r").
+    forbidden: Vec<bool>,
+    /// State fluents that follow the task's own cpfs instead of the rules.
+    known: Vec<usize>,
 }
 
 /// A belief with every rule's cover probabilities and every action's weight.
@@ -262,6 +276,25 @@ impl<'t> RuleModel<'t> {
     /// fluent is static, true when a non-fluent of the instance says so.
     /// Ground rules whose action is not a task action are dropped.
     pub fn new(task: &'t GroundTask, rules: &RuleFile) -> Result<RuleModel<'t>, PlanError> {
+        RuleModel::build(task, rules, false)
+    }
+
+    /// As [`RuleModel::new`], but every task action is a model action, in
+    /// the task's order (model action i is task action i), also those no
+    /// rule grounds to: a learner's model must be able to try what it has
+    /// not seen yet (see [`RuleModel::set_bonus`]).
+    pub fn with_all_actions(
+        task: &'t GroundTask,
+        rules: &RuleFile,
+    ) -> Result<RuleModel<'t>, PlanError> {
+        RuleModel::build(task, rules, true)
+    }
+
+    fn build(
+        task: &'t GroundTask,
+        rules: &RuleFile,
+        all_actions: bool,
+    ) -> Result<RuleModel<'t>, PlanError> {
         let frontier = Frontier::new(task).map_err(PlanError::Unsupported)?;
         let ns = task.state.len();
         let mut var_of: FxHashMap<(String, Vec<String>), usize> = FxHashMap::default();
@@ -322,8 +355,19 @@ impl<'t> RuleModel<'t> {
             before: Vec::new(),
             ctx: Vec::new(),
             ctx_at: vec![0],
+            bonus: Vec::new(),
+            default_bonus: Vec::new(),
+            forbidden: Vec::new(),
+            known: Vec::new(),
         };
         let mut model_action: FxHashMap<usize, usize> = FxHashMap::default();
+        if all_actions {
+            for (i, a) in task.actions.iter().enumerate() {
+                model_action.insert(i, i);
+                m.acts.push(i);
+                m.names.push(a.name.clone());
+            }
+        }
         for (ri, r) in rules.rules.iter().enumerate() {
             if r.is_default() {
                 continue;
@@ -460,6 +504,9 @@ impl<'t> RuleModel<'t> {
             m.ctx_at.push(m.ctx.len() as u32);
         }
         m.action_mark = vec![false; m.acts.len()];
+        m.bonus = vec![0.0; m.rules.len()];
+        m.default_bonus = vec![0.0; m.acts.len()];
+        m.forbidden = vec![false; m.acts.len()];
         let b = m.belief_of(&task.init);
         m.set_start(&b).map_err(PlanError::Unsupported)?;
         Ok(m)
@@ -559,6 +606,84 @@ impl<'t> RuleModel<'t> {
         &self.rules
     }
 
+    /// R-MAX's optimism for rules the agent does not know well enough
+    /// (thesis Alg. 6, V-MIN; and REX's R-MAX variant): applying a ground
+    /// rule of abstract rule `i` earns `per_rule(i)` more (weighted by the
+    /// probability that it is the unique cover), and doing an action whose
+    /// rules' contexts do not hold (its default rule) earns
+    /// `per_action_default(task action)` more, weighted by 1 − Σ φ_r (not
+    /// by 1 − Σ u_r: complementary contexts over an uncertain variable
+    /// would leave mass on the default rule that no state has). An action with a bonus
+    /// is sampled by PRADA even when it changes nothing. Resets the belief
+    /// to the start's.
+    pub fn set_bonus(
+        &mut self,
+        per_rule: &dyn Fn(usize) -> f64,
+        per_action_default: &dyn Fn(usize) -> f64,
+    ) -> Result<(), String> {
+        self.bonus = self.rules.iter().map(|g| per_rule(g.source)).collect();
+        self.default_bonus = self.acts.iter().map(|&a| per_action_default(a)).collect();
+        let b = self.start.b.clone();
+        self.set_start(&b)?;
+        Ok(())
+    }
+
+    /// State fluents whose next value comes from the task's cpf rather than
+    /// from the rules: the bookkeeping of the reward (a goal's
+    /// `goal-reward-received` marker), which belongs with the reward the
+    /// planner is given, not with the dynamics it learns.
+    pub fn set_known_fluents(&mut self, fluents: &[usize]) {
+        self.known = fluents.iter().copied().filter(|&v| v < self.ns).collect();
+    }
+
+    /// Keeps the planner from choosing these model actions (all others
+    /// allowed). Resets the belief to the start's.
+    pub fn set_forbidden(&mut self, actions: &[usize]) -> Result<(), String> {
+        self.forbidden.iter_mut().for_each(|f| *f = false);
+        for &a in actions {
+            if let Some(f) = self.forbidden.get_mut(a) {
+                *f = true;
+            }
+        }
+        let b = self.start.b.clone();
+        self.set_start(&b)
+    }
+
+    /// The ground rule that surely covers model action `a` in the current
+    /// belief, if one does.
+    pub fn sure_cover(&self, a: usize) -> Option<usize> {
+        self.by_action
+            .get(a)?
+            .iter()
+            .copied()
+            .find(|&r| self.cur.u[r] >= 1.0 - 1e-9)
+    }
+
+    /// The display name of a belief variable (`vehicle-at(l-1-1)`).
+    pub fn var_name(&self, v: usize) -> String {
+        if v < self.ns {
+            self.frontier.sim.task.state[v].name.clone()
+        } else {
+            self.extra_names[v - self.ns].clone()
+        }
+    }
+
+    /// The number of the task's state fluents (the first belief variables).
+    pub fn num_state_vars(&self) -> usize {
+        self.ns
+    }
+
+    /// The expected bonus of doing model action `a` in the current belief.
+    fn bonus_of(&self, a: usize) -> f64 {
+        let mut covered = 0.0;
+        let mut x = 0.0;
+        for &r in &self.by_action[a] {
+            covered += self.cur.phi[r];
+            x += self.cur.u[r] * self.bonus[r];
+        }
+        x + (1.0 - covered).max(0.0) * self.default_bonus[a]
+    }
+
     /// φ_r of one rule in the current belief, cut at [`RULE_MIN_PROB`].
     fn phi(&self, r: usize) -> f64 {
         let mut phi = 1.0;
@@ -592,13 +717,20 @@ impl<'t> RuleModel<'t> {
                 self.touched_rules.push(r);
             }
             self.cur.u[r] = u;
-            if self.rules[r].manipulating {
+            if self.rules[r].manipulating || self.bonus.get(r).is_some_and(|&b| b != 0.0) {
                 w += u;
             }
+        }
+        if self.default_bonus.get(a).is_some_and(|&b| b != 0.0) {
+            let covered: f64 = self.by_action[a].iter().map(|&r| self.cur.phi[r]).sum();
+            w += (1.0 - covered).max(0.0);
         }
         if mark && !self.action_mark[a] {
             self.action_mark[a] = true;
             self.touched_actions.push(a);
+        }
+        if self.forbidden.get(a).copied().unwrap_or(false) {
+            w = 0.0;
         }
         self.cur.w[a] = w;
     }
@@ -694,6 +826,7 @@ impl BeliefModel for RuleModel<'_> {
         // The new values of the variables the action's rules touch, all
         // from the old belief.
         self.changed.clear();
+        let bonus = action.map_or(0.0, |a| self.bonus_of(a));
         if let Some(a) = action {
             for &r in &self.by_action[a] {
                 let u = self.cur.u[r];
@@ -709,7 +842,34 @@ impl BeliefModel for RuleModel<'_> {
                 }
             }
         }
-        if self.goal.is_some() {
+        if !self.known.is_empty() {
+            let ta = action.map(|a| self.acts[a]);
+            if let Some(i) = ta {
+                self.act_buf[i] = 1.0;
+            }
+            for k in 0..self.known.len() {
+                let v = self.known[k];
+                let p = self
+                    .frontier
+                    .next_marginal(&self.cur.b[..self.ns], &self.act_buf, v);
+                let p = match p {
+                    Ok(p) => p,
+                    Err(e) => {
+                        if let Some(i) = ta {
+                            self.act_buf[i] = self.frontier.sim.task.actions[i].default;
+                        }
+                        return Err(e);
+                    }
+                };
+                let d = p - self.cur.b[v];
+                self.changed.retain(|e| e.0 != v);
+                self.changed.push((v, d));
+            }
+            if let Some(i) = ta {
+                self.act_buf[i] = self.frontier.sim.task.actions[i].default;
+            }
+        }
+        let r = if self.goal.is_some() {
             // A goal is valued on the belief after the step alone.
             self.apply_changes();
             self.reward(None, action)
@@ -725,7 +885,11 @@ impl BeliefModel for RuleModel<'_> {
             let r = self.reward(None, action);
             self.apply_changes();
             r
-        }
+        };
+        r.map(|r| r + bonus)
+    }
+    fn noop_is_stationary(&self) -> bool {
+        self.known.is_empty()
     }
     fn surely_applies(&mut self, action: usize) -> Result<bool, String> {
         Ok(self.by_action[action]
@@ -1000,14 +1164,19 @@ pub fn prada(
     rng: &mut SimRng,
 ) -> Result<Plan, String> {
     let n = model.actions().len();
+    let stationary = model.noop_is_stationary();
     model.set_start(belief)?;
     let r0 = model.advance(None)?;
     let mut do_nothing = 0.0;
     let mut g = 1.0;
     let mut discounts = Vec::with_capacity(horizon + 1);
-    for _ in 0..horizon {
+    for t in 0..horizon {
         discounts.push(g);
-        do_nothing += g * r0;
+        do_nothing += g * if t == 0 || stationary {
+            r0
+        } else {
+            model.advance(None)?
+        };
         g *= params.discount;
     }
     // tail[t]: the discount mass of steps t.. (padding with doing nothing).
@@ -1048,9 +1217,13 @@ pub fn prada(
             seq.push(a);
             t += 1;
         }
-        if t < horizon {
+        if t < horizon && stationary {
             // Doing nothing for the rest: the belief stays as it is.
             value += tail[t] * model.advance(None)?;
+        } else {
+            for d in &discounts[t..] {
+                value += d * model.advance(None)?;
+            }
         }
         if best.as_ref().is_none_or(|(v, _)| value > *v) {
             best = Some((value, seq.clone()));

@@ -1,16 +1,29 @@
 //! Learning by acting, with a teacher in the loop (thesis chapter 4,
-//! algorithms.md §6): REX and REX-D (Alg. 1) so far.
+//! algorithms.md §6): REX (E³ and R-MAX variants), REX-D (Alg. 1) and
+//! V-MIN (Alg. 6–7), with planning excuses and guidance, rule alternatives
+//! (Alg. 2–3) and dead-end avoidance (Alg. 5).
 //!
 //! Each step the agent relearns its model (Pasula's NDR rules) from what
-//! it has seen, counts how well it knows each legal action in the current
-//! state (the relational count k(s, a) of Eq. 4.1: the experiences of the
-//! rule that covers (s, a)), and:
-//! - if some action is known fewer than ζ times, explores the least known
-//!   one;
-//! - otherwise plans with PRADA on the learned rules and the task's
-//!   reward, and does the plan's first action;
-//! - with no plan, REX-D asks the teacher for a demonstration; REX (the
-//!   E³-style baseline without a teacher) explores a random legal action.
+//! it has seen, counts how well it knows each action in the current state
+//! (the relational count k(s, a) of Eq. 4.1: the experiences of the rule
+//! that covers (s, a); of the action's default rule when no single rule
+//! does), and then:
+//! - **REX (E³) and REX-D:** if some legal action is known fewer than ζ
+//!   times, explores the least known one; otherwise plans with PRADA on the
+//!   learned rules and the task's reward and does the plan's first action.
+//!   With no plan, REX-D looks for an excuse, tries a rule alternative if
+//!   one explains the data as well and gives a plan, and otherwise asks the
+//!   teacher, with the excuse's guidance; REX explores a random action.
+//! - **REX (R-MAX) and V-MIN:** plan with rules the agent does not know
+//!   yet (fewer than ζ experiences) paying R_max, so that planning itself
+//!   explores. V-MIN plans in T_vmin, the learned model plus a
+//!   `TeacherRequest()` action worth V_min: every rule gets the
+//!   precondition ¬finished() and the effect started(), and the request
+//!   needs ¬started() and gives finished(). A plan of T_vmin is therefore
+//!   either the request alone, worth V_min, or a plan of the learned model
+//!   worth its own value, or doing nothing; the agent takes the best of the
+//!   three (plan, then request, on ties), which is what planning in T_vmin
+//!   picks, without building it.
 //!
 //! A planned action whose preconditions do not hold in the world fails:
 //! nothing is done that step, and the agent records the attempt with what
@@ -18,40 +31,85 @@
 //!
 //! An episode starts from the instance's initial state and ends at the
 //! goal (when `goal-reward-received` is or surely becomes true), at a dead
-//! end (no legal action, or the teacher shows doing nothing where nothing
-//! changes), or after `max_actions`. The world is the task's simulator; the teacher (an
-//! automated one here) plans with the true model.
+//! end (no legal action, or the teacher says so, or shows doing nothing
+//! where nothing changes), or after `max_actions`.
 //!
-//! Invariants: a run is a function of (config, run index); the agent sees
-//! only its experiences and the teacher's actions, never the true model.
+//! Invariants: a run is a function of (config, run index, the teacher's
+//! answers); the agent sees only its experiences, the task's reward and
+//! the teacher's answers, never the true dynamics.
+
+pub mod excuse;
+pub mod teacher;
+pub mod vi;
+
+pub use teacher::{Answer, AutoTeacher, Request, Teacher, TerminalTeacher};
 
 use crate::ground::GroundTask;
 use crate::learn::experience::{self, Codec, Experience};
 use crate::ndr::semantics::{covering, NState};
 use crate::ndr::RuleFile;
-use crate::sim::policy::Policy;
+use crate::plan::prada::{BeliefModel, RuleModel};
 use crate::sim::{SimRng, Simulator};
+use excuse::{Guidance, Lit};
 use rand::RngExt;
 use std::collections::BTreeMap;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Algo {
+    /// REX, E³ variant: explore the least known action, else plan.
     Rex,
+    /// REX, R-MAX variant: plan with R_max for unknown rules.
+    RexRmax,
+    /// REX-D (thesis Alg. 1): REX (E³) that asks for demonstrations.
     RexD,
+    /// V-MIN (thesis Alg. 6–7).
+    VMin,
 }
 
 impl Algo {
+    pub const NAMES: &'static str = "rex, rex-rmax, rex-d or v-min";
     pub fn parse(s: &str) -> Option<Algo> {
         match s {
-            "rex" => Some(Algo::Rex),
+            "rex" | "rex-e3" => Some(Algo::Rex),
+            "rex-rmax" => Some(Algo::RexRmax),
             "rex-d" => Some(Algo::RexD),
+            "v-min" | "vmin" => Some(Algo::VMin),
             _ => None,
         }
     }
     pub fn name(self) -> &'static str {
         match self {
             Algo::Rex => "rex",
+            Algo::RexRmax => "rex-rmax",
             Algo::RexD => "rex-d",
+            Algo::VMin => "v-min",
+        }
+    }
+    fn optimistic(self) -> bool {
+        matches!(self, Algo::RexRmax | Algo::VMin)
+    }
+    fn has_teacher(self) -> bool {
+        matches!(self, Algo::RexD | Algo::VMin)
+    }
+}
+
+/// The agent's planner on its learned rules.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum Planner {
+    /// Value iteration when the states within the horizon are few enough
+    /// ([`vi::RuleVi::max_states`]), PRADA otherwise.
+    Auto,
+    Prada,
+    Vi,
+}
+
+impl Planner {
+    pub fn parse(s: &str) -> Option<Planner> {
+        match s {
+            "auto" => Some(Planner::Auto),
+            "prada" => Some(Planner::Prada),
+            "vi" => Some(Planner::Vi),
+            _ => None,
         }
     }
 }
@@ -59,6 +117,7 @@ impl Algo {
 #[derive(Clone, Debug)]
 pub struct Config {
     pub algo: Algo,
+    pub planner: Planner,
     pub episodes: usize,
     /// An action is known in a state when its rule covers ζ experiences.
     pub zeta: usize,
@@ -66,19 +125,41 @@ pub struct Config {
     /// PRADA's samples and horizon on the learned rules.
     pub samples: usize,
     pub horizon: usize,
+    /// PRADA's discount (`None`: the task's).
+    pub discount: Option<f64>,
     pub seed: u64,
+    /// V-MIN's V_min, and changes to it: from episode e (1-based) on, x.
+    pub vmin: f64,
+    pub vmin_at: Vec<(usize, f64)>,
+    /// The reward of applying a rule the agent does not know (R-MAX, V-MIN).
+    pub rmax: f64,
+    /// Look for excuses when there is no plan: guidance for the teacher
+    /// and rule alternatives (REX-D, V-MIN).
+    pub excuses: bool,
+    /// Dead-end avoidance (Alg. 5).
+    pub dead_ends: bool,
+    /// Pasula's complexity penalty α.
+    pub alpha: f64,
 }
 
 impl Default for Config {
     fn default() -> Config {
         Config {
             algo: Algo::RexD,
+            planner: Planner::Auto,
             episodes: 10,
             zeta: 2,
             max_actions: 100,
             samples: 1000,
             horizon: 10,
+            discount: None,
             seed: 0,
+            vmin: 0.0,
+            vmin_at: Vec::new(),
+            rmax: 100.0,
+            excuses: true,
+            dead_ends: false,
+            alpha: 0.5,
         }
     }
 }
@@ -91,80 +172,34 @@ pub struct Episode {
     pub actions: usize,
     pub exploratory: usize,
     pub demonstrations: usize,
+    /// Rule alternatives the agent tried instead of asking.
+    pub alternatives: usize,
+    /// Confirmations asked for by dead-end avoidance.
+    pub confirmations: usize,
     pub reward: f64,
     pub success: bool,
-}
-
-/// A teacher: given the state, the action to demonstrate (None: doing
-/// nothing is best; where doing nothing changes nothing, that is the
-/// teacher's sign of a dead end, and the episode ends).
-pub trait Teacher {
-    fn demonstrate(
-        &mut self,
-        sim: &mut Simulator,
-        state: &[f64],
-        steps_left: u64,
-        rng: &mut SimRng,
-    ) -> Option<usize>;
-}
-
-/// The automated teacher of the thesis's experiments: it plans with the
-/// true model (value iteration when the instance is small enough, UCT
-/// with a fixed number of iterations otherwise).
-pub struct AutoTeacher<'t> {
-    policy: Box<dyn Policy + 't>,
-    out: Vec<f64>,
-}
-
-impl<'t> AutoTeacher<'t> {
-    pub fn new(task: &'t GroundTask) -> Result<AutoTeacher<'t>, String> {
-        let policy = match crate::plan::by_name("vi", task, &Default::default()) {
-            Ok(p) => p,
-            Err(_) => crate::plan::by_name(
-                "uct",
-                task,
-                &crate::plan::thts::Config {
-                    iterations: Some(2000),
-                    time_per_decision: None,
-                    ..Default::default()
-                },
-            )
-            .map_err(|e| e.to_string())?,
-        };
-        Ok(AutoTeacher {
-            policy,
-            out: vec![0.0; task.actions.len()],
-        })
-    }
-}
-
-impl Teacher for AutoTeacher<'_> {
-    fn demonstrate(
-        &mut self,
-        sim: &mut Simulator,
-        state: &[f64],
-        steps_left: u64,
-        rng: &mut SimRng,
-    ) -> Option<usize> {
-        self.out.iter_mut().for_each(|x| *x = 0.0);
-        self.policy
-            .act(sim, state, steps_left.max(1), rng, &mut self.out);
-        self.out.iter().position(|&x| x != 0.0)
-    }
+    pub dead_end: bool,
+    /// V_min during the episode (V-MIN).
+    pub vmin: f64,
+    /// The guidance the agent gave with its requests.
+    #[serde(skip)]
+    pub guidance: Vec<String>,
 }
 
 /// The relational counts of a rule set over the experiences: per rule
 /// (by index), and per action symbol for the default rule.
+#[derive(Default)]
 struct Counts {
     per_rule: BTreeMap<usize, usize>,
     default_per_action: BTreeMap<String, usize>,
 }
 
+fn nstate(lits: &[String]) -> NState {
+    lits.iter().map(|l| experience::literal_atom(l)).collect()
+}
+
 fn counts(rules: &RuleFile, exps: &[Experience], objects: &[String]) -> Counts {
-    let mut c = Counts {
-        per_rule: BTreeMap::new(),
-        default_per_action: BTreeMap::new(),
-    };
+    let mut c = Counts::default();
     for e in exps {
         add_count(&mut c, rules, e, objects);
     }
@@ -172,11 +207,7 @@ fn counts(rules: &RuleFile, exps: &[Experience], objects: &[String]) -> Counts {
 }
 
 fn add_count(c: &mut Counts, rules: &RuleFile, e: &Experience, objects: &[String]) {
-    let s: NState = e
-        .state
-        .iter()
-        .map(|l| experience::literal_atom(l))
-        .collect();
+    let s = nstate(&e.state);
     let a = experience::literal_atom(&e.action);
     match covering(rules, &s, &a, objects).as_slice() {
         [(i, _)] => *c.per_rule.entry(*i).or_default() += 1,
@@ -199,6 +230,489 @@ fn known(
     }
 }
 
+/// The sum of log-probabilities of the experiences under `rules`, each
+/// floored at 1e-10: how well a rule set explains the data, for comparing
+/// rule alternatives with the learned rules.
+fn log_likelihood(rules: &RuleFile, exps: &[Experience]) -> f64 {
+    exps.iter()
+        .map(|e| crate::learn::rules_probability(rules, e).max(1e-10).ln())
+        .sum()
+}
+
+/// The agent of one run: what it has seen and what it has learned.
+struct Agent<'t> {
+    task: &'t GroundTask,
+    cfg: &'t Config,
+    codec: Codec<'t>,
+    objects: Vec<String>,
+    /// Each task action as an NDR atom.
+    atoms: Vec<(String, Vec<String>)>,
+    /// Each state fluent's index by its NDR atom.
+    fluent_of: BTreeMap<(String, Vec<String>), usize>,
+    exps: Vec<Experience>,
+    rules: RuleFile,
+    learned_on: usize,
+    count: Counts,
+    model: Option<RuleModel<'t>>,
+    vi: Option<vi::RuleVi<'t>>,
+    /// Value iteration gave up on this rule set (too many states).
+    vi_failed: bool,
+    /// Whether planning pays R_max for unknown rules.
+    optimistic: bool,
+    /// Dead-end avoidance's library: dangerous literal -> acceptable risk.
+    dangerous: BTreeMap<Lit, f64>,
+    /// The goal marker, which the planner computes from the task's cpf:
+    /// it is part of the reward the agent is given.
+    goal: Option<usize>,
+    params: crate::learn::pasula::Params,
+}
+
+impl<'t> Agent<'t> {
+    fn new(task: &'t GroundTask, cfg: &'t Config) -> Result<Agent<'t>, String> {
+        let codec = Codec::new(task).map_err(|e| e.to_string())?;
+        let atoms: Vec<(String, Vec<String>)> = task
+            .actions
+            .iter()
+            .map(|a| experience::literal_atom(&a.name))
+            .collect();
+        let mut objects: Vec<String> = codec
+            .literals(&task.init)
+            .iter()
+            .flat_map(|l| experience::literal_atom(l).1)
+            .chain(atoms.iter().flat_map(|a| a.1.iter().cloned()))
+            .collect();
+        objects.sort();
+        objects.dedup();
+        let fluent_of = task
+            .state
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (experience::literal_atom(&f.name), i))
+            .collect();
+        Ok(Agent {
+            task,
+            cfg,
+            codec,
+            objects,
+            atoms,
+            fluent_of,
+            exps: Vec::new(),
+            rules: RuleFile::default(),
+            learned_on: usize::MAX,
+            count: Counts::default(),
+            model: None,
+            vi: None,
+            vi_failed: false,
+            optimistic: false,
+            dangerous: BTreeMap::new(),
+            goal: task
+                .state
+                .iter()
+                .position(|f| f.name == "goal-reward-received"),
+            params: crate::learn::pasula::Params {
+                alpha: cfg.alpha,
+                ..Default::default()
+            },
+        })
+    }
+
+    /// Relearns when the newest experience surprises the rules (less than
+    /// 5% likely; or an action that changed nothing where the rules gave
+    /// that less than even odds), or every 10 experiences; otherwise only
+    /// counts it.
+    fn relearn(&mut self) -> Result<(), String> {
+        if self.exps.is_empty() || self.learned_on == self.exps.len() {
+            return Ok(());
+        }
+        let last = self.exps.last().expect("not empty");
+        let p = crate::learn::rules_probability(&self.rules, last);
+        let surprise = p < 0.05 || (last.state == last.next && p < 0.5);
+        if surprise
+            || self.learned_on == usize::MAX
+            || self.exps.len() >= self.learned_on.saturating_add(10)
+        {
+            let rules =
+                crate::learn::pasula::learn(&self.exps, &self.params, &mut |_, _| {})?.rules;
+            self.set_rules(rules);
+        } else {
+            add_count(&mut self.count, &self.rules, last, &self.objects);
+        }
+        self.learned_on = self.exps.len();
+        Ok(())
+    }
+
+    fn set_rules(&mut self, rules: RuleFile) {
+        self.count = counts(&rules, &self.exps, &self.objects);
+        self.rules = rules;
+        self.model = None;
+        self.vi = None;
+        self.vi_failed = false;
+    }
+
+    /// The planning model of the current rules (every task action is a
+    /// model action, with the same index), built once per rule set.
+    fn model(&mut self) -> Result<&mut RuleModel<'t>, String> {
+        if self.model.is_none() {
+            let mut m =
+                RuleModel::with_all_actions(self.task, &self.rules).map_err(|e| e.to_string())?;
+            m.set_known_fluents(&self.goal.into_iter().collect::<Vec<_>>());
+            self.model = Some(m);
+        }
+        Ok(self.model.as_mut().expect("just built"))
+    }
+
+    fn k(&self, ns: &NState, a: usize) -> usize {
+        known(&self.count, &self.rules, ns, &self.atoms[a], &self.objects)
+    }
+
+    /// R_max on the rules and default rules known fewer than ζ times (or
+    /// no bonus at all).
+    fn set_bonus(&mut self, optimistic: bool) -> Result<(), String> {
+        self.optimistic = optimistic;
+        if self.cfg.planner == Planner::Vi {
+            return Ok(());
+        }
+        let zeta = self.cfg.zeta;
+        let rmax = self.cfg.rmax;
+        let per_rule: Vec<f64> = (0..self.rules.rules.len())
+            .map(|i| {
+                if optimistic && self.count.per_rule.get(&i).copied().unwrap_or(0) < zeta {
+                    rmax
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let per_action: Vec<f64> = self
+            .atoms
+            .iter()
+            .map(|a| {
+                if optimistic
+                    && self
+                        .count
+                        .default_per_action
+                        .get(&a.0)
+                        .copied()
+                        .unwrap_or(0)
+                        < zeta
+                {
+                    rmax
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let m = self.model()?;
+        m.set_bonus(&|i| per_rule.get(i).copied().unwrap_or(0.0), &|a| {
+            per_action[a]
+        })
+    }
+
+    /// PRADA on the learned rules from `s`, never choosing `forbidden`:
+    /// the plan (task actions, which are model actions) and its value, and
+    /// the value of doing nothing.
+    fn plan(
+        &mut self,
+        belief: &[f64],
+        steps_left: u64,
+        forbidden: &[usize],
+        rng: &mut SimRng,
+    ) -> Result<(Vec<usize>, f64, f64), String> {
+        let params = crate::plan::prada::Params {
+            samples: self.cfg.samples,
+            discount: self.cfg.discount.unwrap_or(self.task.discount),
+            ..Default::default()
+        };
+        let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
+        if self.cfg.planner != Planner::Prada && !self.vi_failed {
+            match self.plan_vi(belief, horizon, params.discount, forbidden) {
+                Ok(c) => return Ok((c.first.into_iter().collect(), c.value, c.nothing)),
+                Err(e) if self.cfg.planner == Planner::Auto => {
+                    tracing::debug!("rl: value iteration gave up ({e}); PRADA from now on");
+                    self.vi_failed = true;
+                    self.vi = None;
+                    self.set_bonus(self.optimistic)?;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let m = self.model()?;
+        m.set_forbidden(forbidden)?;
+        let p = crate::plan::prada::prada(m, belief, horizon, &params, rng)?;
+        Ok((p.actions, p.value, p.do_nothing))
+    }
+
+    /// Value iteration on the rules (see [`vi`]).
+    fn plan_vi(
+        &mut self,
+        belief: &[f64],
+        horizon: usize,
+        discount: f64,
+        forbidden: &[usize],
+    ) -> Result<vi::Choice, String> {
+        if self.vi.is_none() {
+            self.vi = Some(vi::RuleVi::new(self.task, &self.rules, self.goal)?);
+        }
+        let zeta = self.cfg.zeta;
+        let rmax = self.cfg.rmax;
+        let optimistic = self.optimistic;
+        let count = &self.count;
+        let atoms = &self.atoms;
+        let bonus = |cover: Option<usize>, a: usize| -> f64 {
+            if !optimistic {
+                return 0.0;
+            }
+            let k = match cover {
+                Some(i) => count.per_rule.get(&i).copied().unwrap_or(0),
+                None => count
+                    .default_per_action
+                    .get(&atoms[a].0)
+                    .copied()
+                    .unwrap_or(0),
+            };
+            if k < zeta {
+                rmax
+            } else {
+                0.0
+            }
+        };
+        let s = &belief[..self.task.state.len()];
+        self.vi.as_mut().expect("just built").plan(
+            s,
+            horizon,
+            discount,
+            forbidden,
+            &bonus,
+            &self.codec,
+            &self.atoms,
+            &self.objects,
+            &self.fluent_of,
+        )
+    }
+
+    /// An excuse for having no plan from `s` and its guidance.
+    fn excuse(
+        &mut self,
+        s: &[f64],
+        steps_left: u64,
+        rng: &mut SimRng,
+    ) -> Result<Option<(excuse::Excuse, Guidance)>, String> {
+        if self.rules.rules.is_empty() {
+            return Ok(None);
+        }
+        let m = self.model()?;
+        m.set_forbidden(&[])?;
+        let b = m.belief_of(s);
+        let mut best: Option<excuse::Excuse> = None;
+        for l in excuse::candidates(m, &b, 32) {
+            let mut b2 = b.clone();
+            b2[l.0] = l.1 as u8 as f64;
+            let (plan, value, _) = self.plan(&b2, steps_left, &[], rng)?;
+            if !plan.is_empty() && best.as_ref().is_none_or(|e| value > e.value) {
+                best = Some(excuse::Excuse {
+                    literal: l,
+                    plan,
+                    value,
+                });
+            }
+        }
+        let Some(e) = best else {
+            return Ok(None);
+        };
+        let g = excuse::guidance(self.model()?, &b, &e)?;
+        Ok(Some((e, g)))
+    }
+
+    /// Rule alternatives (Alg. 2–3) for an excuse whose literal a rule
+    /// requires: that rule with the literal replaced by one that holds in
+    /// `s` (or dropped), kept if it explains the experiences as well as the
+    /// learned rules and gives a plan from `s`. On success the agent plans
+    /// with the alternative rules until it next relearns.
+    fn try_alternative(
+        &mut self,
+        s: &[f64],
+        lit: Lit,
+        steps_left: u64,
+        rng: &mut SimRng,
+    ) -> Result<Option<Vec<usize>>, String> {
+        let Some(m) = self.model.as_ref() else {
+            return Ok(None);
+        };
+        if lit.0 >= m.num_state_vars() {
+            return Ok(None);
+        }
+        let required = experience::literal_atom(&self.task.state[lit.0].name);
+        let mut sphi = s.to_vec();
+        sphi[lit.0] = lit.1 as u8 as f64;
+        let ns_phi = nstate(&self.codec.literals(&sphi));
+        let ns = nstate(&self.codec.literals(s));
+        let base = log_likelihood(&self.rules, &self.exps);
+        let tol = 1e-6 * (1.0 + base.abs());
+        let old = self.rules.clone();
+        // The rules that cover some action in s_φ with the literal in their
+        // context, with the binding.
+        let mut tried = 0;
+        for a in 0..self.atoms.len() {
+            let cover = covering(&old, &ns_phi, &self.atoms[a], &self.objects);
+            let [(ri, binding)] = cover.as_slice() else {
+                continue;
+            };
+            let r = &old.rules[*ri];
+            let Some(j) = r.context.iter().position(|l| {
+                l.positive == lit.1 && {
+                    let g: Vec<String> = l
+                        .atom
+                        .args
+                        .iter()
+                        .map(|t| match t {
+                            crate::ndr::Term::Var(v) => binding.get(v).cloned().unwrap_or_default(),
+                            crate::ndr::Term::Const(c) => c.clone(),
+                        })
+                        .collect();
+                    l.atom.name == required.0 && g == required.1
+                }
+            }) else {
+                continue;
+            };
+            // Substitutes: dropping the literal, or any literal true in s
+            // over objects the binding names (lifted back to its variables).
+            let inverse: BTreeMap<&String, &String> = binding.iter().map(|(v, o)| (o, v)).collect();
+            let mut subs: Vec<Option<crate::ndr::Literal>> = vec![None];
+            for (name, args) in &ns {
+                let lifted: Option<Vec<crate::ndr::Term>> = args
+                    .iter()
+                    .map(|o| inverse.get(o).map(|v| crate::ndr::Term::Var((*v).clone())))
+                    .collect();
+                if let Some(args) = lifted {
+                    let mut l = r.context[j].clone();
+                    l.positive = true;
+                    l.atom.name = name.clone();
+                    l.atom.args = args;
+                    if !r.context.contains(&l) {
+                        subs.push(Some(l));
+                    }
+                }
+            }
+            for sub in subs {
+                tried += 1;
+                if tried > 64 {
+                    return Ok(None);
+                }
+                let mut alt = old.clone();
+                match sub {
+                    Some(l) => alt.rules[*ri].context[j] = l,
+                    None => {
+                        alt.rules[*ri].context.remove(j);
+                    }
+                }
+                if log_likelihood(&alt, &self.exps) < base - tol {
+                    continue;
+                }
+                self.set_rules(alt);
+                self.set_bonus(self.cfg.algo.optimistic())?;
+                let b = self.model()?.belief_of(s);
+                let (plan, _, _) = self.plan(&b, steps_left, &[], rng)?;
+                if !plan.is_empty() {
+                    return Ok(Some(plan));
+                }
+            }
+        }
+        self.set_rules(old);
+        Ok(None)
+    }
+
+    /// Dead-end avoidance's check of a planned action (Alg. 5): the risk
+    /// of each dangerous literal it may bring about, counting an outcome
+    /// when no plan leads on from it. Returns the literals whose risk is
+    /// above what the library accepts, with their risks.
+    fn risks(
+        &mut self,
+        s: &[f64],
+        a: usize,
+        steps_left: u64,
+        rng: &mut SimRng,
+    ) -> Result<Vec<(Lit, f64)>, String> {
+        if self.dangerous.is_empty() {
+            return Ok(Vec::new());
+        }
+        let ns = nstate(&self.codec.literals(s));
+        let outcomes =
+            crate::ndr::semantics::transition(&self.rules, &ns, &self.atoms[a], &self.objects);
+        let mut risk: BTreeMap<Lit, f64> = BTreeMap::new();
+        for (p, next) in outcomes {
+            let mut s2 = s.to_vec();
+            for (atom, &i) in &self.fluent_of {
+                s2[i] = next.contains(atom) as u8 as f64;
+            }
+            let new: Vec<Lit> = self
+                .dangerous
+                .keys()
+                .copied()
+                .filter(|&(v, x)| (s2[v] != 0.0) == x && (s[v] != 0.0) != x)
+                .collect();
+            if new.is_empty() {
+                continue;
+            }
+            let b = self.model()?.belief_of(&s2);
+            let (plan, _, _) = self.plan(&b, steps_left.saturating_sub(1), &[], rng)?;
+            if plan.is_empty() {
+                for l in new {
+                    *risk.entry(l).or_default() += p;
+                }
+            }
+        }
+        Ok(risk
+            .into_iter()
+            .filter(|(l, r)| *r > self.dangerous.get(l).copied().unwrap_or(0.0) + 1e-12)
+            .collect())
+    }
+
+    /// Whether exploring `a` in `s` is too risky: its rule gives a
+    /// dangerous literal with a probability the library does not accept.
+    fn too_risky(&mut self, s: &[f64], a: usize) -> Result<bool, String> {
+        if self.dangerous.is_empty() {
+            return Ok(false);
+        }
+        let dangerous = self.dangerous.clone();
+        let m = self.model()?;
+        let b = m.belief_of(s);
+        m.set_start(&b)?;
+        let Some(g) = m.sure_cover(a) else {
+            return Ok(false);
+        };
+        let g = &m.ground_rules()[g];
+        Ok(g.impacts.iter().any(|&(v, on, off)| {
+            [(true, on), (false, off)].iter().any(|&(x, p)| {
+                p > 0.0
+                    && (b[v] != 0.0) != x
+                    && dangerous.get(&(v, x)).is_some_and(|&d| p >= d.max(1e-12))
+            })
+        }))
+    }
+
+    /// After a dead end in `s`: the literals an excuse would change become
+    /// dangerous, in the value they have in `s`, with risk 0.
+    fn learn_dead_end(
+        &mut self,
+        s: &[f64],
+        steps_left: u64,
+        rng: &mut SimRng,
+    ) -> Result<(), String> {
+        if let Some((e, _)) = self.excuse(s, steps_left.max(2), rng)? {
+            let (v, x) = e.literal;
+            if v < self.task.state.len() {
+                let l = (v, !x);
+                tracing::debug!(
+                    "rl: dead end; {} is dangerous",
+                    excuse::literal_text(self.model()?, l)
+                );
+                self.dangerous.entry(l).or_insert(0.0);
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One run of `cfg.algo` on `task`: its episodes.
 pub fn run(
     task: &GroundTask,
@@ -206,159 +720,233 @@ pub fn run(
     run: usize,
     teacher: &mut dyn Teacher,
 ) -> Result<Vec<Episode>, String> {
-    let codec = Codec::new(task).map_err(|e| e.to_string())?;
+    let mut agent = Agent::new(task, cfg)?;
     let mut sim = Simulator::new(task);
     let mut rng = crate::sim::rng(cfg.seed.wrapping_mul(1_000_003).wrapping_add(run as u64));
     let goal = task
         .state
         .iter()
         .position(|f| f.name == "goal-reward-received");
-    let mut objects: Vec<String> = codec
-        .literals(&task.init)
-        .iter()
-        .flat_map(|l| experience::literal_atom(l).1)
-        .chain(
-            task.actions
-                .iter()
-                .flat_map(|a| experience::literal_atom(&a.name).1),
-        )
-        .collect();
-    objects.sort();
-    objects.dedup();
-    let mut exps: Vec<Experience> = Vec::new();
-    let mut rules = RuleFile::default();
-    let mut learned_on = usize::MAX;
-    let mut model: Option<crate::plan::prada::RuleModel> = None;
-    let mut count = Counts {
-        per_rule: BTreeMap::new(),
-        default_per_action: BTreeMap::new(),
-    };
+    let mut vmin = cfg.vmin;
     let mut out = Vec::new();
-    let params = crate::learn::pasula::Params::default();
     for ep in 0..cfg.episodes {
+        if let Some(&(_, x)) = cfg.vmin_at.iter().rev().find(|(e, _)| *e == ep + 1) {
+            vmin = x;
+        }
+        if cfg.algo == Algo::VMin {
+            if let Some(x) = teacher.vmin(ep + 1, vmin) {
+                vmin = x;
+            }
+        }
         let mut s = task.init.clone();
+        let mut stuck = 0;
         let mut e = Episode {
             run,
             episode: ep + 1,
             actions: 0,
             exploratory: 0,
             demonstrations: 0,
+            alternatives: 0,
+            confirmations: 0,
             reward: 0.0,
             success: false,
+            dead_end: false,
+            vmin,
+            guidance: Vec::new(),
         };
         for step in 0..cfg.max_actions {
             if at_goal(&mut sim, goal, &s) {
+                // The step that sets the marker pays the goal's reward,
+                // whatever the agent does: the world pays it, not an action.
+                if let Some(g) = goal.filter(|&g| s[g] == 0.0) {
+                    e.reward += sim
+                        .step(&s, &task.noop(), &mut rng)
+                        .map_err(|e| e.to_string())?;
+                    s = sim.next.clone();
+                    debug_assert!(s[g] != 0.0);
+                }
                 break;
             }
             let legal: Vec<usize> = experience::legal_actions(&mut sim, &s)
                 .into_iter()
                 .flatten()
                 .collect();
-            if legal.is_empty() {
+            let steps_left = (cfg.max_actions - step) as u64;
+            // With nothing legal the agent may still try what it planned
+            // (and learn from the failure), but not forever.
+            if legal.is_empty() && stuck >= 3 {
                 tracing::debug!(
                     "rl: run {run} episode {}: a dead end after {step} actions",
                     ep + 1
                 );
-                break; // a dead end
+                e.dead_end = true;
+                if cfg.dead_ends {
+                    agent.learn_dead_end(&s, steps_left, &mut rng)?;
+                }
+                break;
             }
-            // Relearn when the newest experience surprises the rules (or
-            // every 10 experiences); otherwise only count it.
-            if !exps.is_empty() && learned_on != exps.len() {
-                let last = exps.last().expect("not empty");
-                let surprise = crate::learn::rules_probability(&rules, last) < 0.05;
-                if surprise
-                    || exps.len() >= learned_on.saturating_add(10)
-                    || learned_on == usize::MAX
-                {
-                    rules = crate::learn::pasula::learn(&exps, &params, &mut |_, _| {})?.rules;
-                    model = None;
-                    learned_on = exps.len();
-                    count = counts(&rules, &exps, &objects);
-                } else {
-                    add_count(&mut count, &rules, last, &objects);
+            if legal.is_empty() {
+                stuck += 1;
+            }
+            agent.relearn()?;
+            let optimistic = cfg.algo.optimistic();
+            agent.set_bonus(optimistic)?;
+            let ns = nstate(&agent.codec.literals(&s));
+            let ks: Vec<usize> = (0..task.actions.len()).map(|a| agent.k(&ns, a)).collect();
+            // E³: explore the least known legal action (not a too risky one).
+            let mut choice: Option<usize> = None;
+            if !optimistic {
+                let mut pool: Vec<usize> = Vec::new();
+                let mut least = usize::MAX;
+                for &a in &legal {
+                    if ks[a] >= cfg.zeta || (cfg.dead_ends && agent.too_risky(&s, a)?) {
+                        continue;
+                    }
+                    if ks[a] < least {
+                        least = ks[a];
+                        pool.clear();
+                    }
+                    if ks[a] == least {
+                        pool.push(a);
+                    }
+                }
+                if !pool.is_empty() {
+                    e.exploratory += 1;
+                    choice = Some(pool[rng.random_range(0..pool.len() as u64) as usize]);
                 }
             }
-            let c = &count;
-            let ns: NState = codec
-                .literals(&s)
-                .iter()
-                .map(|l| experience::literal_atom(l))
-                .collect();
-            let ks: Vec<usize> = legal
-                .iter()
-                .map(|&a| {
-                    known(
-                        c,
-                        &rules,
-                        &ns,
-                        &experience::literal_atom(&task.actions[a].name),
-                        &objects,
-                    )
-                })
-                .collect();
-            let least = *ks.iter().min().unwrap_or(&0);
-            let steps_left = (cfg.max_actions - step) as u64;
-            let choice = if least < cfg.zeta {
-                let pool: Vec<usize> = legal
-                    .iter()
-                    .zip(&ks)
-                    .filter(|(_, &k)| k == least)
-                    .map(|(&a, _)| a)
-                    .collect();
-                e.exploratory += 1;
-                Some(pool[rng.random_range(0..pool.len() as u64) as usize])
-            } else {
-                // The planning model is built once per learned rule set.
-                if model.is_none() && !rules.rules.is_empty() {
-                    model = Some(
-                        crate::plan::prada::RuleModel::new(task, &rules)
-                            .map_err(|e| e.to_string())?,
+            let mut ask = false;
+            if choice.is_none() {
+                let b = agent.model()?.belief_of(&s);
+                let mut forbidden: Vec<usize> = Vec::new();
+                loop {
+                    let (plan, value, nothing) =
+                        agent.plan(&b, steps_left, &forbidden, &mut rng)?;
+                    tracing::debug!(
+                        "rl: run {run} episode {} step {step}: plan {:?} worth {value:.2} (nothing {nothing:.2}, V_min {vmin})",
+                        ep + 1,
+                        plan.iter().map(|&a| task.actions[a].name.as_str()).collect::<Vec<_>>()
                     );
-                }
-                let planned = match model.as_mut() {
-                    Some(m) => plan_first(m, &s, cfg, steps_left, &mut rng)?,
-                    None => None,
-                };
-                match planned {
-                    Some(a) => Some(a),
-                    None => {
-                        match cfg.algo {
-                            Algo::RexD => {
-                                e.demonstrations += 1;
-                                let d = teacher.demonstrate(&mut sim, &s, steps_left, &mut rng);
-                                if d.is_none() {
-                                    // Doing nothing, as the teacher shows.
-                                    let x = codec
-                                        .step(&mut sim, &s, &task.noop(), &mut rng)
-                                        .map_err(|e| e.to_string())?;
-                                    e.reward += x.reward.unwrap_or(0.0);
-                                    e.actions += 1;
-                                    let same = sim.next == s;
-                                    s = sim.next.clone();
-                                    exps.push(x);
-                                    if same {
-                                        tracing::debug!("rl: run {run} episode {}: the teacher signals a dead end", ep + 1);
-                                        break;
-                                    }
-                                    continue;
-                                }
-                                d
+                    // T_vmin: the request is worth V_min.
+                    let best_other = if plan.is_empty() { nothing } else { value };
+                    if cfg.algo == Algo::VMin && vmin > best_other {
+                        ask = true;
+                        break;
+                    }
+                    let Some(&a) = plan.first() else {
+                        if cfg.algo == Algo::VMin && forbidden.is_empty() {
+                            // Doing nothing is worth more than V_min: stop.
+                            tracing::debug!("rl: run {run} episode {}: the agent stops", ep + 1);
+                        } else {
+                            ask = cfg.algo.has_teacher();
+                        }
+                        break;
+                    };
+                    if cfg.dead_ends {
+                        let risks = agent.risks(&s, a, steps_left, &mut rng)?;
+                        if !risks.is_empty() {
+                            forbidden.push(a);
+                            let (alt, _, _) = agent.plan(&b, steps_left, &forbidden, &mut rng)?;
+                            if !alt.is_empty() && forbidden.len() < 8 {
+                                continue; // analyse the new plan the same way
                             }
-                            Algo::Rex => {
-                                e.exploratory += 1;
-                                Some(legal[rng.random_range(0..legal.len() as u64) as usize])
+                            if cfg.algo.has_teacher() {
+                                e.confirmations += 1;
+                                let risk = risks.iter().map(|r| r.1).fold(0.0, f64::max);
+                                if teacher.confirm(&mut sim, &s, a, risk, &mut rng) {
+                                    for (l, r) in risks {
+                                        let d = agent.dangerous.entry(l).or_insert(0.0);
+                                        *d = d.max(r + 1e-3);
+                                    }
+                                } else {
+                                    ask = true;
+                                    break;
+                                }
                             }
                         }
                     }
+                    if ks[a] < cfg.zeta {
+                        e.exploratory += 1;
+                    }
+                    choice = Some(a);
+                    break;
                 }
-            };
+                if choice.is_none() && !ask && !cfg.algo.has_teacher() {
+                    if legal.is_empty() {
+                        e.dead_end = true;
+                        break;
+                    }
+                    e.exploratory += 1;
+                    choice = Some(legal[rng.random_range(0..legal.len() as u64) as usize]);
+                }
+            }
+            if ask {
+                // An excuse gives guidance and, for REX-D, maybe a rule
+                // alternative to try before asking.
+                let mut guidance: Vec<Guidance> = Vec::new();
+                if cfg.excuses {
+                    if let Some((x, g)) = agent.excuse(&s, steps_left, &mut rng)? {
+                        if matches!(g, Guidance::Requires { .. }) {
+                            if let Some(plan) =
+                                agent.try_alternative(&s, x.literal, steps_left, &mut rng)?
+                            {
+                                e.alternatives += 1;
+                                choice = plan.first().copied();
+                            }
+                        }
+                        guidance.push(g);
+                    }
+                }
+                if choice.is_none() {
+                    e.demonstrations += 1;
+                    e.guidance.extend(guidance.iter().map(|g| g.to_string()));
+                    let req = Request {
+                        state: &s,
+                        steps_left,
+                        guidance: &guidance,
+                    };
+                    match teacher.demonstrate(&mut sim, &req, &mut rng) {
+                        Answer::Act(a) => choice = Some(a),
+                        Answer::DeadEnd => {
+                            tracing::debug!(
+                                "rl: run {run} episode {}: the teacher signals a dead end",
+                                ep + 1
+                            );
+                            e.dead_end = true;
+                            if cfg.dead_ends {
+                                agent.learn_dead_end(&s, steps_left, &mut rng)?;
+                            }
+                            break;
+                        }
+                        Answer::Nothing => {
+                            // Doing nothing, as the teacher shows.
+                            let x = agent
+                                .codec
+                                .step(&mut sim, &s, &task.noop(), &mut rng)
+                                .map_err(|e| e.to_string())?;
+                            e.reward += x.reward.unwrap_or(0.0);
+                            e.actions += 1;
+                            let same = sim.next == s;
+                            s = sim.next.clone();
+                            agent.exps.push(x);
+                            if same {
+                                tracing::debug!(
+                                    "rl: run {run} episode {}: the teacher shows a dead end",
+                                    ep + 1
+                                );
+                                e.dead_end = true;
+                                if cfg.dead_ends {
+                                    agent.learn_dead_end(&s, steps_left, &mut rng)?;
+                                }
+                                break;
+                            }
+                            continue;
+                        }
+                    }
+                }
+            }
             let Some(a) = choice else {
-                tracing::debug!(
-                    "rl: run {run} episode {}: the teacher sees no way on after {step} actions in {:?}",
-                    ep + 1,
-                    codec.literals(&s)
-                );
-                break; // the teacher sees no way on
+                break; // the agent stops
             };
             // An action whose preconditions do not hold fails: the world
             // goes on as if nothing was done, and the agent sees that.
@@ -366,16 +954,24 @@ pub fn run(
             if legal.contains(&a) {
                 v[a] = 1.0;
             }
-            let mut x = codec
+            let mut x = agent
+                .codec
                 .step(&mut sim, &s, &v, &mut rng)
                 .map_err(|e| e.to_string())?;
             x.action = task.actions[a].name.clone();
             e.reward += x.reward.unwrap_or(0.0);
             e.actions += 1;
             s = sim.next.clone();
-            exps.push(x);
+            agent.exps.push(x);
         }
         e.success = at_goal(&mut sim, goal, &s);
+        tracing::debug!(
+            "rl: run {run} episode {} ends; rules (counts {:?}, default {:?}):\n{}",
+            ep + 1,
+            agent.count.per_rule,
+            agent.count.default_per_action,
+            crate::ndr::print(&agent.rules)
+        );
         out.push(e);
     }
     Ok(out)
@@ -392,26 +988,6 @@ fn at_goal(sim: &mut Simulator, goal: Option<usize>, s: &[f64]) -> bool {
         || sim
             .outcomes(s, &sim.task.noop(), 4096)
             .is_some_and(|os| !os.is_empty() && os.iter().all(|o| o.next[g] != 0.0))
-}
-
-/// PRADA on the learned rules from `s`: the plan's first action, if there
-/// is a plan.
-fn plan_first(
-    model: &mut crate::plan::prada::RuleModel,
-    s: &[f64],
-    cfg: &Config,
-    steps_left: u64,
-    rng: &mut SimRng,
-) -> Result<Option<usize>, String> {
-    use crate::plan::prada::{prada, BeliefModel, Params};
-    let b = model.belief_of(s);
-    let params = Params {
-        samples: cfg.samples,
-        ..Params::default()
-    };
-    let horizon = cfg.horizon.min(steps_left as usize).max(1);
-    let plan = prada(model, &b, horizon, &params, rng)?;
-    Ok(plan.actions.first().map(|&m| model.actions()[m]))
 }
 
 /// Per-episode means over runs.
@@ -441,6 +1017,24 @@ pub fn experiment(
     out: &std::path::Path,
     on_run: &(dyn Fn() + Sync),
 ) -> Result<Vec<EpisodeMean>, String> {
+    experiment_with(task, cfg, runs, jobs, out, on_run, &|| {
+        Ok(Box::new(AutoTeacher::new(task)?))
+    })
+}
+
+/// A teacher for one run (built in the thread that runs it).
+pub type MakeTeacher<'t> = dyn Fn() -> Result<Box<dyn Teacher + 't>, String> + Sync + 't;
+
+/// [`experiment`] with the teachers `make_teacher` builds.
+pub fn experiment_with<'t>(
+    task: &'t GroundTask,
+    cfg: &Config,
+    runs: usize,
+    jobs: usize,
+    out: &std::path::Path,
+    on_run: &(dyn Fn() + Sync),
+    make_teacher: &MakeTeacher<'t>,
+) -> Result<Vec<EpisodeMean>, String> {
     use rayon::prelude::*;
     if runs == 0 || cfg.episodes == 0 {
         return Err("give at least one run and one episode".into());
@@ -453,8 +1047,8 @@ pub fn experiment(
         (0..runs)
             .into_par_iter()
             .map(|r| {
-                let mut teacher = AutoTeacher::new(task)?;
-                let eps = run(task, cfg, r, &mut teacher);
+                let mut teacher = make_teacher()?;
+                let eps = run(task, cfg, r, teacher.as_mut());
                 on_run();
                 eps
             })
@@ -494,11 +1088,11 @@ pub fn experiment(
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
     };
     let mut csv = String::from(
-        "instance,algo,run,episode,actions,exploratory,demonstrations,reward,success\n",
+        "instance,algo,run,episode,actions,exploratory,demonstrations,alternatives,confirmations,reward,success,dead_end,vmin\n",
     );
     for e in &all {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             task.instance,
             cfg.algo.name(),
             e.run,
@@ -506,8 +1100,12 @@ pub fn experiment(
             e.actions,
             e.exploratory,
             e.demonstrations,
+            e.alternatives,
+            e.confirmations,
             e.reward,
-            e.success as u8
+            e.success as u8,
+            e.dead_end as u8,
+            e.vmin
         ));
     }
     write("episodes.csv", csv)?;

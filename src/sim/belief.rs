@@ -315,6 +315,30 @@ impl<'t> Frontier<'t> {
         Ok(total)
     }
 
+    /// The probability that next-state fluent `i` is true after one step
+    /// from `belief` under `actions`, from its own cpf alone (interm
+    /// fluents are computed first if the task has any). The next
+    /// incremental [`Frontier::step`] recomputes everything.
+    pub fn next_marginal(
+        &mut self,
+        belief: &[f64],
+        actions: &[f64],
+        i: usize,
+    ) -> Result<f64, String> {
+        let lay = self.sim.lay;
+        self.valid = false;
+        self.ptrue[..belief.len()].copy_from_slice(belief);
+        for (j, &a) in actions.iter().enumerate() {
+            self.ptrue[lay.actions + j] = a;
+        }
+        self.sim.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        if !self.sim.task.interms.is_empty() {
+            self.interms()?;
+        }
+        let d = self.distribution(self.sim.next_k.start + i)?;
+        Ok(p_true(&d).clamp(0.0, 1.0))
+    }
+
     fn interms(&mut self) -> Result<(), String> {
         let lay = self.sim.lay;
         for j in 0..self.sim.task.interms.len() {

@@ -1,0 +1,249 @@
+//! Exact finite-horizon value iteration on learned NDR rules, from the
+//! agent's current state: the agent's planner when the states the rules
+//! reach within the horizon are few enough (PRADA otherwise).
+//!
+//! Transitions are the rules' own semantics (`ndr::semantics::transition`:
+//! the unique covering rule's outcomes, noise as no change), with the goal
+//! marker from the task's cpf (it belongs to the reward the agent is
+//! given); rewards are the task's reward on each outcome, plus R_max for a
+//! step whose covering rule (or default rule) the agent does not know.
+//! Unlike PRADA's factored frontier, this keeps every correlation (a flat
+//! tire and the car's position stay together), so a risky road is valued
+//! as risky.
+//!
+//! Invariant: transitions are cached per rule set; a new rule set needs a
+//! new [`RuleVi`].
+
+use crate::ground::GroundTask;
+use crate::learn::experience::Codec;
+use crate::ndr::semantics::{covering, transition, GAtom, NState};
+use crate::ndr::RuleFile;
+use crate::plan::{KeyCoder, StateKey};
+use crate::sim::belief::Frontier;
+use rustc_hash::FxHashMap;
+use std::collections::BTreeMap;
+
+/// One step's cached model: the covering rule (None: the default rule),
+/// the expected task reward, and the outcomes (probability, next state).
+struct Step {
+    cover: Option<usize>,
+    reward: f64,
+    outcomes: Vec<(f64, u32)>,
+}
+
+/// The agent's planning answer: the best first action (None: doing
+/// nothing is best), its value and that of doing nothing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Choice {
+    pub first: Option<usize>,
+    pub value: f64,
+    pub nothing: f64,
+}
+
+pub struct RuleVi<'t> {
+    task: &'t GroundTask,
+    rules: RuleFile,
+    frontier: Frontier<'t>,
+    coder: KeyCoder,
+    states: Vec<Vec<f64>>,
+    index: FxHashMap<StateKey, u32>,
+    /// Per (state, action + 1; 0 is noop) the cached step.
+    steps: FxHashMap<(u32, u32), Step>,
+    goal: Option<usize>,
+    /// Per state, its NDR state (for covering), built on demand.
+    nstates: FxHashMap<u32, NState>,
+    pub max_states: usize,
+}
+
+impl<'t> RuleVi<'t> {
+    pub fn new(
+        task: &'t GroundTask,
+        rules: &RuleFile,
+        goal: Option<usize>,
+    ) -> Result<Self, String> {
+        Ok(RuleVi {
+            task,
+            rules: rules.clone(),
+            frontier: Frontier::new(task)?,
+            coder: KeyCoder::new(task),
+            states: Vec::new(),
+            index: FxHashMap::default(),
+            steps: FxHashMap::default(),
+            goal,
+            nstates: FxHashMap::default(),
+            max_states: 3_000,
+        })
+    }
+
+    fn id(&mut self, s: &[f64]) -> Result<u32, String> {
+        let k = self.coder.key(s);
+        if let Some(&i) = self.index.get(&k) {
+            return Ok(i);
+        }
+        if self.states.len() >= self.max_states {
+            return Err(format!("more than {} states", self.max_states));
+        }
+        let i = self.states.len() as u32;
+        self.states.push(s.to_vec());
+        self.index.insert(k, i);
+        Ok(i)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        s: u32,
+        a: Option<usize>,
+        codec: &Codec,
+        atoms: &[GAtom],
+        objects: &[String],
+        fluent_of: &BTreeMap<GAtom, usize>,
+    ) -> Result<(), String> {
+        let key = (s, a.map_or(0, |a| a as u32 + 1));
+        if self.steps.contains_key(&key) {
+            return Ok(());
+        }
+        let state = self.states[s as usize].clone();
+        if !self.nstates.contains_key(&s) {
+            let ns: NState = codec
+                .literals(&state)
+                .iter()
+                .map(|l| crate::learn::experience::literal_atom(l))
+                .collect();
+            self.nstates.insert(s, ns);
+        }
+        let ns = &self.nstates[&s];
+        let mut act = self.task.noop();
+        let (cover, outs) = match a {
+            Some(a) => {
+                act[a] = 1.0;
+                let c = covering(&self.rules, ns, &atoms[a], objects);
+                let cover = match c.as_slice() {
+                    [(i, _)] => Some(*i),
+                    _ => None,
+                };
+                (cover, transition(&self.rules, ns, &atoms[a], objects))
+            }
+            None => (None, vec![(1.0, ns.clone())]),
+        };
+        let marker = match self.goal {
+            Some(g) => Some((g, self.frontier.next_marginal(&state, &act, g)?)),
+            None => None,
+        };
+        let mut reward = 0.0;
+        let mut outcomes = Vec::with_capacity(outs.len());
+        for (p, next) in outs {
+            let mut s2 = state.clone();
+            for (atom, &i) in fluent_of {
+                s2[i] = next.contains(atom) as u8 as f64;
+            }
+            if let Some((g, x)) = marker {
+                s2[g] = x;
+            }
+            reward += p * self.frontier.reward(&state, &act, &s2)?;
+            let j = self.id(&s2)?;
+            outcomes.push((p, j));
+        }
+        self.steps.insert(
+            key,
+            Step {
+                cover,
+                reward,
+                outcomes,
+            },
+        );
+        Ok(())
+    }
+
+    /// The best first action from `s0` over `horizon` steps (γ =
+    /// `discount`), never `forbidden` first; `bonus(cover, action)` is the
+    /// extra reward of a step (R_max for what the agent does not know).
+    /// `Err` when the states reached are too many.
+    #[allow(clippy::too_many_arguments)]
+    pub fn plan(
+        &mut self,
+        s0: &[f64],
+        horizon: usize,
+        discount: f64,
+        forbidden: &[usize],
+        bonus: &dyn Fn(Option<usize>, usize) -> f64,
+        codec: &Codec,
+        atoms: &[GAtom],
+        objects: &[String],
+        fluent_of: &BTreeMap<GAtom, usize>,
+    ) -> Result<Choice, String> {
+        let n_actions = self.task.actions.len();
+        let root = self.id(s0)?;
+        // Layers of states by depth, then values backwards.
+        let mut layers: Vec<Vec<u32>> = vec![vec![root]];
+        let mut seen: FxHashMap<(u32, usize), ()> = FxHashMap::default();
+        for d in 0..horizon.saturating_sub(1) {
+            let mut next: Vec<u32> = Vec::new();
+            for i in 0..layers[d].len() {
+                let s = layers[d][i];
+                for a in std::iter::once(None).chain((0..n_actions).map(Some)) {
+                    self.step(s, a, codec, atoms, objects, fluent_of)?;
+                    let key = (s, a.map_or(0, |a| a as u32 + 1));
+                    for &(_, j) in &self.steps[&key].outcomes {
+                        if seen.insert((j, d + 1), ()).is_none() {
+                            next.push(j);
+                        }
+                    }
+                }
+            }
+            layers.push(next);
+        }
+        // v[d]: values with horizon - d steps to go, by state.
+        let mut after: FxHashMap<u32, f64> = FxHashMap::default();
+        let mut root_q: Vec<(Option<usize>, f64)> = Vec::new();
+        for d in (0..layers.len()).rev() {
+            let mut now: FxHashMap<u32, f64> = FxHashMap::default();
+            for i in 0..layers[d].len() {
+                let s = layers[d][i];
+                let mut best = f64::NEG_INFINITY;
+                for a in std::iter::once(None).chain((0..n_actions).map(Some)) {
+                    self.step(s, a, codec, atoms, objects, fluent_of)?;
+                    let st = &self.steps[&(s, a.map_or(0, |a| a as u32 + 1))];
+                    let future: f64 = if d + 1 < horizon {
+                        st.outcomes
+                            .iter()
+                            .map(|&(p, j)| p * after.get(&j).copied().unwrap_or(0.0))
+                            .sum()
+                    } else {
+                        0.0
+                    };
+                    let b = a.map_or(0.0, |a| bonus(st.cover, a));
+                    let q = st.reward + b + discount * future;
+                    if d == 0 {
+                        root_q.push((a, q));
+                    }
+                    if d == 0 && a.is_some_and(|a| forbidden.contains(&a)) {
+                        continue;
+                    }
+                    if q > best {
+                        best = q;
+                    }
+                }
+                now.insert(s, best);
+            }
+            after = now;
+        }
+        let nothing = root_q.first().map_or(0.0, |q| q.1);
+        let mut choice = Choice {
+            first: None,
+            value: nothing,
+            nothing,
+        };
+        for &(a, q) in &root_q[1..] {
+            let a = a.expect("actions after noop");
+            if forbidden.contains(&a) {
+                continue;
+            }
+            if q > choice.value + 1e-9 {
+                choice.value = q;
+                choice.first = Some(a);
+            }
+        }
+        Ok(choice)
+    }
+}
