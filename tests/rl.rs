@@ -3,7 +3,7 @@
 //! and asks the teacher only when it has no plan.
 
 use relplan::ground::GroundTask;
-use relplan::rl::{self, Algo, AutoTeacher, Config};
+use relplan::rl::{self, Algo, AutoTeacher, Config, Teacher};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -89,4 +89,278 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     // is legal: no episode is empty.
     assert!(a.iter().all(|m| m.actions >= 1.0));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn rules(name: &str) -> relplan::ndr::RuleFile {
+    relplan::ndr::read_checked(&root().join("tests/data/rl").join(name))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn fluent(task: &GroundTask, name: &str) -> usize {
+    task.state
+        .iter()
+        .position(|f| f.name == name)
+        .unwrap_or_else(|| panic!("no fluent {name}"))
+}
+
+/// Value iteration on NDR rules that are the true dynamics gives the
+/// task's own optimum: the same value, from several states and horizons,
+/// as value iteration on the RDDL.
+#[test]
+fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let exact = relplan::plan::vi::ValueIteration::solve(&task, &Default::default()).unwrap();
+    let vocab = rl::Vocab::new(&task).unwrap();
+    let goal = Some(fluent(&task, "goal-reward-received"));
+    let mut vi = rl::vi::RuleVi::new(&task, &rules("tireworld.rules"), goal).unwrap();
+    // Reachable states: a flat tire where a spare lies, and where none
+    // does (a dead end).
+    let at = |from: &[f64], to: &str, flat: bool| {
+        let mut s = from.to_vec();
+        s[fluent(&task, "vehicle-at(l-1-1)")] = 0.0;
+        s[fluent(&task, to)] = 1.0;
+        s[fluent(&task, "not-flattire")] = (!flat) as u8 as f64;
+        s
+    };
+    let spare = at(&task.init, "vehicle-at(l-2-1)", true);
+    let flat = at(&task.init, "vehicle-at(l-1-2)", true);
+    for (state, what) in [
+        (&task.init, "the start"),
+        (&spare, "a flat tire by a spare"),
+        (&flat, "a flat tire, no spare"),
+    ] {
+        for h in [1usize, 3, 6, 10] {
+            let c = vi
+                .plan(state, h, task.discount, &[], &|_, _| 0.0, &vocab)
+                .unwrap();
+            let v = exact.value(state, h as u32).unwrap();
+            assert!(
+                (c.value - v).abs() < 1e-9,
+                "{what}, horizon {h}: rules {} against the task's {v}",
+                c.value
+            );
+        }
+    }
+    // With a flat tire and no spare nothing helps: doing nothing is best.
+    let c = vi
+        .plan(&flat, 10, task.discount, &[], &|_, _| 0.0, &vocab)
+        .unwrap();
+    assert_eq!(c.first, None);
+    // Forbidding the best first move makes the plan worse, never better.
+    let best = vi
+        .plan(&task.init, 10, task.discount, &[], &|_, _| 0.0, &vocab)
+        .unwrap();
+    let a = best.first.expect("a move");
+    let other = vi
+        .plan(&task.init, 10, task.discount, &[a], &|_, _| 0.0, &vocab)
+        .unwrap();
+    assert_ne!(other.first, Some(a));
+    assert!(other.value <= best.value + 1e-9);
+}
+
+/// With a flat tire, a spare and rules that believe changing tires does
+/// nothing, there is no plan; the excuse is a good tire, which the move
+/// rule requires, and the guidance says so.
+#[test]
+fn an_excuse_names_the_literal_the_plan_lacks() {
+    use relplan::plan::prada::{BeliefModel, RuleModel};
+    use relplan::rl::excuse;
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let mut m = RuleModel::with_all_actions(&task, &rules("tireworld-no-change.rules")).unwrap();
+    let mut s = task.init.clone();
+    s[fluent(&task, "not-flattire")] = 0.0;
+    s[fluent(&task, "has-spare")] = 1.0;
+    let b = m.belief_of(&s);
+    let good_tire = (fluent(&task, "not-flattire"), true);
+    let cands = excuse::candidates(&m, &b, 32);
+    assert!(cands.contains(&good_tire), "{cands:?}");
+    // The rules' relaxed reach from here has no good tire (no rule gives
+    // it), so it comes before literals the rules can reach.
+    assert_eq!(cands[0], good_tire, "{cands:?}");
+    let mut rng = relplan::sim::rng(1);
+    let params = relplan::plan::prada::Params {
+        samples: 300,
+        discount: 0.95,
+        ..Default::default()
+    };
+    let none = relplan::plan::prada::prada(&mut m, &b, 6, &params, &mut rng).unwrap();
+    assert!(
+        none.actions.is_empty(),
+        "a plan without a good tire: {none:?}"
+    );
+    let mut b2 = b.clone();
+    b2[good_tire.0] = 1.0;
+    let plan = relplan::plan::prada::prada(&mut m, &b2, 6, &params, &mut rng).unwrap();
+    assert!(!plan.actions.is_empty());
+    let e = excuse::Excuse {
+        literal: good_tire,
+        plan: plan.actions.clone(),
+        value: plan.value,
+    };
+    let g = excuse::guidance(&mut m, &b, &e).unwrap();
+    match &g {
+        excuse::Guidance::Requires { action, literal } => {
+            assert!(action.starts_with("move-car(l-1-1"), "{g}");
+            assert_eq!(literal, "not-flattire");
+        }
+        other => panic!("expected a missing precondition, got {other}"),
+    }
+    assert!(
+        g.to_string().ends_with("but this requires not-flattire()"),
+        "{g}"
+    );
+}
+
+fn vmin_cfg(vmin: f64) -> Config {
+    Config {
+        algo: Algo::VMin,
+        episodes: 2,
+        zeta: 2,
+        samples: 200,
+        horizon: 8,
+        seed: 5,
+        vmin,
+        rmax: 10.0,
+        ..Default::default()
+    }
+}
+
+/// V-MIN asks the teacher exactly when no plan is worth V_min: with V_min
+/// above anything the task pays, every step that is not R_max's
+/// exploration is a request; with V_min below anything, none is.
+#[test]
+fn v_min_asks_only_when_no_plan_is_worth_v_min() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
+    let mut teacher = AutoTeacher::new(&task).unwrap();
+    let high = rl::run(&task, &vmin_cfg(1e9), 0, &mut teacher).unwrap();
+    for e in &high {
+        assert!(e.demonstrations >= 1, "{high:?}");
+        assert_eq!(e.exploratory, 0, "{high:?}");
+    }
+    let low = rl::run(&task, &vmin_cfg(-1e9), 0, &mut teacher).unwrap();
+    assert!(low.iter().all(|e| e.demonstrations == 0), "{low:?}");
+    assert!(low[0].exploratory >= 1, "{low:?}");
+}
+
+/// V_min changes online: by the schedule, and by the teacher.
+#[test]
+fn v_min_follows_its_schedule_and_the_teacher() {
+    struct Raising<'t>(AutoTeacher<'t>);
+    impl rl::Teacher for Raising<'_> {
+        fn demonstrate(
+            &mut self,
+            sim: &mut relplan::sim::Simulator,
+            req: &rl::Request,
+            rng: &mut relplan::sim::SimRng,
+        ) -> rl::Answer {
+            self.0.demonstrate(sim, req, rng)
+        }
+        fn confirm(
+            &mut self,
+            sim: &mut relplan::sim::Simulator,
+            s: &[f64],
+            a: usize,
+            risk: f64,
+            rng: &mut relplan::sim::SimRng,
+        ) -> bool {
+            self.0.confirm(sim, s, a, risk, rng)
+        }
+        fn vmin(&mut self, episode: usize, vmin: f64) -> Option<f64> {
+            (episode == 4).then_some(vmin + 100.0)
+        }
+    }
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
+    let cfg = Config {
+        episodes: 4,
+        vmin: -50.0,
+        vmin_at: vec![(2, 10.0), (3, 20.0)],
+        ..vmin_cfg(0.0)
+    };
+    let mut teacher = Raising(AutoTeacher::new(&task).unwrap());
+    let eps = rl::run(&task, &cfg, 0, &mut teacher).unwrap();
+    let v: Vec<f64> = eps.iter().map(|e| e.vmin).collect();
+    assert_eq!(v, vec![-50.0, 10.0, 20.0, 120.0]);
+}
+
+/// After a dead end (a flat tire and no spare), dead-end avoidance keeps
+/// the literal an excuse would have changed, the flat tire, as dangerous.
+#[test]
+fn dead_ends_make_the_flat_tire_dangerous() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let cfg = Config {
+        algo: Algo::RexD,
+        episodes: 6,
+        samples: 200,
+        horizon: 8,
+        seed: 2,
+        dead_ends: true,
+        ..Default::default()
+    };
+    let mut teacher = AutoTeacher::new(&task).unwrap();
+    let eps = rl::run(&task, &cfg, 0, &mut teacher).unwrap();
+    assert!(eps.iter().any(|e| e.dead_end), "no dead end met: {eps:?}");
+    let first = eps.iter().position(|e| e.dead_end).unwrap();
+    let lib = &eps[first].dangerous;
+    assert!(
+        lib.iter().any(|(l, _)| l == "-not-flattire"),
+        "after the dead end of episode {}: {lib:?}",
+        first + 1
+    );
+    // Nothing is dangerous before the first dead end.
+    assert!(eps[..first].iter().all(|e| e.dangerous.is_empty()));
+}
+
+/// The terminal teacher reads actions by name or number, skips what it
+/// cannot read, and answers confirmations and V_min prompts.
+#[test]
+fn the_terminal_teacher_reads_its_answers() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let mut sim = relplan::sim::Simulator::new(&task);
+    let mut rng = relplan::sim::rng(0);
+    let input =
+        "fly(l-1-1)\nmove-car(l-1-1, l-2-1)\n2\nmaybe\nunsafe\nsafe\nabc\n42.5\n\ndead-end\n";
+    let mut out: Vec<u8> = Vec::new();
+    {
+        let mut t = rl::TerminalTeacher::new(&task, std::io::Cursor::new(input), &mut out).unwrap();
+        let guidance = vec![relplan::rl::excuse::Guidance::Obtain {
+            literal: "-flat".into(),
+        }];
+        let req = rl::Request {
+            state: &task.init,
+            steps_left: 10,
+            guidance: &guidance,
+        };
+        let by_name = t.demonstrate(&mut sim, &req, &mut rng);
+        let a = task
+            .actions
+            .iter()
+            .position(|a| a.name == "move-car(l-1-1, l-2-1)")
+            .unwrap();
+        assert_eq!(by_name, rl::Answer::Act(a));
+        let by_number = t.demonstrate(&mut sim, &req, &mut rng);
+        assert!(matches!(by_number, rl::Answer::Act(_)));
+        assert!(!t.confirm(&mut sim, &task.init, a, 0.3, &mut rng));
+        assert!(t.confirm(&mut sim, &task.init, a, 0.3, &mut rng));
+        use rl::Teacher;
+        assert_eq!(t.vmin(3, 1.0), Some(42.5));
+        assert_eq!(t.vmin(4, 42.5), None);
+        assert_eq!(t.demonstrate(&mut sim, &req, &mut rng), rl::Answer::DeadEnd);
+        // The end of the input is a dead end, never a hang.
+        assert_eq!(t.demonstrate(&mut sim, &req, &mut rng), rl::Answer::DeadEnd);
+    }
+    let shown = String::from_utf8(out).unwrap();
+    assert!(
+        shown.contains("agent: I don't know how to remove flat()"),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("`fly(l-1-1)` is not one of the listed actions"),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("`maybe`: answer `safe` or `unsafe`"),
+        "{shown}"
+    );
+    assert!(shown.contains("30% risk of a dead end"), "{shown}");
+    assert!(shown.contains("`abc` is not a number"), "{shown}");
 }

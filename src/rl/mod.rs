@@ -184,6 +184,10 @@ pub struct Episode {
     /// The guidance the agent gave with its requests.
     #[serde(skip)]
     pub guidance: Vec<String>,
+    /// Dead-end avoidance's library after the episode: each dangerous
+    /// literal (`-not-flattire`) with the risk the agent accepts.
+    #[serde(skip)]
+    pub dangerous: Vec<(String, f64)>,
 }
 
 /// The relational counts of a rule set over the experiences: per rule
@@ -239,36 +243,19 @@ fn log_likelihood(rules: &RuleFile, exps: &[Experience]) -> f64 {
         .sum()
 }
 
-/// The agent of one run: what it has seen and what it has learned.
-struct Agent<'t> {
-    task: &'t GroundTask,
-    cfg: &'t Config,
-    codec: Codec<'t>,
-    objects: Vec<String>,
+/// A task's names as the rules see them.
+pub struct Vocab<'t> {
+    pub codec: Codec<'t>,
+    /// The objects deictic variables range over.
+    pub objects: Vec<String>,
     /// Each task action as an NDR atom.
-    atoms: Vec<(String, Vec<String>)>,
+    pub atoms: Vec<(String, Vec<String>)>,
     /// Each state fluent's index by its NDR atom.
-    fluent_of: BTreeMap<(String, Vec<String>), usize>,
-    exps: Vec<Experience>,
-    rules: RuleFile,
-    learned_on: usize,
-    count: Counts,
-    model: Option<RuleModel<'t>>,
-    vi: Option<vi::RuleVi<'t>>,
-    /// Value iteration gave up on this rule set (too many states).
-    vi_failed: bool,
-    /// Whether planning pays R_max for unknown rules.
-    optimistic: bool,
-    /// Dead-end avoidance's library: dangerous literal -> acceptable risk.
-    dangerous: BTreeMap<Lit, f64>,
-    /// The goal marker, which the planner computes from the task's cpf:
-    /// it is part of the reward the agent is given.
-    goal: Option<usize>,
-    params: crate::learn::pasula::Params,
+    pub fluent_of: BTreeMap<(String, Vec<String>), usize>,
 }
 
-impl<'t> Agent<'t> {
-    fn new(task: &'t GroundTask, cfg: &'t Config) -> Result<Agent<'t>, String> {
+impl<'t> Vocab<'t> {
+    pub fn new(task: &'t GroundTask) -> Result<Vocab<'t>, String> {
         let codec = Codec::new(task).map_err(|e| e.to_string())?;
         let atoms: Vec<(String, Vec<String>)> = task
             .actions
@@ -289,13 +276,44 @@ impl<'t> Agent<'t> {
             .enumerate()
             .map(|(i, f)| (experience::literal_atom(&f.name), i))
             .collect();
-        Ok(Agent {
-            task,
-            cfg,
+        Ok(Vocab {
             codec,
             objects,
             atoms,
             fluent_of,
+        })
+    }
+}
+
+/// The agent of one run: what it has seen and what it has learned.
+struct Agent<'t> {
+    task: &'t GroundTask,
+    cfg: &'t Config,
+    v: Vocab<'t>,
+    exps: Vec<Experience>,
+    rules: RuleFile,
+    learned_on: usize,
+    count: Counts,
+    model: Option<RuleModel<'t>>,
+    vi: Option<vi::RuleVi<'t>>,
+    /// Value iteration gave up on this rule set (too many states).
+    vi_failed: bool,
+    /// Whether planning pays R_max for unknown rules.
+    optimistic: bool,
+    /// Dead-end avoidance's library: dangerous literal -> acceptable risk.
+    dangerous: BTreeMap<Lit, f64>,
+    /// The goal marker, which the planner computes from the task's cpf:
+    /// it is part of the reward the agent is given.
+    goal: Option<usize>,
+    params: crate::learn::pasula::Params,
+}
+
+impl<'t> Agent<'t> {
+    fn new(task: &'t GroundTask, cfg: &'t Config) -> Result<Agent<'t>, String> {
+        Ok(Agent {
+            task,
+            cfg,
+            v: Vocab::new(task)?,
             exps: Vec::new(),
             rules: RuleFile::default(),
             learned_on: usize::MAX,
@@ -335,14 +353,14 @@ impl<'t> Agent<'t> {
                 crate::learn::pasula::learn(&self.exps, &self.params, &mut |_, _| {})?.rules;
             self.set_rules(rules);
         } else {
-            add_count(&mut self.count, &self.rules, last, &self.objects);
+            add_count(&mut self.count, &self.rules, last, &self.v.objects);
         }
         self.learned_on = self.exps.len();
         Ok(())
     }
 
     fn set_rules(&mut self, rules: RuleFile) {
-        self.count = counts(&rules, &self.exps, &self.objects);
+        self.count = counts(&rules, &self.exps, &self.v.objects);
         self.rules = rules;
         self.model = None;
         self.vi = None;
@@ -362,7 +380,13 @@ impl<'t> Agent<'t> {
     }
 
     fn k(&self, ns: &NState, a: usize) -> usize {
-        known(&self.count, &self.rules, ns, &self.atoms[a], &self.objects)
+        known(
+            &self.count,
+            &self.rules,
+            ns,
+            &self.v.atoms[a],
+            &self.v.objects,
+        )
     }
 
     /// R_max on the rules and default rules known fewer than ζ times (or
@@ -384,6 +408,7 @@ impl<'t> Agent<'t> {
             })
             .collect();
         let per_action: Vec<f64> = self
+            .v
             .atoms
             .iter()
             .map(|a| {
@@ -457,7 +482,7 @@ impl<'t> Agent<'t> {
         let rmax = self.cfg.rmax;
         let optimistic = self.optimistic;
         let count = &self.count;
-        let atoms = &self.atoms;
+        let atoms = &self.v.atoms;
         let bonus = |cover: Option<usize>, a: usize| -> f64 {
             if !optimistic {
                 return 0.0;
@@ -477,17 +502,10 @@ impl<'t> Agent<'t> {
             }
         };
         let s = &belief[..self.task.state.len()];
-        self.vi.as_mut().expect("just built").plan(
-            s,
-            horizon,
-            discount,
-            forbidden,
-            &bonus,
-            &self.codec,
-            &self.atoms,
-            &self.objects,
-            &self.fluent_of,
-        )
+        self.vi
+            .as_mut()
+            .expect("just built")
+            .plan(s, horizon, discount, forbidden, &bonus, &self.v)
     }
 
     /// An excuse for having no plan from `s` and its guidance.
@@ -544,16 +562,16 @@ impl<'t> Agent<'t> {
         let required = experience::literal_atom(&self.task.state[lit.0].name);
         let mut sphi = s.to_vec();
         sphi[lit.0] = lit.1 as u8 as f64;
-        let ns_phi = nstate(&self.codec.literals(&sphi));
-        let ns = nstate(&self.codec.literals(s));
+        let ns_phi = nstate(&self.v.codec.literals(&sphi));
+        let ns = nstate(&self.v.codec.literals(s));
         let base = log_likelihood(&self.rules, &self.exps);
         let tol = 1e-6 * (1.0 + base.abs());
         let old = self.rules.clone();
         // The rules that cover some action in s_φ with the literal in their
         // context, with the binding.
         let mut tried = 0;
-        for a in 0..self.atoms.len() {
-            let cover = covering(&old, &ns_phi, &self.atoms[a], &self.objects);
+        for a in 0..self.v.atoms.len() {
+            let cover = covering(&old, &ns_phi, &self.v.atoms[a], &self.v.objects);
             let [(ri, binding)] = cover.as_slice() else {
                 continue;
             };
@@ -635,13 +653,13 @@ impl<'t> Agent<'t> {
         if self.dangerous.is_empty() {
             return Ok(Vec::new());
         }
-        let ns = nstate(&self.codec.literals(s));
+        let ns = nstate(&self.v.codec.literals(s));
         let outcomes =
-            crate::ndr::semantics::transition(&self.rules, &ns, &self.atoms[a], &self.objects);
+            crate::ndr::semantics::transition(&self.rules, &ns, &self.v.atoms[a], &self.v.objects);
         let mut risk: BTreeMap<Lit, f64> = BTreeMap::new();
         for (p, next) in outcomes {
             let mut s2 = s.to_vec();
-            for (atom, &i) in &self.fluent_of {
+            for (atom, &i) in &self.v.fluent_of {
                 s2[i] = next.contains(atom) as u8 as f64;
             }
             let new: Vec<Lit> = self
@@ -753,6 +771,7 @@ pub fn run(
             dead_end: false,
             vmin,
             guidance: Vec::new(),
+            dangerous: Vec::new(),
         };
         for step in 0..cfg.max_actions {
             if at_goal(&mut sim, goal, &s) {
@@ -791,7 +810,7 @@ pub fn run(
             agent.relearn()?;
             let optimistic = cfg.algo.optimistic();
             agent.set_bonus(optimistic)?;
-            let ns = nstate(&agent.codec.literals(&s));
+            let ns = nstate(&agent.v.codec.literals(&s));
             let ks: Vec<usize> = (0..task.actions.len()).map(|a| agent.k(&ns, a)).collect();
             // E³: explore the least known legal action (not a too risky one).
             let mut choice: Option<usize> = None;
@@ -921,6 +940,7 @@ pub fn run(
                         Answer::Nothing => {
                             // Doing nothing, as the teacher shows.
                             let x = agent
+                                .v
                                 .codec
                                 .step(&mut sim, &s, &task.noop(), &mut rng)
                                 .map_err(|e| e.to_string())?;
@@ -955,6 +975,7 @@ pub fn run(
                 v[a] = 1.0;
             }
             let mut x = agent
+                .v
                 .codec
                 .step(&mut sim, &s, &v, &mut rng)
                 .map_err(|e| e.to_string())?;
@@ -965,6 +986,14 @@ pub fn run(
             agent.exps.push(x);
         }
         e.success = at_goal(&mut sim, goal, &s);
+        e.dangerous = agent
+            .dangerous
+            .iter()
+            .map(|(&(v, x), &d)| {
+                let n = &task.state[v].name;
+                (if x { n.clone() } else { format!("-{n}") }, d)
+            })
+            .collect();
         tracing::debug!(
             "rl: run {run} episode {} ends; rules (counts {:?}, default {:?}):\n{}",
             ep + 1,

@@ -14,14 +14,13 @@
 //! Invariant: transitions are cached per rule set; a new rule set needs a
 //! new [`RuleVi`].
 
+use super::Vocab;
 use crate::ground::GroundTask;
-use crate::learn::experience::Codec;
-use crate::ndr::semantics::{covering, transition, GAtom, NState};
+use crate::ndr::semantics::{covering, transition, NState};
 use crate::ndr::RuleFile;
 use crate::plan::{KeyCoder, StateKey};
 use crate::sim::belief::Frontier;
 use rustc_hash::FxHashMap;
-use std::collections::BTreeMap;
 
 /// One step's cached model: the covering rule (None: the default rule),
 /// the expected task reward, and the outcomes (probability, next state).
@@ -89,16 +88,8 @@ impl<'t> RuleVi<'t> {
         Ok(i)
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn step(
-        &mut self,
-        s: u32,
-        a: Option<usize>,
-        codec: &Codec,
-        atoms: &[GAtom],
-        objects: &[String],
-        fluent_of: &BTreeMap<GAtom, usize>,
-    ) -> Result<(), String> {
+    fn step(&mut self, s: u32, a: Option<usize>, v: &Vocab) -> Result<(), String> {
+        let (codec, atoms, objects, fluent_of) = (&v.codec, &v.atoms, &v.objects, &v.fluent_of);
         let key = (s, a.map_or(0, |a| a as u32 + 1));
         if self.steps.contains_key(&key) {
             return Ok(());
@@ -159,7 +150,6 @@ impl<'t> RuleVi<'t> {
     /// `discount`), never `forbidden` first; `bonus(cover, action)` is the
     /// extra reward of a step (R_max for what the agent does not know).
     /// `Err` when the states reached are too many.
-    #[allow(clippy::too_many_arguments)]
     pub fn plan(
         &mut self,
         s0: &[f64],
@@ -167,10 +157,7 @@ impl<'t> RuleVi<'t> {
         discount: f64,
         forbidden: &[usize],
         bonus: &dyn Fn(Option<usize>, usize) -> f64,
-        codec: &Codec,
-        atoms: &[GAtom],
-        objects: &[String],
-        fluent_of: &BTreeMap<GAtom, usize>,
+        vocab: &Vocab,
     ) -> Result<Choice, String> {
         let n_actions = self.task.actions.len();
         let root = self.id(s0)?;
@@ -182,7 +169,7 @@ impl<'t> RuleVi<'t> {
             for i in 0..layers[d].len() {
                 let s = layers[d][i];
                 for a in std::iter::once(None).chain((0..n_actions).map(Some)) {
-                    self.step(s, a, codec, atoms, objects, fluent_of)?;
+                    self.step(s, a, vocab)?;
                     let key = (s, a.map_or(0, |a| a as u32 + 1));
                     for &(_, j) in &self.steps[&key].outcomes {
                         if seen.insert((j, d + 1), ()).is_none() {
@@ -202,7 +189,7 @@ impl<'t> RuleVi<'t> {
                 let s = layers[d][i];
                 let mut best = f64::NEG_INFINITY;
                 for a in std::iter::once(None).chain((0..n_actions).map(Some)) {
-                    self.step(s, a, codec, atoms, objects, fluent_of)?;
+                    self.step(s, a, vocab)?;
                     let st = &self.steps[&(s, a.map_or(0, |a| a as u32 + 1))];
                     let future: f64 = if d + 1 < horizon {
                         st.outcomes
