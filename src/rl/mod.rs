@@ -292,7 +292,9 @@ struct Agent<'t> {
     v: Vocab<'t>,
     exps: Vec<Experience>,
     rules: RuleFile,
+    /// The experiences the rules were learned from, and those counted.
     learned_on: usize,
+    counted: usize,
     count: Counts,
     model: Option<RuleModel<'t>>,
     vi: Option<vi::RuleVi<'t>>,
@@ -317,6 +319,7 @@ impl<'t> Agent<'t> {
             exps: Vec::new(),
             rules: RuleFile::default(),
             learned_on: usize::MAX,
+            counted: 0,
             count: Counts::default(),
             model: None,
             vi: None,
@@ -339,7 +342,7 @@ impl<'t> Agent<'t> {
     /// that less than even odds), or every 10 experiences; otherwise only
     /// counts it.
     fn relearn(&mut self) -> Result<(), String> {
-        if self.exps.is_empty() || self.learned_on == self.exps.len() {
+        if self.exps.is_empty() || self.counted == self.exps.len() {
             return Ok(());
         }
         let last = self.exps.last().expect("not empty");
@@ -352,10 +355,13 @@ impl<'t> Agent<'t> {
             let rules =
                 crate::learn::pasula::learn(&self.exps, &self.params, &mut |_, _| {})?.rules;
             self.set_rules(rules);
+            self.learned_on = self.exps.len();
         } else {
-            add_count(&mut self.count, &self.rules, last, &self.v.objects);
+            for e in &self.exps[self.counted..] {
+                add_count(&mut self.count, &self.rules, e, &self.v.objects);
+            }
         }
-        self.learned_on = self.exps.len();
+        self.counted = self.exps.len();
         Ok(())
     }
 
@@ -738,6 +744,23 @@ pub fn run(
     run: usize,
     teacher: &mut dyn Teacher,
 ) -> Result<Vec<Episode>, String> {
+    Ok(run_full(task, cfg, run, teacher)?.episodes)
+}
+
+/// A run's episodes, with what the agent saw and what it learned last.
+pub struct RunResult {
+    pub episodes: Vec<Episode>,
+    pub experiences: Vec<Experience>,
+    pub rules: RuleFile,
+}
+
+/// [`run`], keeping the experiences and the last rules.
+pub fn run_full(
+    task: &GroundTask,
+    cfg: &Config,
+    run: usize,
+    teacher: &mut dyn Teacher,
+) -> Result<RunResult, String> {
     let mut agent = Agent::new(task, cfg)?;
     let mut sim = Simulator::new(task);
     let mut rng = crate::sim::rng(cfg.seed.wrapping_mul(1_000_003).wrapping_add(run as u64));
@@ -1003,7 +1026,11 @@ pub fn run(
         );
         out.push(e);
     }
-    Ok(out)
+    Ok(RunResult {
+        episodes: out,
+        experiences: agent.exps,
+        rules: agent.rules,
+    })
 }
 
 /// The goal holds in `s`: its marker is set, or is set next whatever
@@ -1072,14 +1099,24 @@ pub fn experiment_with<'t>(
         .num_threads(jobs.max(1))
         .build()
         .map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let results: Vec<Result<Vec<Episode>, String>> = pool.install(|| {
         (0..runs)
             .into_par_iter()
             .map(|r| {
                 let mut teacher = make_teacher()?;
-                let eps = run(task, cfg, r, teacher.as_mut());
+                let res = run_full(task, cfg, r, teacher.as_mut());
                 on_run();
-                eps
+                let res = res?;
+                // What each run saw and learned, for a closer look.
+                let p = out.join(format!("run-{r}.jsonl"));
+                experience::write(&p, &res.experiences).map_err(|e| e.to_string())?;
+                let p = out.join(format!("run-{r}.rules"));
+                let tmp = p.with_extension("rules.tmp");
+                std::fs::write(&tmp, crate::ndr::print(&res.rules))
+                    .and_then(|_| std::fs::rename(&tmp, &p))
+                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                Ok(res.episodes)
             })
             .collect()
     });
