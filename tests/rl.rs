@@ -3,7 +3,7 @@
 //! and asks the teacher only when it has no plan.
 
 use relplan::ground::GroundTask;
-use relplan::rl::{self, Algo, AutoTeacher, Config, Teacher};
+use relplan::rl::{self, Algo, AutoTeacher, Config};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -141,6 +141,31 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
             );
         }
     }
+    // UCT on the same rules, one move from the goal: it finds the move
+    // (the only first action worth the optimum) and values it near it.
+    let near = at(&task.init, "vehicle-at(l-1-2)", false);
+    let h = 3usize;
+    let best_v = exact.value(&near, h as u32).unwrap();
+    let mut rng = relplan::sim::rng(4);
+    let u = vi
+        .uct(
+            &near,
+            h,
+            task.discount,
+            &[],
+            &|_, _| 0.0,
+            &vocab,
+            20_000,
+            &mut rng,
+        )
+        .unwrap();
+    let first = u.first.expect("UCT moves");
+    assert_eq!(task.actions[first].name, "move-car(l-1-2, l-1-3)");
+    assert!(
+        (u.value - best_v).abs() < 5.0,
+        "UCT's estimate {} against {best_v}",
+        u.value
+    );
     // With a flat tire and no spare nothing helps: doing nothing is best.
     let c = vi
         .plan(&flat, 10, task.discount, &[], &|_, _| 0.0, &vocab)

@@ -288,7 +288,8 @@ struct RlArgs {
     #[arg(long)]
     dead_ends: bool,
     /// The agent's planner on its learned rules: auto (value iteration
-    /// when the reachable states are few, else PRADA), prada or vi.
+    /// when the reachable states are few, else PRADA), prada, vi or uct
+    /// (`--samples` iterations per decision).
     #[arg(long, default_value = "auto")]
     planner: String,
     /// Pasula's complexity penalty α for the learned rules.
@@ -1294,7 +1295,7 @@ fn rl(args: RlArgs) -> Result<i32> {
     vmin_at.sort_by_key(|p| p.0);
     let Some(planner) = relplan::rl::Planner::parse(&args.planner) else {
         eprintln!(
-            "error: unknown planner `{}` (expected: auto, prada or vi)",
+            "error: unknown planner `{}` (expected: auto, prada, vi or uct)",
             args.planner
         );
         return Ok(lint::EXIT_USAGE);

@@ -101,6 +101,8 @@ pub enum Planner {
     Auto,
     Prada,
     Vi,
+    /// UCT on the rules, `samples` iterations per decision.
+    Uct,
 }
 
 impl Planner {
@@ -109,6 +111,7 @@ impl Planner {
             "auto" => Some(Planner::Auto),
             "prada" => Some(Planner::Prada),
             "vi" => Some(Planner::Vi),
+            "uct" => Some(Planner::Uct),
             _ => None,
         }
     }
@@ -456,7 +459,7 @@ impl<'t> Agent<'t> {
         };
         let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
         if self.cfg.planner != Planner::Prada && !self.vi_failed {
-            match self.plan_vi(belief, horizon, params.discount, forbidden) {
+            match self.plan_vi(belief, horizon, params.discount, forbidden, rng) {
                 Ok(c) => return Ok((c.first.into_iter().collect(), c.value, c.nothing)),
                 Err(e) if self.cfg.planner == Planner::Auto => {
                     tracing::debug!("rl: value iteration gave up ({e}); PRADA from now on");
@@ -480,6 +483,7 @@ impl<'t> Agent<'t> {
         horizon: usize,
         discount: f64,
         forbidden: &[usize],
+        rng: &mut SimRng,
     ) -> Result<vi::Choice, String> {
         if self.vi.is_none() {
             self.vi = Some(vi::RuleVi::new(self.task, &self.rules, self.goal)?);
@@ -508,10 +512,21 @@ impl<'t> Agent<'t> {
             }
         };
         let s = &belief[..self.task.state.len()];
-        self.vi
-            .as_mut()
-            .expect("just built")
-            .plan(s, horizon, discount, forbidden, &bonus, &self.v)
+        let vi = self.vi.as_mut().expect("just built");
+        if self.cfg.planner == Planner::Uct {
+            vi.uct(
+                s,
+                horizon,
+                discount,
+                forbidden,
+                &bonus,
+                &self.v,
+                self.cfg.samples,
+                rng,
+            )
+        } else {
+            vi.plan(s, horizon, discount, forbidden, &bonus, &self.v)
+        }
     }
 
     /// An excuse for having no plan from `s` and its guidance.

@@ -233,4 +233,108 @@ impl<'t> RuleVi<'t> {
         }
         Ok(choice)
     }
+
+    /// UCT on the same model (Kocsis & Szepesvári): `iterations`
+    /// Monte-Carlo descents of `horizon` steps from `s0`, UCB1 over doing
+    /// nothing and every task action (each tried once first), outcomes
+    /// sampled from the rules, Monte-Carlo backups, the most visited first
+    /// action; the exploration constant is the range of the returns seen. For states
+    /// too many to enumerate; `Err` only past `max_states` × 50 states.
+    #[allow(clippy::too_many_arguments)]
+    pub fn uct(
+        &mut self,
+        s0: &[f64],
+        horizon: usize,
+        discount: f64,
+        forbidden: &[usize],
+        bonus: &dyn Fn(Option<usize>, usize) -> f64,
+        vocab: &Vocab,
+        iterations: usize,
+        rng: &mut crate::sim::SimRng,
+    ) -> Result<Choice, String> {
+        use rand::RngExt;
+        let cap = self.max_states;
+        self.max_states = cap.saturating_mul(50);
+        let result = (|| {
+            let n_actions = self.task.actions.len() + 1;
+            let root = self.id(s0)?;
+            // Per (state, depth): visits, and per action (visits, mean).
+            let mut tree: FxHashMap<(u32, u32), (u32, Vec<(u32, f64)>)> = FxHashMap::default();
+            let mut path: Vec<((u32, u32), usize, f64)> = Vec::with_capacity(horizon);
+            // The range of the returns seen: UCB1's scale.
+            let (mut ret_lo, mut ret_hi) = (0.0f64, 0.0f64);
+            for _ in 0..iterations.max(1) {
+                path.clear();
+                let mut s = root;
+                for d in 0..horizon {
+                    let key = (s, d as u32);
+                    let node = tree
+                        .entry(key)
+                        .or_insert_with(|| (0, vec![(0, 0.0); n_actions]));
+                    let allowed = |i: usize| !(d == 0 && i > 0 && forbidden.contains(&(i - 1)));
+                    let untried: Vec<usize> = (0..n_actions)
+                        .filter(|&i| allowed(i) && node.1[i].0 == 0)
+                        .collect();
+                    let pick = if !untried.is_empty() {
+                        untried[rng.random_range(0..untried.len() as u64) as usize]
+                    } else {
+                        let c = (ret_hi - ret_lo).max(1e-6);
+                        let ln = (node.0.max(1) as f64).ln();
+                        (0..n_actions)
+                            .filter(|&i| allowed(i))
+                            .max_by(|&a, &b| {
+                                let u =
+                                    |i: usize| node.1[i].1 + c * (ln / node.1[i].0 as f64).sqrt();
+                                u(a).total_cmp(&u(b))
+                            })
+                            .expect("an allowed action")
+                    };
+                    let a = pick.checked_sub(1);
+                    self.step(s, a, vocab)?;
+                    let st = &self.steps[&(s, pick as u32)];
+                    let r = st.reward + a.map_or(0.0, |a| bonus(st.cover, a));
+                    let mut x = rng.random::<f64>();
+                    let mut next = st.outcomes.last().map_or(s, |o| o.1);
+                    for &(p, j) in &st.outcomes {
+                        if x < p {
+                            next = j;
+                            break;
+                        }
+                        x -= p;
+                    }
+                    path.push((key, pick, r));
+                    s = next;
+                }
+                let mut ret = 0.0;
+                for &(key, pick, r) in path.iter().rev() {
+                    ret = r + discount * ret;
+                    ret_lo = ret_lo.min(ret);
+                    ret_hi = ret_hi.max(ret);
+                    let node = tree.get_mut(&key).expect("visited");
+                    node.0 += 1;
+                    let e = &mut node.1[pick];
+                    e.0 += 1;
+                    e.1 += (ret - e.1) / e.0 as f64;
+                }
+            }
+            // The most visited action (max backups overrate actions seen
+            // once; visits follow the good ones).
+            let node = &tree[&(root, 0)];
+            let nothing = node.1[0].1;
+            let best = (0..n_actions)
+                .filter(|&i| i == 0 || !forbidden.contains(&(i - 1)))
+                .max_by(|&a, &b| {
+                    let (x, y) = (node.1[a], node.1[b]);
+                    x.0.cmp(&y.0).then(x.1.total_cmp(&y.1))
+                })
+                .unwrap_or(0);
+            Ok(Choice {
+                first: best.checked_sub(1),
+                value: node.1[best].1,
+                nothing,
+            })
+        })();
+        self.max_states = cap;
+        result
+    }
 }
