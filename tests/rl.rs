@@ -27,6 +27,7 @@ fn rex_d_learns_exploding_blocksworld_with_few_demonstrations() {
     );
     let cfg = Config {
         algo: Algo::RexD,
+        planner: rl::Planner::Prada,
         episodes: 5,
         samples: 500,
         seed: 3,

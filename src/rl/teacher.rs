@@ -172,28 +172,35 @@ impl Teacher for AutoTeacher<'_> {
                 return Answer::DeadEnd;
             };
             let tol = 1e-6 * (1.0 + best.abs());
-            let good: Vec<Option<usize>> = qs
+            // A demonstration shows an action: among the best, an action
+            // before doing nothing (the first, unless the guidance points
+            // at a literal some good action gives).
+            let good: Vec<usize> = qs
                 .iter()
                 .filter(|q| q.1 >= best - tol)
-                .map(|q| q.0)
+                .filter_map(|q| q.0)
                 .collect();
-            // Noop first among equals (as value iteration breaks ties),
-            // unless the guidance points at a literal some good action gives.
-            let mut pick = good[0];
+            let Some(&first) = good.first() else {
+                // Doing nothing is better than anything: with nothing
+                // legal, a dead end.
+                return if qs.iter().any(|q| q.0.is_some()) {
+                    Answer::Nothing
+                } else {
+                    Answer::DeadEnd
+                };
+            };
+            let mut pick = first;
             if let Some(l) = req.guidance.first().map(|g| g.literal()) {
                 let mut best_p = 0.0;
                 for &a in &good {
-                    let p = self.gives(sim, req.state, a, &l);
+                    let p = self.gives(sim, req.state, Some(a), &l);
                     if p > best_p + 1e-12 {
                         best_p = p;
                         pick = a;
                     }
                 }
             }
-            return match pick {
-                Some(a) => Answer::Act(a),
-                None => Answer::Nothing,
-            };
+            return Answer::Act(pick);
         }
         let uct = self.uct.as_mut().expect("one of the two planners");
         self.out.iter_mut().for_each(|x| *x = 0.0);
