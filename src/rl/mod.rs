@@ -729,6 +729,22 @@ impl<'t> Agent<'t> {
         }))
     }
 
+    /// The episode ends at a dead end in `s`; with dead-end avoidance the
+    /// agent learns from it.
+    fn dead_end(
+        &mut self,
+        e: &mut Episode,
+        s: &[f64],
+        steps_left: u64,
+        rng: &mut SimRng,
+    ) -> Result<(), String> {
+        e.dead_end = true;
+        if self.cfg.dead_ends {
+            self.learn_dead_end(s, steps_left, rng)?;
+        }
+        Ok(())
+    }
+
     /// After a dead end in `s`: the literals an excuse would change become
     /// dangerous, in the value they have in `s`, with risk 0.
     fn learn_dead_end(
@@ -836,10 +852,7 @@ pub fn run_full(
                     "rl: run {run} episode {}: a dead end after {step} actions",
                     ep + 1
                 );
-                e.dead_end = true;
-                if cfg.dead_ends {
-                    agent.learn_dead_end(&s, steps_left, &mut rng)?;
-                }
+                agent.dead_end(&mut e, &s, steps_left, &mut rng)?;
                 break;
             }
             if legal.is_empty() {
@@ -930,7 +943,7 @@ pub fn run_full(
                 }
                 if choice.is_none() && !ask && !cfg.algo.has_teacher() {
                     if legal.is_empty() {
-                        e.dead_end = true;
+                        agent.dead_end(&mut e, &s, steps_left, &mut rng)?;
                         break;
                     }
                     e.exploratory += 1;
@@ -969,10 +982,7 @@ pub fn run_full(
                                 "rl: run {run} episode {}: the teacher signals a dead end",
                                 ep + 1
                             );
-                            e.dead_end = true;
-                            if cfg.dead_ends {
-                                agent.learn_dead_end(&s, steps_left, &mut rng)?;
-                            }
+                            agent.dead_end(&mut e, &s, steps_left, &mut rng)?;
                             break;
                         }
                         Answer::Nothing => {
@@ -992,10 +1002,7 @@ pub fn run_full(
                                     "rl: run {run} episode {}: the teacher shows a dead end",
                                     ep + 1
                                 );
-                                e.dead_end = true;
-                                if cfg.dead_ends {
-                                    agent.learn_dead_end(&s, steps_left, &mut rng)?;
-                                }
+                                agent.dead_end(&mut e, &s, steps_left, &mut rng)?;
                                 break;
                             }
                             continue;

@@ -238,8 +238,9 @@ impl<'t> RuleVi<'t> {
     /// Monte-Carlo descents of `horizon` steps from `s0`, UCB1 over doing
     /// nothing and every task action (each tried once first), outcomes
     /// sampled from the rules, Monte-Carlo backups, the most visited first
-    /// action; the exploration constant is the range of the returns seen. For states
-    /// too many to enumerate; `Err` only past `max_states` × 50 states.
+    /// action; the exploration constant is the range of the returns seen.
+    /// For states too many to enumerate; `Err` only past `max_states` × 50
+    /// states.
     #[allow(clippy::too_many_arguments)]
     pub fn uct(
         &mut self,
