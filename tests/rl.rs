@@ -77,6 +77,23 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     assert!(std::fs::read_to_string(dir.join("rl.svg"))
         .unwrap()
         .starts_with("<svg"));
+    assert!(std::fs::read_to_string(dir.join("guidance.csv"))
+        .unwrap()
+        .starts_with("instance,algo,run,episode,guidance\n"));
+    // Each run's experiences: one per action it took (the goal's payment
+    // is the world's, not an action), and its rules, both readable.
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let run0_actions: usize = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[col("run")] == "0")
+        .map(|r| r[col("actions")].parse::<usize>().unwrap())
+        .sum();
+    let exps = relplan::learn::experience::read(&dir.join("run-0.jsonl")).unwrap();
+    assert_eq!(exps.len(), run0_actions);
+    relplan::ndr::read_checked(&dir.join("run-0.rules")).unwrap();
     let b = rl::experiment(&task, &cfg, 2, 1, &dir, &|| {}).unwrap();
     assert_eq!(
         a.iter()

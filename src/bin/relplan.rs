@@ -1397,7 +1397,7 @@ fn rl(args: RlArgs) -> Result<i32> {
         );
     }
     println!(
-        "wrote {}/episodes.csv, summary.csv and rl.svg",
+        "wrote {}/episodes.csv, summary.csv, guidance.csv, rl.svg and each run's experiences and rules",
         args.output.display()
     );
     Ok(0)

@@ -63,15 +63,15 @@ pub fn split_literal(text: &str) -> (&str, Vec<&str>) {
 /// The name of the noop action in experiences.
 pub const NOOP: &str = "noop";
 
-/// Reads experiences; a bad line is reported with its position and what a
-/// line must look like. Blank lines and lines starting with `#` are
-/// skipped.
 /// [`split_literal`], owned: the form of the NDR semantics' ground atoms.
 pub fn literal_atom(text: &str) -> (String, Vec<String>) {
     let (p, args) = split_literal(text);
     (p.to_string(), args.into_iter().map(String::from).collect())
 }
 
+/// Reads experiences; a bad line is reported with its position and what a
+/// line must look like. Blank lines and lines starting with `#` are
+/// skipped.
 pub fn read(path: &Path) -> Result<Vec<Experience>, ExperienceError> {
     let text =
         std::fs::read(path).map_err(|e| ExperienceError::Io(path.display().to_string(), e))?;
@@ -282,7 +282,6 @@ pub fn record_policy(
     Ok(out)
 }
 
-/// The legal single actions (and noop) in `s`.
 /// Doing nothing (`None`) and every single action that is legal in `s`.
 pub fn legal_actions(sim: &mut Simulator, s: &[f64]) -> Vec<Option<usize>> {
     let task = sim.task;

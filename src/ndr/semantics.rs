@@ -138,13 +138,28 @@ pub fn transition(
     action: &GAtom,
     objects: &[String],
 ) -> Vec<(f64, NState)> {
+    covered_transition(f, s, action, objects).1
+}
+
+/// [`transition`], with the unique covering rule (`None`: the default
+/// rule, or none) that gives it.
+pub fn covered_transition(
+    f: &RuleFile,
+    s: &NState,
+    action: &GAtom,
+    objects: &[String],
+) -> (Option<usize>, Vec<(f64, NState)>) {
     let cover = covering(f, s, action, objects);
-    let (rule, b) = match cover.as_slice() {
-        [(i, b)] => (Some(&f.rules[*i]), b.clone()),
-        _ => (f.rules.iter().find(|r| r.is_default()), Binding::new()),
+    let (index, rule, b) = match cover.as_slice() {
+        [(i, b)] => (Some(*i), Some(&f.rules[*i]), b.clone()),
+        _ => (
+            None,
+            f.rules.iter().find(|r| r.is_default()),
+            Binding::new(),
+        ),
     };
     let Some(rule) = rule else {
-        return vec![(1.0, s.clone())];
+        return (None, vec![(1.0, s.clone())]);
     };
     let mut out: Vec<(f64, NState)> = Vec::new();
     let total: f64 = rule.outcomes.iter().map(|o| o.prob).sum();
@@ -183,5 +198,5 @@ pub fn transition(
             None => out.push((p, next)),
         }
     }
-    out
+    (index, out)
 }

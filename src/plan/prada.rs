@@ -613,9 +613,9 @@ impl<'t> RuleModel<'t> {
     /// rules' contexts do not hold (its default rule) earns
     /// `per_action_default(task action)` more, weighted by 1 − Σ φ_r (not
     /// by 1 − Σ u_r: complementary contexts over an uncertain variable
-    /// would leave mass on the default rule that no state has). An action with a bonus
-    /// is sampled by PRADA even when it changes nothing. Resets the belief
-    /// to the start's.
+    /// would leave mass on the default rule that no state has). An action
+    /// with a bonus is sampled by PRADA even when it changes nothing.
+    /// Resets the belief to the start's.
     pub fn set_bonus(
         &mut self,
         per_rule: &dyn Fn(usize) -> f64,
@@ -624,8 +624,7 @@ impl<'t> RuleModel<'t> {
         self.bonus = self.rules.iter().map(|g| per_rule(g.source)).collect();
         self.default_bonus = self.acts.iter().map(|&a| per_action_default(a)).collect();
         let b = self.start.b.clone();
-        self.set_start(&b)?;
-        Ok(())
+        self.set_start(&b)
     }
 
     /// State fluents whose next value comes from the task's cpf rather than
@@ -1217,10 +1216,13 @@ pub fn prada(
             seq.push(a);
             t += 1;
         }
-        if t < horizon && stationary {
-            // Doing nothing for the rest: the belief stays as it is.
-            value += tail[t] * model.advance(None)?;
+        if stationary {
+            if t < horizon {
+                // Doing nothing for the rest: the belief stays as it is.
+                value += tail[t] * model.advance(None)?;
+            }
         } else {
+            // Doing nothing for the rest, step by step.
             for d in &discounts[t..] {
                 value += d * model.advance(None)?;
             }

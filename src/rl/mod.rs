@@ -205,35 +205,48 @@ fn nstate(lits: &[String]) -> NState {
     lits.iter().map(|l| experience::literal_atom(l)).collect()
 }
 
-fn counts(rules: &RuleFile, exps: &[Experience], objects: &[String]) -> Counts {
-    let mut c = Counts::default();
-    for e in exps {
-        add_count(&mut c, rules, e, objects);
-    }
-    c
+/// The rule that covers an action in a state: the unique covering rule
+/// (by index), or the default rule of the action's symbol.
+enum Cover<'a> {
+    Rule(usize),
+    Default(&'a str),
 }
 
-fn add_count(c: &mut Counts, rules: &RuleFile, e: &Experience, objects: &[String]) {
-    let s = nstate(&e.state);
-    let a = experience::literal_atom(&e.action);
-    match covering(rules, &s, &a, objects).as_slice() {
-        [(i, _)] => *c.per_rule.entry(*i).or_default() += 1,
-        _ => *c.default_per_action.entry(a.0).or_default() += 1,
+impl<'a> Cover<'a> {
+    fn of(rules: &RuleFile, s: &NState, a: &'a (String, Vec<String>), objects: &[String]) -> Self {
+        match covering(rules, s, a, objects).as_slice() {
+            [(i, _)] => Cover::Rule(*i),
+            _ => Cover::Default(&a.0),
+        }
     }
 }
 
-/// k(s, a): the experiences of the rule that covers (s, a), or, when no
-/// single rule does, those of the default rule with the same action.
-fn known(
-    c: &Counts,
-    rules: &RuleFile,
-    s: &NState,
-    a: &(String, Vec<String>),
-    objects: &[String],
-) -> usize {
-    match covering(rules, s, a, objects).as_slice() {
-        [(i, _)] => c.per_rule.get(i).copied().unwrap_or(0),
-        _ => c.default_per_action.get(&a.0).copied().unwrap_or(0),
+impl Counts {
+    fn new(rules: &RuleFile, exps: &[Experience], objects: &[String]) -> Counts {
+        let mut c = Counts::default();
+        for e in exps {
+            c.add(rules, e, objects);
+        }
+        c
+    }
+
+    fn add(&mut self, rules: &RuleFile, e: &Experience, objects: &[String]) {
+        let a = experience::literal_atom(&e.action);
+        match Cover::of(rules, &nstate(&e.state), &a, objects) {
+            Cover::Rule(i) => *self.per_rule.entry(i).or_default() += 1,
+            Cover::Default(sym) => {
+                *self.default_per_action.entry(sym.to_string()).or_default() += 1
+            }
+        }
+    }
+
+    /// The experiences of a rule: k(s, a) of Eq. 4.1 for the rule that
+    /// covers (s, a).
+    fn get(&self, c: Cover) -> usize {
+        match c {
+            Cover::Rule(i) => self.per_rule.get(&i).copied().unwrap_or(0),
+            Cover::Default(sym) => self.default_per_action.get(sym).copied().unwrap_or(0),
+        }
     }
 }
 
@@ -301,7 +314,8 @@ struct Agent<'t> {
     count: Counts,
     model: Option<RuleModel<'t>>,
     vi: Option<vi::RuleVi<'t>>,
-    /// Value iteration gave up on this rule set (too many states).
+    /// Value iteration gave up (too many states): PRADA for the rest of
+    /// the run (`Planner::Auto`).
     vi_failed: bool,
     /// Whether planning pays R_max for unknown rules.
     optimistic: bool,
@@ -361,7 +375,7 @@ impl<'t> Agent<'t> {
             self.learned_on = self.exps.len();
         } else {
             for e in &self.exps[self.counted..] {
-                add_count(&mut self.count, &self.rules, e, &self.v.objects);
+                self.count.add(&self.rules, e, &self.v.objects);
             }
         }
         self.counted = self.exps.len();
@@ -369,11 +383,10 @@ impl<'t> Agent<'t> {
     }
 
     fn set_rules(&mut self, rules: RuleFile) {
-        self.count = counts(&rules, &self.exps, &self.v.objects);
+        self.count = Counts::new(&rules, &self.exps, &self.v.objects);
         self.rules = rules;
         self.model = None;
         self.vi = None;
-        self.vi_failed = false;
     }
 
     /// The planning model of the current rules (every task action is a
@@ -389,52 +402,42 @@ impl<'t> Agent<'t> {
     }
 
     fn k(&self, ns: &NState, a: usize) -> usize {
-        known(
-            &self.count,
+        self.count.get(Cover::of(
             &self.rules,
             ns,
             &self.v.atoms[a],
             &self.v.objects,
-        )
+        ))
+    }
+
+    /// The extra reward of a step under `cover`: R_max when planning is
+    /// optimistic and the rule is known fewer than ζ times.
+    fn bonus(&self, cover: Cover) -> f64 {
+        if self.optimistic && self.count.get(cover) < self.cfg.zeta {
+            self.cfg.rmax
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether the next plan is PRADA's.
+    fn prada_plans(&self) -> bool {
+        self.cfg.planner == Planner::Prada || (self.cfg.planner == Planner::Auto && self.vi_failed)
     }
 
     /// R_max on the rules and default rules known fewer than ζ times (or
-    /// no bonus at all).
+    /// no bonus at all), in PRADA's model when PRADA plans (value
+    /// iteration and UCT read [`Agent::bonus`] as they go).
     fn set_bonus(&mut self, optimistic: bool) -> Result<(), String> {
         self.optimistic = optimistic;
-        if self.cfg.planner == Planner::Vi {
+        if !self.prada_plans() {
             return Ok(());
         }
-        let zeta = self.cfg.zeta;
-        let rmax = self.cfg.rmax;
         let per_rule: Vec<f64> = (0..self.rules.rules.len())
-            .map(|i| {
-                if optimistic && self.count.per_rule.get(&i).copied().unwrap_or(0) < zeta {
-                    rmax
-                } else {
-                    0.0
-                }
-            })
+            .map(|i| self.bonus(Cover::Rule(i)))
             .collect();
-        let per_action: Vec<f64> = self
-            .v
-            .atoms
-            .iter()
-            .map(|a| {
-                if optimistic
-                    && self
-                        .count
-                        .default_per_action
-                        .get(&a.0)
-                        .copied()
-                        .unwrap_or(0)
-                        < zeta
-                {
-                    rmax
-                } else {
-                    0.0
-                }
-            })
+        let per_action: Vec<f64> = (0..self.v.atoms.len())
+            .map(|a| self.bonus(Cover::Default(&self.v.atoms[a].0)))
             .collect();
         let m = self.model()?;
         m.set_bonus(&|i| per_rule.get(i).copied().unwrap_or(0.0), &|a| {
@@ -458,7 +461,7 @@ impl<'t> Agent<'t> {
             ..Default::default()
         };
         let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
-        if self.cfg.planner != Planner::Prada && !self.vi_failed {
+        if !self.prada_plans() {
             match self.plan_vi(belief, horizon, params.discount, forbidden, rng) {
                 Ok(c) => return Ok((c.first.into_iter().collect(), c.value, c.nothing)),
                 Err(e) if self.cfg.planner == Planner::Auto => {
@@ -488,32 +491,16 @@ impl<'t> Agent<'t> {
         if self.vi.is_none() {
             self.vi = Some(vi::RuleVi::new(self.task, &self.rules, self.goal)?);
         }
-        let zeta = self.cfg.zeta;
-        let rmax = self.cfg.rmax;
-        let optimistic = self.optimistic;
-        let count = &self.count;
-        let atoms = &self.v.atoms;
+        let mut vi = self.vi.take().expect("just built");
+        let this = &*self;
         let bonus = |cover: Option<usize>, a: usize| -> f64 {
-            if !optimistic {
-                return 0.0;
-            }
-            let k = match cover {
-                Some(i) => count.per_rule.get(&i).copied().unwrap_or(0),
-                None => count
-                    .default_per_action
-                    .get(&atoms[a].0)
-                    .copied()
-                    .unwrap_or(0),
-            };
-            if k < zeta {
-                rmax
-            } else {
-                0.0
-            }
+            this.bonus(match cover {
+                Some(i) => Cover::Rule(i),
+                None => Cover::Default(&this.v.atoms[a].0),
+            })
         };
         let s = &belief[..self.task.state.len()];
-        let vi = self.vi.as_mut().expect("just built");
-        if self.cfg.planner == Planner::Uct {
+        let choice = if self.cfg.planner == Planner::Uct {
             vi.uct(
                 s,
                 horizon,
@@ -526,7 +513,9 @@ impl<'t> Agent<'t> {
             )
         } else {
             vi.plan(s, horizon, discount, forbidden, &bonus, &self.v)
-        }
+        };
+        self.vi = Some(vi);
+        choice
     }
 
     /// An excuse for having no plan from `s` and its guidance.
@@ -795,10 +784,7 @@ pub fn run_full(
     let mut agent = Agent::new(task, cfg)?;
     let mut sim = Simulator::new(task);
     let mut rng = crate::sim::rng(cfg.seed.wrapping_mul(1_000_003).wrapping_add(run as u64));
-    let goal = task
-        .state
-        .iter()
-        .position(|f| f.name == "goal-reward-received");
+    let goal = agent.goal;
     let mut vmin = cfg.vmin;
     let mut out = Vec::new();
     for ep in 0..cfg.episodes {
@@ -862,21 +848,21 @@ pub fn run_full(
             let optimistic = cfg.algo.optimistic();
             agent.set_bonus(optimistic)?;
             let ns = nstate(&agent.v.codec.literals(&s));
-            let ks: Vec<usize> = (0..task.actions.len()).map(|a| agent.k(&ns, a)).collect();
             // E³: explore the least known legal action (not a too risky one).
             let mut choice: Option<usize> = None;
             if !optimistic {
                 let mut pool: Vec<usize> = Vec::new();
                 let mut least = usize::MAX;
                 for &a in &legal {
-                    if ks[a] >= cfg.zeta || (cfg.dead_ends && agent.too_risky(&s, a)?) {
+                    let k = agent.k(&ns, a);
+                    if k >= cfg.zeta || (cfg.dead_ends && agent.too_risky(&s, a)?) {
                         continue;
                     }
-                    if ks[a] < least {
-                        least = ks[a];
+                    if k < least {
+                        least = k;
                         pool.clear();
                     }
-                    if ks[a] == least {
+                    if k == least {
                         pool.push(a);
                     }
                 }
@@ -935,7 +921,7 @@ pub fn run_full(
                             }
                         }
                     }
-                    if ks[a] < cfg.zeta {
+                    if agent.k(&ns, a) < cfg.zeta {
                         e.exploratory += 1;
                     }
                     choice = Some(a);
@@ -1170,7 +1156,6 @@ pub fn experiment_with<'t>(
             }
         })
         .collect();
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let write = |name: &str, text: String| -> Result<(), String> {
         let p = out.join(name);
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
@@ -1197,6 +1182,21 @@ pub fn experiment_with<'t>(
         ));
     }
     write("episodes.csv", csv)?;
+    // What the agent told the teacher with each request.
+    let mut csv = String::from("instance,algo,run,episode,guidance\n");
+    for e in &all {
+        for g in &e.guidance {
+            csv.push_str(&format!(
+                "{},{},{},{},\"{}\"\n",
+                task.instance,
+                cfg.algo.name(),
+                e.run,
+                e.episode,
+                g.replace('"', "\"\"")
+            ));
+        }
+    }
+    write("guidance.csv", csv)?;
     let mut csv = String::from(
         "instance,algo,episode,runs,actions,exploratory,exploratory_se,demonstrations,demonstrations_se,reward,reward_se,success_rate\n",
     );

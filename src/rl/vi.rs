@@ -16,7 +16,7 @@
 
 use super::Vocab;
 use crate::ground::GroundTask;
-use crate::ndr::semantics::{covering, transition, NState};
+use crate::ndr::semantics::{covered_transition, NState};
 use crate::ndr::RuleFile;
 use crate::plan::{KeyCoder, StateKey};
 use crate::sim::belief::Frontier;
@@ -108,12 +108,7 @@ impl<'t> RuleVi<'t> {
         let (cover, outs) = match a {
             Some(a) => {
                 act[a] = 1.0;
-                let c = covering(&self.rules, ns, &atoms[a], objects);
-                let cover = match c.as_slice() {
-                    [(i, _)] => Some(*i),
-                    _ => None,
-                };
-                (cover, transition(&self.rules, ns, &atoms[a], objects))
+                covered_transition(&self.rules, ns, &atoms[a], objects)
             }
             None => (None, vec![(1.0, ns.clone())]),
         };
