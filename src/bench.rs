@@ -257,12 +257,15 @@ pub fn peak_rss() -> Option<u64> {
 
 /// Grounding time of every instance of the corpus (median of `repeat`
 /// runs each), and the process's peak memory.
-pub fn ground(corpus: &Path, repeat: usize) -> std::io::Result<String> {
+pub fn ground(corpus: &Path, repeat: usize, only: Option<&str>) -> std::io::Result<String> {
     let sets = lint::collect_sets(&[corpus.to_path_buf()])?;
     let mut times: Vec<(f64, String)> = Vec::new();
     for set in &sets {
         let report = lint::check_files(set, &CheckOptions { warnings: false })?;
         for i in 0..report.model.instances.len() {
+            if only.is_some_and(|o| !report.model.instances[i].name.contains(o)) {
+                continue;
+            }
             let mut ts = Vec::new();
             let mut name = String::new();
             for _ in 0..repeat {
@@ -297,8 +300,10 @@ pub fn ground(corpus: &Path, repeat: usize) -> std::io::Result<String> {
             0.072 / t
         );
     }
+    // Every instance over the goal (at least the five slowest), slowest first.
+    let over = times.iter().filter(|t| t.0 >= 0.002).count().max(5);
     let _ = writeln!(out, "  slowest:");
-    for (t, name) in times.iter().rev().take(5) {
+    for (t, name) in times.iter().rev().take(over) {
         let _ = writeln!(out, "    {:>8.3} ms  {name}", t * 1000.0);
     }
     if let Some(p) = peak_rss() {

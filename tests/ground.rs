@@ -155,3 +155,43 @@ instance i { domain = g; non-fluents = nf; init-state { on(b1); on(b2); }; max-n
         .unwrap();
     assert_eq!(r, 1.0 / 16.0 + 400.0);
 }
+
+#[test]
+fn aggregations_driven_by_a_non_fluent_visit_its_true_entries() {
+    // R(?y, ?x) is true for (b1, a1), (b2, a1), (b2, a3); q(?x, ?y) for
+    // (a1, b2), (a2, b2), (a3, b1). The only pair with both is x = a1,
+    // y = b2. Each aggregation below is enumerated by R with its arguments
+    // in another order than the variables: the driven variable first (with
+    // the other bound outside), or last.
+    let text = "
+domain d {
+    types { t : object; u : object; };
+    pvariables {
+        R(u, t) : { non-fluent, bool, default = false };
+        q(t, u) : { state-fluent, bool, default = false };
+        p(t) : { state-fluent, bool, default = false };
+        a : { action-fluent, bool, default = false };
+    };
+    cpfs {
+        q'(?x, ?y) = q(?x, ?y);
+        p'(?x) = exists_{?y : u} [R(?y, ?x) ^ q(?x, ?y)];
+    };
+    reward = [sum_{?x : t, ?y : u} [R(?y, ?x) ^ q(?x, ?y)]]
+        + 10 * [sum_{?x : t} [exists_{?y : u} [q(?x, ?y) ^ R(?y, ?x)]]]
+        + 100 * [sum_{?y : u, ?x : t} [if (R(?y, ?x)) then q(?x, ?y) else 0]];
+}
+non-fluents nf { domain = d; objects { t : {a1, a2, a3}; u : {b1, b2}; };
+    non-fluents { R(b1, a1); R(b2, a1); R(b2, a3); }; }
+instance i { domain = d; non-fluents = nf; init-state { q(a1, b2); q(a2, b2); q(a3, b1); };
+    max-nondef-actions = 1; horizon = 1; discount = 1.0; }
+";
+    let t = ground_text(text);
+    let mut sim = relplan::sim::Simulator::new(&t);
+    let r = sim
+        .step(&t.init, &t.noop(), &mut relplan::sim::rng(0))
+        .unwrap();
+    assert_eq!(r, 1.0 + 10.0 + 100.0);
+    let next = sim.next_state_probabilities(&t.init, &t.noop()).unwrap();
+    let p = |name: &str| next[t.state.iter().position(|f| f.name == name).unwrap()];
+    assert_eq!((p("p(a1)"), p("p(a2)"), p("p(a3)")), (1.0, 0.0, 0.0));
+}

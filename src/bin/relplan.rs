@@ -799,6 +799,9 @@ enum BenchWhat {
         corpus: PathBuf,
         #[arg(long, default_value_t = 5)]
         repeat: usize,
+        /// Only the instances whose name contains this text.
+        #[arg(long)]
+        only: Option<String>,
     },
 }
 
@@ -1126,9 +1129,14 @@ fn run(cli: Cli) -> Result<i32> {
             Ok(0)
         }
         Command::Bench(BenchArgs {
-            what: BenchWhat::Ground { corpus, repeat },
+            what:
+                BenchWhat::Ground {
+                    corpus,
+                    repeat,
+                    only,
+                },
         }) => {
-            let report = relplan::bench::ground(&corpus, repeat.max(1))
+            let report = relplan::bench::ground(&corpus, repeat.max(1), only.as_deref())
                 .with_context(|| format!("benchmarking grounding on {}", corpus.display()))?;
             print!("{report}");
             Ok(0)

@@ -483,6 +483,17 @@ struct Grounder<'a> {
     /// Resolved pvariable of each fluent reference in the AST, keyed by the
     /// reference's address: grounding visits the same references many times.
     pvar_cache: rustc_hash::FxHashMap<usize, Option<PVarId>>,
+    /// What grounding an aggregation needs besides its AST, by the
+    /// aggregation's address: built once, used at every instantiation.
+    agg_plans: rustc_hash::FxHashMap<usize, std::rc::Rc<AggPlan<'a>>>,
+    /// Whether each aggregation (by address) reads no outer variable, and
+    /// the ground tree of those that do not.
+    closed_aggs: rustc_hash::FxHashMap<usize, bool>,
+    closed_ground: rustc_hash::FxHashMap<usize, G>,
+    /// Indexes of non-fluents' true entries, for aggregation drivers.
+    nf_indexes: Vec<NfIndex>,
+    /// `nf_indexes` position of each (pvariable, driven argument).
+    nf_index_of: rustc_hash::FxHashMap<(PVarId, usize), usize>,
     state: Vec<Fluent>,
     actions: Vec<Fluent>,
     interms: Vec<Fluent>,
@@ -490,6 +501,8 @@ struct Grounder<'a> {
     errors: Vec<Diagnostic>,
     /// What is being grounded, for error messages.
     context: String,
+    /// The ground cpf being grounded, named only when an error needs it.
+    cpf_context: Option<(PVarId, Vec<u32>)>,
 }
 
 impl<'a> Grounder<'a> {
@@ -509,12 +522,18 @@ impl<'a> Grounder<'a> {
             slot: Vec::new(),
             nfval: Vec::new(),
             pvar_cache: Default::default(),
+            agg_plans: Default::default(),
+            closed_aggs: Default::default(),
+            closed_ground: Default::default(),
+            nf_indexes: Vec::new(),
+            nf_index_of: Default::default(),
             state: Vec::new(),
             actions: Vec::new(),
             interms: Vec::new(),
             observs: Vec::new(),
             errors: Vec::new(),
             context: String::new(),
+            cpf_context: None,
         };
         for (ti, t) in dm.types.iter().enumerate() {
             let names: Vec<String> = match &t.kind {
@@ -621,22 +640,30 @@ impl<'a> Grounder<'a> {
             .collect()
     }
 
-    /// Every combination of members of the given types, in order.
-    fn combos(&self, types: &[crate::model::TypeId]) -> Vec<Vec<u32>> {
-        let mut out = vec![Vec::new()];
-        for t in types {
-            let ms = &self.members[t.0 as usize];
-            let mut next = Vec::with_capacity(out.len() * ms.len());
-            for prefix in &out {
-                for &m in ms {
-                    let mut v = prefix.clone();
-                    v.push(m);
-                    next.push(v);
-                }
+    /// Every combination of members of the given types, in order, as one
+    /// flat list of `types.len()` symbols per combination.
+    fn combos(&self, types: &[crate::model::TypeId]) -> Combos {
+        let arity = types.len();
+        let sizes: Vec<usize> = types
+            .iter()
+            .map(|t| self.members[t.0 as usize].len())
+            .collect();
+        let count: usize = sizes.iter().product();
+        let mut flat = Vec::with_capacity(count * arity);
+        let mut digits = vec![0usize; arity];
+        for _ in 0..count {
+            for (k, t) in types.iter().enumerate() {
+                flat.push(self.members[t.0 as usize][digits[k]]);
             }
-            out = next;
+            for k in (0..arity).rev() {
+                digits[k] += 1;
+                if digits[k] < sizes[k] {
+                    break;
+                }
+                digits[k] = 0;
+            }
         }
-        out
+        Combos { flat, arity, count }
     }
 
     fn fluent(&self, pvar: PVarId, args: &[u32], default: f64) -> Fluent {
@@ -645,11 +672,19 @@ impl<'a> Grounder<'a> {
             .iter()
             .map(|&a| self.symbols[a as usize].clone())
             .collect();
-        let name = if names.is_empty() {
-            p.name.clone()
-        } else {
-            format!("{}({})", p.name, names.join(", "))
-        };
+        let len = p.name.len() + 2 + names.iter().map(|n| n.len() + 2).sum::<usize>();
+        let mut name = String::with_capacity(len);
+        name.push_str(&p.name);
+        if !names.is_empty() {
+            name.push('(');
+            for (i, n) in names.iter().enumerate() {
+                if i > 0 {
+                    name.push_str(", ");
+                }
+                name.push_str(n);
+            }
+            name.push(')');
+        }
         let range = match p.range {
             ValueType::Bool => Range::Bool,
             ValueType::Int => Range::Int,
@@ -666,9 +701,20 @@ impl<'a> Grounder<'a> {
         }
     }
 
+    /// What is being grounded, for an error's note.
+    fn context_text(&self) -> String {
+        match &self.cpf_context {
+            Some(key) if self.dm.pvar(key.0).kind == FluentKind::State => {
+                format!("`{}'`", self.name_of(key))
+            }
+            Some(key) => format!("`{}`", self.name_of(key)),
+            None => self.context.clone(),
+        }
+    }
+
     fn error(&mut self, span: crate::source::Span, msg: String, help: &str) {
         let d = Diagnostic::new(DCode::ValueType, span, msg)
-            .with_note(format!("while grounding {}", self.context))
+            .with_note(format!("while grounding {}", self.context_text()))
             .with_help(help.to_string());
         self.errors.push(d);
     }
@@ -678,15 +724,20 @@ impl<'a> Grounder<'a> {
         // Ground fluents, in declaration order of their pvariables.
         let mut interm_pvars = Vec::new();
         for (pi, p) in dm.pvars.iter().enumerate() {
+            if p.kind == FluentKind::NonFluent {
+                // Folded into constants; `listed_non_fluents` names them.
+                continue;
+            }
             let id = PVarId(pi as u32);
             let default = p.default.clone();
-            for args in self.combos(&p.params) {
+            let combos = self.combos(&p.params);
+            for args in combos.iter() {
                 let d = default
                     .as_ref()
                     .map(|v| self.value(v, p.range))
                     .unwrap_or(0.0);
-                let f = self.fluent(id, &args, d);
-                let d = self.dense(id, &args).expect("members of their own types");
+                let f = self.fluent(id, args, d);
+                let d = self.dense(id, args).expect("members of their own types");
                 match p.kind {
                     FluentKind::State => {
                         self.slot[d] = self.state.len() as u32;
@@ -698,7 +749,7 @@ impl<'a> Grounder<'a> {
                     }
                     FluentKind::Interm | FluentKind::Derived => {
                         self.slot[d] = self.interms.len() as u32;
-                        interm_pvars.push((id, args));
+                        interm_pvars.push((id, args.to_vec()));
                         self.interms.push(f);
                     }
                     FluentKind::Observ => {
@@ -735,17 +786,20 @@ impl<'a> Grounder<'a> {
                     _ => "",
                 })
                 .collect();
-            for args in self.combos(&p.params) {
+            let combos = self.combos(&p.params);
+            for args in combos.iter() {
                 let mut env: Vec<(&'a str, u32)> =
                     vars.iter().copied().zip(args.iter().copied()).collect();
-                let key = (id, args);
-                let label = match p.kind {
-                    FluentKind::State => format!("`{}'`", self.name_of(&key)),
-                    _ => format!("`{}`", self.name_of(&key)),
-                };
-                self.context = label;
+                match &mut self.cpf_context {
+                    Some((cid, cargs)) => {
+                        *cid = id;
+                        cargs.clear();
+                        cargs.extend_from_slice(args);
+                    }
+                    None => self.cpf_context = Some((id, args.to_vec())),
+                }
                 let gexpr = self.expr(&cpf.expr, &mut env);
-                let slot = self.slot[self.dense(key.0, &key.1).expect("ground fluent")] as usize;
+                let slot = self.slot[self.dense(id, args).expect("ground fluent")] as usize;
                 match p.kind {
                     FluentKind::State => next[slot] = gexpr,
                     FluentKind::Interm | FluentKind::Derived => interm[slot] = gexpr,
@@ -754,6 +808,7 @@ impl<'a> Grounder<'a> {
                 }
             }
         }
+        self.cpf_context = None;
         self.context = "the reward".into();
         let mut reward = match &dm.ast.reward {
             Some(r) => self.expr(r, &mut Vec::new()),
@@ -791,40 +846,57 @@ impl<'a> Grounder<'a> {
         let mut constant_state: BTreeSet<u32> = BTreeSet::new();
         let mut pruned: BTreeSet<u32> = BTreeSet::new();
         let noop: Vec<f64> = self.actions.iter().map(|a| a.default).collect();
+        let n_next = next.len();
+        let kinds: Vec<ConstraintKind> = constraints.iter().map(|c| c.0).collect();
+        let first_constraint = n_next + interm.len() + observ.len() + 1;
+        let mut trees: Vec<&mut G> = next
+            .iter_mut()
+            .chain(interm.iter_mut())
+            .chain(observ.iter_mut())
+            .chain(std::iter::once(&mut reward))
+            .chain(constraints.iter_mut().map(|c| &mut c.2))
+            .chain(terminate.iter_mut())
+            .collect();
+        // Every tree was simplified as it was built (`shallow` at each
+        // node), so a pass is needed only for the trees that read what
+        // became constant. Simplification only removes references, so the
+        // readers found before the first pass are a superset of the readers
+        // at any later pass.
+        let mut dirty: Vec<bool> = vec![false; trees.len()];
+        debug_assert!(
+            trees.iter().all(|g| simplify((**g).clone()) == **g),
+            "a ground tree was built without simplifying a node"
+        );
+        let mut readers: Option<(Vec<Vec<u32>>, Vec<Vec<u32>>)> = None;
         loop {
-            let all = next
-                .iter_mut()
-                .chain(interm.iter_mut())
-                .chain(observ.iter_mut())
-                .chain(std::iter::once(&mut reward))
-                .chain(constraints.iter_mut().map(|c| &mut c.2))
-                .chain(terminate.iter_mut());
             let consts = &constant_state;
             let pr = &pruned;
             let init_ref = &init;
             let noop_ref = &noop;
-            for g in all {
+            for (g, _) in trees.iter_mut().zip(&dirty).filter(|(_, d)| **d) {
                 g.substitute(&|x: &G| match x {
                     G::State(i) | G::Next(i) if consts.contains(i) => Some(init_ref[*i as usize]),
                     G::Action(i) if pr.contains(i) => Some(noop_ref[*i as usize]),
                     _ => None,
                 });
-                *g = simplify(std::mem::replace(g, G::Const(0.0)));
+                **g = simplify(std::mem::replace(&mut **g, G::Const(0.0)));
             }
-            let mut changed = false;
-            for (i, n) in next.iter().enumerate() {
+            let mut new_state = Vec::new();
+            for (i, n) in trees[..n_next].iter().enumerate() {
                 let i = i as u32;
                 if !constant_state.contains(&i)
-                    && (*n == G::State(i) || *n == G::Const(init[i as usize]))
+                    && (**n == G::State(i) || **n == G::Const(init[i as usize]))
                 {
-                    constant_state.insert(i);
-                    changed = true;
+                    new_state.push(i);
                 }
             }
-            for (kind, _, g) in &constraints {
+            constant_state.extend(new_state.iter().copied());
+            let mut new_pruned = Vec::new();
+            for (c, kind) in kinds.iter().enumerate() {
                 if *kind == ConstraintKind::StateInvariant {
                     continue;
                 }
+                let g: &G = &trees[first_constraint + c];
                 let conjuncts: Vec<&G> = match g {
                     G::Nary(Nary::All, items) => items.iter().collect(),
                     other => vec![other],
@@ -836,26 +908,55 @@ impl<'a> Grounder<'a> {
                                 && noop[k as usize] == 0.0
                                 && pruned.insert(k)
                             {
-                                changed = true;
+                                new_pruned.push(k);
                             }
                         }
                     }
                 }
             }
-            if !changed {
+            if new_state.is_empty() && new_pruned.is_empty() {
                 break;
             }
+            let (by_state, by_action) = readers.get_or_insert_with(|| {
+                let mut by_state = vec![Vec::new(); n_next];
+                let mut by_action = vec![Vec::new(); noop.len()];
+                let mut refs = Vec::new();
+                for (t, g) in trees.iter().enumerate() {
+                    refs.clear();
+                    g.visit_refs(&mut refs);
+                    for r in &refs {
+                        match r {
+                            G::State(i) | G::Next(i) => by_state[*i as usize].push(t as u32),
+                            G::Action(k) => by_action[*k as usize].push(t as u32),
+                            _ => {}
+                        }
+                    }
+                }
+                (by_state, by_action)
+            });
+            dirty.fill(false);
+            for &i in &new_state {
+                for &t in &by_state[i as usize] {
+                    dirty[t as usize] = true;
+                }
+            }
+            for &k in &new_pruned {
+                for &t in &by_action[k as usize] {
+                    dirty[t as usize] = true;
+                }
+            }
         }
+        drop(trees);
         // Remove pruned actions and renumber the rest.
         let mut remap = vec![u32::MAX; self.actions.len()];
-        let mut kept = Vec::new();
+        let mut kept = Vec::with_capacity(self.actions.len() - pruned.len());
         let mut pruned_names = Vec::new();
-        for (i, a) in self.actions.iter().enumerate() {
+        for (i, a) in std::mem::take(&mut self.actions).into_iter().enumerate() {
             if pruned.contains(&(i as u32)) {
-                pruned_names.push(a.name.clone());
+                pruned_names.push(a.name);
             } else {
                 remap[i] = kept.len() as u32;
-                kept.push(a.clone());
+                kept.push(a);
             }
         }
         let renumber = |g: &mut G| renumber_actions(g, &remap);
@@ -904,9 +1005,13 @@ impl<'a> Grounder<'a> {
             .chain(constraints.iter_mut().map(|c| &mut c.2))
             .chain(terminate.iter_mut())
             .for_each(reorder);
+        let mut unordered: Vec<Option<Fluent>> = std::mem::take(&mut self.interms)
+            .into_iter()
+            .map(Some)
+            .collect();
         let interms: Vec<Fluent> = interm_order
             .iter()
-            .map(|&i| self.interms[i].clone())
+            .filter_map(|&i| unordered[i].take())
             .collect();
         let interm_cpfs: Vec<Code> = interm_order.iter().map(|&i| code(&interm[i])).collect();
 
@@ -949,10 +1054,10 @@ impl<'a> Grounder<'a> {
             domain: dm.name.clone(),
             instance: self.im.name.clone(),
             symbols: self.symbols.clone(),
-            state: self.state.clone(),
+            state: std::mem::take(&mut self.state),
             actions: kept,
             interms,
-            observs: self.observs.clone(),
+            observs: std::mem::take(&mut self.observs),
             interm_cpfs,
             next_cpfs: next.iter().map(code).collect(),
             next_order: next_order.into_iter().map(|i| i as u32).collect(),
@@ -992,14 +1097,15 @@ impl<'a> Grounder<'a> {
                 .as_ref()
                 .map(|v| self.value(v, p.range))
                 .unwrap_or(0.0);
-            for args in self.combos(&p.params) {
-                let Some(d) = self.dense(id, &args) else {
+            let combos = self.combos(&p.params);
+            for args in combos.iter() {
+                let Some(d) = self.dense(id, args) else {
                     continue;
                 };
                 let value = self.nfval[d];
                 if value != default {
                     out.push(crate::ground::task::NonFluentValue {
-                        fluent: self.fluent(id, &args, default),
+                        fluent: self.fluent(id, args, default),
                         value,
                     });
                 }
@@ -1030,6 +1136,28 @@ impl<'a> Grounder<'a> {
     /// is known, so large quantifiers over mostly false non-fluents cost
     /// little.
     fn expr(&mut self, e: &'a Expr, env: &mut Vec<(&'a str, u32)>) -> G {
+        if let ExprKind::Aggregation { .. } = &e.kind {
+            // An aggregation that reads no outer variable (`exists_{?x, ?y}
+            // [GOAL(?x, ?y) ^ robot-at(?x, ?y)]` inside every cell's cpf)
+            // grounds the same everywhere: once, then copies.
+            let key = e as *const Expr as usize;
+            let closed = *self
+                .closed_aggs
+                .entry(key)
+                .or_insert_with(|| !has_free_var(e, &mut Vec::new()));
+            if closed {
+                if let Some(g) = self.closed_ground.get(&key) {
+                    return g.clone();
+                }
+                let g = self.expr_uncached(e, env);
+                self.closed_ground.insert(key, g.clone());
+                return g;
+            }
+        }
+        self.expr_uncached(e, env)
+    }
+
+    fn expr_uncached(&mut self, e: &'a Expr, env: &mut Vec<(&'a str, u32)>) -> G {
         let g = match &e.kind {
             ExprKind::Bool(x) => return G::Const(b(*x)),
             ExprKind::Int(n) => return G::Const(*n as f64),
@@ -1112,27 +1240,13 @@ impl<'a> Grounder<'a> {
                 }
             }
             ExprKind::Aggregation { op, vars, body } => {
-                let types: Vec<crate::model::TypeId> = vars
-                    .iter()
-                    .filter_map(|v| self.dm.type_id(&v.ty.name))
-                    .collect();
-                if types.len() != vars.len() {
+                let plan = self.agg_plan(e, *op, vars, body);
+                if plan.types.len() != vars.len() {
                     return G::Const(0.0);
                 }
                 let mut items = Vec::new();
                 let mut arg_items = Vec::new();
-                let guards = self.guards(*op, vars, body);
-                self.aggregate(
-                    *op,
-                    vars,
-                    &types,
-                    0,
-                    body,
-                    &guards,
-                    env,
-                    &mut items,
-                    &mut arg_items,
-                );
+                self.aggregate(&plan, 0, env, &mut items, &mut arg_items);
                 match op {
                     AggOp::Sum => G::Nary(Nary::Sum, items),
                     AggOp::Prod => G::Nary(Nary::Prod, items),
@@ -1253,7 +1367,7 @@ impl<'a> Grounder<'a> {
                             };
                             cs.push((v, self.expr(&c.prob, env)));
                         }
-                        return G::Discrete(*kind == DistKind::UnnormDiscrete, cs);
+                        return shallow(G::Discrete(*kind == DistKind::UnnormDiscrete, cs));
                     }
                     DistKind::Dirichlet | DistKind::Multinomial => {
                         self.error(
@@ -1315,33 +1429,7 @@ impl<'a> Grounder<'a> {
         if n < 2 {
             return out;
         }
-        let neutral = |e: &Expr| {
-            let v = crate::model::check::const_value(e);
-            match op {
-                AggOp::Sum | AggOp::Exists => v == Some(0.0),
-                AggOp::Prod | AggOp::Forall => v == Some(1.0),
-                _ => false,
-            }
-        };
-        let root: &'a Expr = match &body.kind {
-            ExprKind::If {
-                cond, otherwise, ..
-            } if neutral(otherwise) => cond,
-            ExprKind::Binary(BinOp::And, _, _) if matches!(op, AggOp::Sum | AggOp::Exists) => body,
-            _ => return out,
-        };
-        let mut conjuncts = Vec::new();
-        let mut stack = vec![root];
-        while let Some(e) = stack.pop() {
-            match &e.kind {
-                ExprKind::Binary(BinOp::And, a, c) => {
-                    stack.push(c);
-                    stack.push(a);
-                }
-                _ => conjuncts.push(e),
-            }
-        }
-        for c in conjuncts {
+        for c in neutral_conjuncts(op, body) {
             if !self.is_nonfluent(c) {
                 continue;
             }
@@ -1363,21 +1451,17 @@ impl<'a> Grounder<'a> {
     /// Binds the variables of an aggregation one at a time and collects the
     /// ground bodies. Returns true when the value is already decided (a
     /// false conjunct, a true disjunct) and the rest need not be grounded.
-    #[allow(clippy::too_many_arguments)]
     fn aggregate(
         &mut self,
-        op: AggOp,
-        vars: &'a [ast::TypedVar],
-        types: &[crate::model::TypeId],
+        plan: &AggPlan<'a>,
         k: usize,
-        body: &'a Expr,
-        guards: &[Vec<&'a Expr>],
         env: &mut Vec<(&'a str, u32)>,
         items: &mut Vec<G>,
         arg_items: &mut Vec<(f64, G)>,
     ) -> bool {
+        let (op, vars, body) = (plan.op, plan.vars, plan.body);
         // A false guard makes every body below this point neutral.
-        if let Some(gs) = guards.get(k) {
+        if let Some(gs) = plan.guards.get(k) {
             for &g in gs {
                 if let G::Const(c) = self.expr(g, env) {
                     if !truth(c) {
@@ -1410,17 +1494,229 @@ impl<'a> Grounder<'a> {
             }
             return false;
         }
-        let t = types[k].0 as usize;
+        let name = vars[k].var.name.as_str();
+        // A driver: only the objects for which its non-fluent is true can
+        // give a body that is not neutral, in the order of the type's members.
+        if let Some((ix, start, end)) = plan.drivers[k]
+            .as_ref()
+            .and_then(|d| self.driver_range(d, env))
+        {
+            for p in start..end {
+                let m = self.nf_indexes[ix].values[p];
+                env.push((name, m));
+                let done = self.aggregate(plan, k + 1, env, items, arg_items);
+                env.pop();
+                if done {
+                    return true;
+                }
+            }
+            return false;
+        }
+        let t = plan.types[k].0 as usize;
         for j in 0..self.members[t].len() {
             let m = self.members[t][j];
-            env.push((vars[k].var.name.as_str(), m));
-            let done = self.aggregate(op, vars, types, k + 1, body, guards, env, items, arg_items);
+            env.push((name, m));
+            let done = self.aggregate(plan, k + 1, env, items, arg_items);
             env.pop();
             if done {
                 return true;
             }
         }
         false
+    }
+
+    /// The plan of an aggregation node, built on its first instantiation.
+    fn agg_plan(
+        &mut self,
+        e: &'a Expr,
+        op: AggOp,
+        vars: &'a [ast::TypedVar],
+        body: &'a Expr,
+    ) -> std::rc::Rc<AggPlan<'a>> {
+        let key = e as *const Expr as usize;
+        if let Some(p) = self.agg_plans.get(&key) {
+            return p.clone();
+        }
+        let types: Vec<crate::model::TypeId> = vars
+            .iter()
+            .filter_map(|v| self.dm.type_id(&v.ty.name))
+            .collect();
+        let guards = self.guards(op, vars, body);
+        let drivers = if types.len() == vars.len() {
+            self.drivers(op, vars, &types, body)
+        } else {
+            Vec::new()
+        };
+        let plan = std::rc::Rc::new(AggPlan {
+            op,
+            vars,
+            body,
+            types,
+            guards,
+            drivers,
+        });
+        self.agg_plans.insert(key, plan.clone());
+        plan
+    }
+
+    /// For each variable of an aggregation, a non-fluent conjunct of its
+    /// body's condition that can enumerate it: a positive reference whose
+    /// arguments are variables, the driven one once and of the parameter's
+    /// exact type, the others bound before it. Where the conjunct is false
+    /// the body is the neutral value, so only its true entries are visited.
+    fn drivers(
+        &mut self,
+        op: AggOp,
+        vars: &'a [ast::TypedVar],
+        types: &[crate::model::TypeId],
+        body: &'a Expr,
+    ) -> Vec<Option<Driver<'a>>> {
+        let n = vars.len();
+        let mut out: Vec<Option<Driver<'a>>> = (0..n).map(|_| None).collect();
+        let conjuncts = neutral_conjuncts(op, body);
+        for (k, tv) in vars.iter().enumerate() {
+            let name = tv.var.name.as_str();
+            if vars.iter().filter(|v| v.var.name == name).count() != 1 {
+                continue;
+            }
+            for &c in &conjuncts {
+                let ExprKind::PVar(p) = &c.kind else {
+                    continue;
+                };
+                let Some(id) = self.lookup(p) else {
+                    continue;
+                };
+                let sig = self.dm.pvar(id);
+                if sig.kind != FluentKind::NonFluent || p.primed {
+                    continue;
+                }
+                let args = p.args();
+                let mut driven = None;
+                let mut others = Vec::new();
+                let mut usable = args.len() == sig.params.len();
+                for (i, a) in args.iter().enumerate() {
+                    let ExprKind::Var(v) = &a.kind else {
+                        usable = false;
+                        break;
+                    };
+                    if v.as_str() == name {
+                        if driven.is_some() || sig.params[i] != types[k] {
+                            usable = false;
+                            break;
+                        }
+                        driven = Some(i);
+                    } else {
+                        // Bound before this variable: an outer variable or
+                        // one of the aggregation's earlier ones.
+                        if vars[k..].iter().any(|tv| tv.var.name == *v) {
+                            usable = false;
+                            break;
+                        }
+                        others.push((v.as_str(), sig.params[i].0 as usize));
+                    }
+                }
+                let (true, Some(pos)) = (usable, driven) else {
+                    continue;
+                };
+                let index = self.nf_index(id, pos);
+                out[k] = Some(Driver { index, others });
+                break;
+            }
+        }
+        out
+    }
+
+    /// The index of a non-fluent's true entries with argument `pos` free,
+    /// built on first use.
+    fn nf_index(&mut self, id: PVarId, pos: usize) -> usize {
+        if let Some(&i) = self.nf_index_of.get(&(id, pos)) {
+            return i;
+        }
+        let params: Vec<usize> = self
+            .dm
+            .pvar(id)
+            .params
+            .iter()
+            .map(|t| t.0 as usize)
+            .collect();
+        let sizes: Vec<usize> = params.iter().map(|&t| self.members[t].len()).collect();
+        let base = self.pvar_base[id.0 as usize];
+        // Row-major over the other arguments; within a row, the free
+        // argument's members in order.
+        let rows: usize = sizes
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != pos)
+            .map(|(_, &s)| s)
+            .product();
+        let mut offsets = Vec::with_capacity(rows + 1);
+        let mut values = Vec::new();
+        let mut digits = vec![0usize; sizes.len()];
+        offsets.push(0u32);
+        for _ in 0..rows {
+            for j in 0..sizes[pos] {
+                digits[pos] = j;
+                let mut idx = 0usize;
+                for (d, &s) in digits.iter().zip(&sizes) {
+                    idx = idx * s + d;
+                }
+                if truth(self.nfval[base + idx]) {
+                    values.push(self.members[params[pos]][j]);
+                }
+            }
+            offsets.push(values.len() as u32);
+            // Next row: increment the other digits, the last fastest.
+            for i in (0..sizes.len()).rev() {
+                if i == pos {
+                    continue;
+                }
+                digits[i] += 1;
+                if digits[i] < sizes[i] {
+                    break;
+                }
+                digits[i] = 0;
+            }
+        }
+        let i = self.nf_indexes.len();
+        self.nf_indexes.push(NfIndex {
+            sizes,
+            pos,
+            offsets,
+            values,
+        });
+        self.nf_index_of.insert((id, pos), i);
+        i
+    }
+
+    /// The range of a driver's index for the current bindings of its other
+    /// arguments; `None` when one is not bound (then every object is tried).
+    fn driver_range(
+        &self,
+        d: &Driver<'a>,
+        env: &[(&'a str, u32)],
+    ) -> Option<(usize, usize, usize)> {
+        let ix = &self.nf_indexes[d.index];
+        let mut row = 0usize;
+        let mut o = 0;
+        for (i, &s) in ix.sizes.iter().enumerate() {
+            if i == ix.pos {
+                continue;
+            }
+            let (v, t) = d.others[o];
+            o += 1;
+            let sym = env.iter().rev().find(|(n, _)| *n == v)?.1;
+            let p = *self.member_pos[t].get(sym as usize)?;
+            if p == 0 {
+                // Not a member: the reference grounds to false.
+                return Some((d.index, 0, 0));
+            }
+            row = row * s + (p as usize - 1);
+        }
+        Some((
+            d.index,
+            ix.offsets[row] as usize,
+            ix.offsets[row + 1] as usize,
+        ))
     }
 
     fn literal(&mut self, l: &ast::Literal) -> f64 {
@@ -1523,6 +1819,99 @@ impl<'a> Grounder<'a> {
             }
         }
     }
+}
+
+/// Whether `e` reads a variable that is not in `bound` or bound inside it.
+fn has_free_var<'e>(e: &'e Expr, bound: &mut Vec<&'e str>) -> bool {
+    match &e.kind {
+        ExprKind::Var(v) => !bound.contains(&v.as_str()),
+        ExprKind::Aggregation { vars, body, .. } => {
+            let n = bound.len();
+            bound.extend(vars.iter().map(|v| v.var.name.as_str()));
+            let free = has_free_var(body, bound);
+            bound.truncate(n);
+            free
+        }
+        _ => crate::syntax::visit::children(e)
+            .into_iter()
+            .any(|c| has_free_var(c, bound)),
+    }
+}
+
+/// Combinations of objects, flat: `arity` symbols each.
+struct Combos {
+    flat: Vec<u32>,
+    arity: usize,
+    count: usize,
+}
+
+impl Combos {
+    fn iter(&self) -> impl Iterator<Item = &[u32]> {
+        (0..self.count).map(move |i| &self.flat[i * self.arity..(i + 1) * self.arity])
+    }
+}
+
+/// An aggregation, prepared for grounding once.
+struct AggPlan<'a> {
+    op: AggOp,
+    vars: &'a [ast::TypedVar],
+    body: &'a Expr,
+    /// The variables' types; shorter than `vars` when one is unknown.
+    types: Vec<crate::model::TypeId>,
+    guards: Vec<Vec<&'a Expr>>,
+    /// Per variable, the non-fluent that enumerates it, if any.
+    drivers: Vec<Option<Driver<'a>>>,
+}
+
+/// A non-fluent conjunct that enumerates one aggregation variable.
+struct Driver<'a> {
+    /// Position in `Grounder::nf_indexes`.
+    index: usize,
+    /// The other arguments' variables and types, in argument order.
+    others: Vec<(&'a str, usize)>,
+}
+
+/// The true entries of a non-fluent with one argument free, in compressed
+/// rows: row = the other arguments' positions (row-major), values = the
+/// free argument's symbols in member order.
+struct NfIndex {
+    sizes: Vec<usize>,
+    pos: usize,
+    offsets: Vec<u32>,
+    values: Vec<u32>,
+}
+
+/// The conjuncts of an aggregation body's condition, where a false one
+/// makes the body the aggregation's neutral value: `if (A ^ B) then X else
+/// neutral`, or a conjunction under `sum_`/`exists_`.
+fn neutral_conjuncts(op: AggOp, body: &Expr) -> Vec<&Expr> {
+    let neutral = |e: &Expr| {
+        let v = crate::model::check::const_value(e);
+        match op {
+            AggOp::Sum | AggOp::Exists => v == Some(0.0),
+            AggOp::Prod | AggOp::Forall => v == Some(1.0),
+            _ => false,
+        }
+    };
+    let root: &Expr = match &body.kind {
+        ExprKind::If {
+            cond, otherwise, ..
+        } if neutral(otherwise) => cond,
+        ExprKind::Binary(BinOp::And, _, _) if matches!(op, AggOp::Sum | AggOp::Exists) => body,
+        _ => return Vec::new(),
+    };
+    let mut conjuncts = Vec::new();
+    let mut stack = vec![root];
+    while let Some(e) = stack.pop() {
+        match &e.kind {
+            ExprKind::Binary(BinOp::And, a, c) => {
+                stack.push(c);
+                stack.push(a);
+            }
+            _ => conjuncts.push(e),
+        }
+    }
+    conjuncts
 }
 
 /// An argument of a fluent reference during grounding.
