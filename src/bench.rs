@@ -260,6 +260,7 @@ pub fn peak_rss() -> Option<u64> {
 pub fn ground(corpus: &Path, repeat: usize, only: Option<&str>) -> std::io::Result<String> {
     let sets = lint::collect_sets(&[corpus.to_path_buf()])?;
     let mut times: Vec<(f64, String)> = Vec::new();
+    let mut fastest: Vec<f64> = Vec::new();
     for set in &sets {
         let report = lint::check_files(set, &CheckOptions { warnings: false })?;
         for i in 0..report.model.instances.len() {
@@ -277,6 +278,7 @@ pub fn ground(corpus: &Path, repeat: usize, only: Option<&str>) -> std::io::Resu
                 std::hint::black_box(task);
             }
             ts.sort_by(f64::total_cmp);
+            fastest.push(ts[0]);
             times.push((ts[ts.len() / 2], name));
         }
     }
@@ -291,6 +293,15 @@ pub fn ground(corpus: &Path, repeat: usize, only: Option<&str>) -> std::io::Resu
     let _ = writeln!(out, "  mean {:>8.3} ms", mean * 1000.0);
     let under = times.iter().filter(|t| t.0 < 0.002).count();
     let _ = writeln!(out, "  under 2 ms: {under} of {n} (the goal: all)");
+    // The machines these run on are shared: their speed varies by a factor
+    // of two or three over minutes. The fastest run is the least disturbed.
+    let under_fastest = fastest.iter().filter(|&&t| t < 0.002).count();
+    let max_fastest = fastest.iter().copied().fold(0.0, f64::max);
+    let _ = writeln!(
+        out,
+        "  by each instance's fastest run: {under_fastest} of {n} under 2 ms, max {:.3} ms",
+        max_fastest * 1000.0
+    );
     if let Some((t, name)) = times.last() {
         let _ = writeln!(out, "  max  {:>8.3} ms   ({name})", t * 1000.0);
         let _ = writeln!(

@@ -404,3 +404,131 @@ fn random_policy_shortcut_chooses_what_the_walk_would() {
         s.copy_from_slice(&sim.next);
     }
 }
+
+const VECTORS: &str = "
+domain vectors {
+    types { col : {@r, @g, @b}; slot : object; };
+    pvariables {
+        SIZE(slot) : { non-fluent, int, default = 0 };
+        share(col) : { state-fluent, real, default = 0.0 };
+        n(col) : { state-fluent, int, default = 0 };
+        split(slot, col) : { state-fluent, int, default = 0 };
+        a : { action-fluent, bool, default = false };
+    };
+    cpfs {
+        share'(?c) = Dirichlet(col, 2.0);
+        n'(?c) = Multinomial(col, 10, @r : 0.2, @g : 0.3, @b : 0.5);
+        split'(?s, ?c) = Multinomial(col, SIZE(?s), @b : 0.5, @r : 0.5);
+    };
+    reward = sum_{?c : col} [share(?c) + n(?c)] + sum_{?s : slot, ?c : col} split(?s, ?c);
+}
+non-fluents vnf { domain = vectors; objects { slot : {s1, s2}; }; non-fluents { SIZE(s1) = 4; SIZE(s2) = 7; }; }
+instance vectors_1 { domain = vectors; non-fluents = vnf; max-nondef-actions = 1; horizon = 1; discount = 1.0; }
+";
+
+#[test]
+fn dirichlet_and_multinomial_samples_have_their_joint_moments() {
+    let task = text_task(VECTORS);
+    let mut sim = Simulator::new(&task);
+    let n = 40_000;
+    let idx = |name: &str| task.state.iter().position(|f| f.name == name).unwrap();
+    let share = ["share(@r)", "share(@g)", "share(@b)"].map(idx);
+    let count = ["n(@r)", "n(@g)", "n(@b)"].map(idx);
+    let split1 = ["split(s1, @r)", "split(s1, @g)", "split(s1, @b)"].map(idx);
+    let split2 = ["split(s2, @r)", "split(s2, @g)", "split(s2, @b)"].map(idx);
+    let mut xs = vec![Vec::with_capacity(n); 6];
+    let mut g = rng(7);
+    for _ in 0..n {
+        sim.step(&task.init, &task.noop(), &mut g).unwrap();
+        let v = &sim.next;
+        // Each draw is one vector: shares add up to 1, counts to the count.
+        let total: f64 = share.iter().map(|&i| v[i]).sum();
+        assert!((total - 1.0).abs() < 1e-9, "shares add up to {total}");
+        assert!(share.iter().all(|&i| (0.0..=1.0).contains(&v[i])));
+        assert_eq!(count.iter().map(|&i| v[i]).sum::<f64>(), 10.0);
+        assert_eq!(split1.iter().map(|&i| v[i]).sum::<f64>(), 4.0);
+        assert_eq!(split2.iter().map(|&i| v[i]).sum::<f64>(), 7.0);
+        assert_eq!(v[split2[1]], 0.0, "@g has no case: probability 0");
+        for (k, &i) in share.iter().chain(&count).enumerate() {
+            xs[k].push(v[i]);
+        }
+    }
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    let cov = |x: &[f64], y: &[f64]| {
+        let (mx, my) = (mean(x), mean(y));
+        x.iter()
+            .zip(y)
+            .map(|(a, b)| (a - mx) * (b - my))
+            .sum::<f64>()
+            / (x.len() - 1) as f64
+    };
+    // Symmetric Dirichlet, K = 3, alpha = 2 (a0 = 6): mean 1/3, variance
+    // (K - 1) / (K^2 (a0 + 1)) = 2/63, covariance -alpha^2 / (a0^2 (a0 + 1)) = -1/63.
+    for k in 0..3 {
+        let (m, var) = (mean(&xs[k]), cov(&xs[k], &xs[k]));
+        assert!(
+            (m - 1.0 / 3.0).abs() < 5.0 * (2.0 / 63.0 / n as f64).sqrt(),
+            "share {k}: mean {m}"
+        );
+        assert!(
+            (var - 2.0 / 63.0).abs() < 0.1 * 2.0 / 63.0,
+            "share {k}: variance {var}"
+        );
+    }
+    let c = cov(&xs[0], &xs[2]);
+    assert!(
+        (c + 1.0 / 63.0).abs() < 0.1 / 63.0,
+        "shares r, b: covariance {c}"
+    );
+    // Multinomial(10; 0.2, 0.3, 0.5): mean 10 p, variance 10 p (1 - p),
+    // covariance -10 p_i p_j.
+    for (k, p) in [0.2, 0.3, 0.5].into_iter().enumerate() {
+        let x = &xs[3 + k];
+        let (m, var) = (mean(x), cov(x, x));
+        let v = 10.0 * p * (1.0 - p);
+        assert!(
+            (m - 10.0 * p).abs() < 5.0 * (v / n as f64).sqrt(),
+            "count {k}: mean {m}"
+        );
+        assert!((var - v).abs() < 0.1 * v, "count {k}: variance {var}");
+    }
+    let c = cov(&xs[3], &xs[5]);
+    assert!(
+        (c + 1.0).abs() < 0.1,
+        "counts r, b: covariance {c}, expected -1"
+    );
+}
+
+#[test]
+fn a_vector_sample_needs_a_fluent_per_member() {
+    for (cpf, expected) in [
+        (
+            "share' = Dirichlet(col, 2.0);",
+            "has no parameter of type `col`",
+        ),
+        (
+            "share'(?c) = if (?c == @r) then Dirichlet(col, 2.0) else 0.0;",
+            "the cpf reads `?c`",
+        ),
+    ] {
+        let decl = if cpf.starts_with("share'(") {
+            "share(col)"
+        } else {
+            "share"
+        };
+        let text = format!(
+            "domain v {{ types {{ col : {{@r, @g}}; }};
+    pvariables {{ {decl} : {{ state-fluent, real, default = 0.0 }}; a : {{ action-fluent, bool, default = false }}; }};
+    cpfs {{ {cpf} }}; reward = 0; }}
+instance v1 {{ domain = v; max-nondef-actions = 1; horizon = 1; discount = 1.0; }}"
+        );
+        let r = check_texts(&[("t.rddl", &text)], &CheckOptions::default());
+        assert!(!r.diags.has_errors(), "{cpf}: {:?}", r.diags.items);
+        let errs = ground::ground(&r.model, 0).expect_err(cpf);
+        assert!(
+            errs.iter().any(|d| d.message.contains(expected)),
+            "{cpf}: {:?}",
+            errs.iter().map(|d| &d.message).collect::<Vec<_>>()
+        );
+    }
+}

@@ -296,3 +296,29 @@ proptest! {
         prop_assert_eq!(sexpr::expr(&back), sexpr::expr(&e), "printed as {}", text);
     }
 }
+
+#[test]
+fn vector_distributions_parse_as_rddlsim_writes_them() {
+    // rddl.cup: `Multinomial(type, count, cases)`, `Dirichlet(type, alpha)`.
+    for src in [
+        "Multinomial(col, 10, @r : 0.2, @g : 0.3 * p, @b : 0.5)",
+        "Dirichlet(col, 2.0)",
+        "Discrete(col, @r : 0.5, @b : 0.5)",
+    ] {
+        let mut d = Diagnostics::new();
+        let e =
+            parse_expr(FileId(0), src, &mut d).unwrap_or_else(|| panic!("{src}: {:?}", d.items));
+        assert!(!d.has_errors(), "{src}: {:?}", d.items);
+        let ExprKind::Dist { args, cases, .. } = &e.kind else {
+            panic!("{src}: not a distribution");
+        };
+        let expected = match src.split('(').next() {
+            Some("Multinomial") => (1, 3),
+            Some("Dirichlet") => (1, 0),
+            _ => (0, 2),
+        };
+        assert_eq!((args.len(), cases.len()), expected, "{src}");
+        // The printer writes it back in the same form.
+        assert_eq!(printer::expr(&e), src);
+    }
+}

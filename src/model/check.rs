@@ -196,8 +196,6 @@ enum Ty {
     EnumVal(String),
     /// An object constant whose type is known only in an instance.
     ObjConst,
-    /// Dirichlet and Multinomial samples.
-    Vector,
     /// An error was already reported for this expression.
     Unknown,
 }
@@ -230,7 +228,6 @@ fn describe(dm: &DomainModel, t: &Ty) -> String {
         Ty::Enum(id) => format!("a value of enum `{}`", dm.ty(*id).name),
         Ty::EnumVal(v) => format!("the enum value `@{v}`"),
         Ty::ObjConst => "an object".into(),
-        Ty::Vector => "a vector (a Dirichlet or Multinomial sample)".into(),
         Ty::Unknown => "an unknown type".into(),
     }
 }
@@ -1158,7 +1155,6 @@ impl<'a> DomainChecker<'a> {
             }
             (Object(x), ObjConst) | (ObjConst, Object(x)) => Object(*x),
             (ObjConst, ObjConst) => ObjConst,
-            (Vector, Vector) => Vector,
             _ => self.mismatch(a, b, sa, sb, what),
         }
     }
@@ -1499,7 +1495,7 @@ impl<'a> DomainChecker<'a> {
             | DistKind::Beta => 2,
             DistKind::Discrete | DistKind::UnnormDiscrete => 0,
             DistKind::Dirichlet => 1,
-            DistKind::Multinomial => 2,
+            DistKind::Multinomial => 1,
         };
         if args.len() != arity {
             let d = Diagnostic::new(
@@ -1538,7 +1534,7 @@ impl<'a> DomainChecker<'a> {
         match kind {
             DistKind::Bernoulli => Ty::Bool,
             DistKind::Poisson | DistKind::Binomial | DistKind::Geometric => Ty::Int,
-            DistKind::Discrete | DistKind::UnnormDiscrete => {
+            DistKind::Discrete | DistKind::UnnormDiscrete | DistKind::Multinomial => {
                 let Some(t) = type_arg.and_then(|ta| self.dist_type(ta)) else {
                     for c in cases {
                         self.expr(&c.prob, scope);
@@ -1572,21 +1568,24 @@ impl<'a> DomainChecker<'a> {
                     if !tp.is_numeric() {
                         self.operand_error(&c.prob, &tp, "a probability", "a number");
                     }
-                    if kind == DistKind::Discrete {
-                        self.check_probability(&c.prob, "Discrete");
+                    if kind != DistKind::UnnormDiscrete {
+                        self.check_probability(&c.prob, kind.name());
                     }
                     total = match (total, const_value(&c.prob)) {
                         (Some(s), Some(p)) => Some(s + p),
                         _ => None,
                     };
                 }
-                if kind == DistKind::Discrete {
+                if kind != DistKind::UnnormDiscrete {
                     if let Some(s) = total {
                         if (s - 1.0).abs() > 1e-6 && !cases.is_empty() {
                             let d = Diagnostic::new(
                                 Code::ProbabilityRange,
                                 e.span,
-                                format!("the probabilities of this Discrete add up to {s}, not 1"),
+                                format!(
+                                    "the probabilities of this {} add up to {s}, not 1",
+                                    kind.name()
+                                ),
                             )
                             .with_label("constant probabilities")
                             .with_help("use `UnnormDiscrete` for weights that are normalised at sampling time");
@@ -1594,16 +1593,22 @@ impl<'a> DomainChecker<'a> {
                         }
                     }
                 }
+                if kind == DistKind::Multinomial {
+                    // One count per member of the type: the cpf's fluent has
+                    // a parameter of it (checked when grounding).
+                    return Ty::Int;
+                }
                 match self.dm.ty(t).kind {
                     TypeKind::Enum { .. } => Ty::Enum(t),
                     TypeKind::Object { .. } => Ty::Object(t),
                 }
             }
-            DistKind::Dirichlet | DistKind::Multinomial => {
+            DistKind::Dirichlet => {
                 if let Some(ta) = type_arg {
                     self.dist_type(ta);
                 }
-                Ty::Vector
+                // One share per member of the type (see Multinomial).
+                Ty::Real
             }
             _ => Ty::Real,
         }
@@ -1656,7 +1661,7 @@ fn dist_usage(kind: DistKind) -> String {
             format!("write `{}(type, @a : p1, @b : p2)`", kind.name())
         }
         DistKind::Dirichlet => "write `Dirichlet(type, alpha)`".into(),
-        DistKind::Multinomial => "write `Multinomial(type, trials, probability)`".into(),
+        DistKind::Multinomial => "write `Multinomial(type, count, @a : p, @b : q, ...)`".into(),
     }
 }
 

@@ -402,6 +402,14 @@ fn write_expr(s: &mut String, e: &Expr, min: u8) {
                 s.push_str(&t.name);
                 first = false;
             }
+            // Value arguments first: `Multinomial(t, count, cases)`.
+            for a in args {
+                if !first {
+                    s.push_str(", ");
+                }
+                first = false;
+                write_expr(s, a, 0);
+            }
             for c in cases {
                 if !first {
                     s.push_str(", ");
@@ -409,13 +417,6 @@ fn write_expr(s: &mut String, e: &Expr, min: u8) {
                 first = false;
                 let _ = write!(s, "{} : ", literal(&c.value));
                 write_expr(s, &c.prob, 0);
-            }
-            for a in args {
-                if !first {
-                    s.push_str(", ");
-                }
-                first = false;
-                write_expr(s, a, 0);
             }
             s.push(')');
         }
