@@ -265,15 +265,22 @@ fn table_value<R: Rng + ?Sized>(
     rng: &mut R,
     mode: Mode,
 ) -> f64 {
-    let mut idx = 0usize;
     debug_assert!(parents.iter().all(|&p| (p as usize) < vals.len()));
     debug_assert_eq!(table.len(), 1 << parents.len());
-    for (bit, &p) in parents.iter().enumerate() {
-        // SAFETY: `Simulator::kernel` builds tables only with parents inside
-        // the value buffer (checked there, once), and the buffer never
-        // shrinks.
-        let x = unsafe { *vals.get_unchecked(p as usize) };
-        idx |= ((x != 0.0) as usize) << bit;
+    // SAFETY: `Simulator::kernel` builds tables only with parents inside the
+    // value buffer (checked there, once), and the buffer never shrinks.
+    let bit = |p: u32| unsafe { (*vals.get_unchecked(p as usize) != 0.0) as usize };
+    // Four parents at a time: independent loads and compares.
+    let mut idx = 0usize;
+    let mut shift = 0;
+    let mut quads = parents.chunks_exact(4);
+    for q in &mut quads {
+        idx |= (bit(q[0]) | bit(q[1]) << 1 | bit(q[2]) << 2 | bit(q[3]) << 3) << shift;
+        shift += 4;
+    }
+    for &p in quads.remainder() {
+        idx |= bit(p) << shift;
+        shift += 1;
     }
     // SAFETY: `idx` has one bit per parent, and the table has 2^parents entries
     // (checked when it is built).
