@@ -532,3 +532,31 @@ instance v1 {{ domain = v; max-nondef-actions = 1; horizon = 1; discount = 1.0; 
         );
     }
 }
+
+#[test]
+fn a_vector_sample_inside_an_aggregation_is_grounded_per_member() {
+    // `max_` over one object is its body, and reads no outer variable:
+    // grounding it once and copying it to every member would give each
+    // member the first member's formula, and shares that do not add up to 1.
+    let text = "
+domain v {
+    types { col : {@r, @g, @b}; t : object; };
+    pvariables {
+        share(col) : { state-fluent, real, default = 0.0 };
+        a : { action-fluent, bool, default = false };
+    };
+    cpfs { share'(?c) = max_{?x : t} [Dirichlet(col, 2.0)]; };
+    reward = sum_{?c : col} share(?c);
+}
+non-fluents vnf { domain = v; objects { t : {x1}; }; }
+instance v1 { domain = v; non-fluents = vnf; max-nondef-actions = 1; horizon = 1; discount = 1.0; }
+";
+    let task = text_task(text);
+    let mut sim = Simulator::new(&task);
+    let mut g = rng(3);
+    for _ in 0..200 {
+        sim.step(&task.init, &task.noop(), &mut g).unwrap();
+        let total: f64 = sim.next.iter().sum();
+        assert!((total - 1.0).abs() < 1e-9, "shares add up to {total}");
+    }
+}

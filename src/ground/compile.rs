@@ -1983,9 +1983,15 @@ impl<'a> Grounder<'a> {
 }
 
 /// Whether `e` reads a variable that is not in `bound` or bound inside it.
+/// A Dirichlet or Multinomial counts as free: its grounding depends on the
+/// cpf's head, not only on the variables.
 fn has_free_var<'e>(e: &'e Expr, bound: &mut Vec<&'e str>) -> bool {
     match &e.kind {
         ExprKind::Var(v) => !bound.contains(&v.as_str()),
+        ExprKind::Dist {
+            kind: DistKind::Dirichlet | DistKind::Multinomial,
+            ..
+        } => true,
         ExprKind::Aggregation { vars, body, .. } => {
             let n = bound.len();
             bound.extend(vars.iter().map(|v| v.var.name.as_str()));
