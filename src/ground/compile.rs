@@ -486,9 +486,8 @@ struct Grounder<'a> {
     /// What grounding an aggregation needs besides its AST, by the
     /// aggregation's address: built once, used at every instantiation.
     agg_plans: rustc_hash::FxHashMap<usize, std::rc::Rc<AggPlan<'a>>>,
-    /// Whether each aggregation (by address) reads no outer variable, and
-    /// the ground tree of those that do not.
-    closed_aggs: rustc_hash::FxHashMap<usize, bool>,
+    /// The ground tree of each aggregation (by address) that reads no
+    /// outer variable.
     closed_ground: rustc_hash::FxHashMap<usize, G>,
     /// Indexes of non-fluents' true entries, for aggregation drivers.
     nf_indexes: Vec<NfIndex>,
@@ -529,7 +528,6 @@ impl<'a> Grounder<'a> {
             nfval: Vec::new(),
             pvar_cache: Default::default(),
             agg_plans: Default::default(),
-            closed_aggs: Default::default(),
             closed_ground: Default::default(),
             nf_indexes: Vec::new(),
             nf_index_of: Default::default(),
@@ -1148,28 +1146,6 @@ impl<'a> Grounder<'a> {
     /// is known, so large quantifiers over mostly false non-fluents cost
     /// little.
     fn expr(&mut self, e: &'a Expr, env: &mut Vec<(&'a str, u32)>) -> G {
-        if let ExprKind::Aggregation { .. } = &e.kind {
-            // An aggregation that reads no outer variable (`exists_{?x, ?y}
-            // [GOAL(?x, ?y) ^ robot-at(?x, ?y)]` inside every cell's cpf)
-            // grounds the same everywhere: once, then copies.
-            let key = e as *const Expr as usize;
-            let closed = *self
-                .closed_aggs
-                .entry(key)
-                .or_insert_with(|| !has_free_var(e, &mut Vec::new()));
-            if closed {
-                if let Some(g) = self.closed_ground.get(&key) {
-                    return g.clone();
-                }
-                let g = self.expr_uncached(e, env);
-                self.closed_ground.insert(key, g.clone());
-                return g;
-            }
-        }
-        self.expr_uncached(e, env)
-    }
-
-    fn expr_uncached(&mut self, e: &'a Expr, env: &mut Vec<(&'a str, u32)>) -> G {
         let g = match &e.kind {
             ExprKind::Bool(x) => return G::Const(b(*x)),
             ExprKind::Int(n) => return G::Const(*n as f64),
@@ -1256,28 +1232,20 @@ impl<'a> Grounder<'a> {
                 if plan.types.len() != vars.len() {
                     return G::Const(0.0);
                 }
-                let mut items = Vec::new();
-                let mut arg_items = Vec::new();
-                self.aggregate(&plan, 0, env, &mut items, &mut arg_items);
-                match op {
-                    AggOp::Sum => G::Nary(Nary::Sum, items),
-                    AggOp::Prod => G::Nary(Nary::Prod, items),
-                    AggOp::Min => G::Nary(Nary::Min, items),
-                    AggOp::Max => G::Nary(Nary::Max, items),
-                    AggOp::Forall => G::Nary(Nary::All, items),
-                    AggOp::Exists => G::Nary(Nary::Any, items),
-                    AggOp::Argmin | AggOp::Argmax => {
-                        if arg_items.is_empty() {
-                            self.error(
-                                e.span,
-                                "argmin/argmax over a type with no objects".into(),
-                                "give the type at least one object",
-                            );
-                            return G::Const(0.0);
-                        }
-                        G::Arg(*op == AggOp::Argmax, arg_items)
+                // An aggregation that reads no outer variable (`exists_{?x,
+                // ?y} [GOAL(?x, ?y) ^ robot-at(?x, ?y)]` inside every cell's
+                // cpf) grounds the same everywhere: once, then copies.
+                let key = e as *const Expr as usize;
+                if plan.closed {
+                    if let Some(g) = self.closed_ground.get(&key) {
+                        return g.clone();
                     }
                 }
+                let g = shallow(self.aggregation(e, &plan, env));
+                if plan.closed {
+                    self.closed_ground.insert(key, g.clone());
+                }
+                return g;
             }
             ExprKind::If {
                 cond,
@@ -1569,7 +1537,11 @@ impl<'a> Grounder<'a> {
             None => {
                 let type_name = self.dm.ty(t).name.clone();
                 let problem = match pos {
-                    _ if !matches!(fkind, FluentKind::State | FluentKind::Interm) => {
+                    _ if !matches!(
+                        fkind,
+                        FluentKind::State | FluentKind::Interm | FluentKind::Derived
+                    ) =>
+                    {
                         Some(("the fluent is not a state or interm fluent".to_string(), format!("give `{}` to a state or interm fluent", kind.name())))
                     }
                     None => Some((
@@ -1648,12 +1620,8 @@ impl<'a> Grounder<'a> {
                 // The members' probabilities, by member (0 where no case).
                 let mut probs: Vec<Vec<G>> = vec![Vec::new(); k];
                 for c in cases {
-                    let sym = match &c.value.kind {
-                        LitKind::Enum(v) => self.sym(&format!("@{v}")),
-                        LitKind::Object(o) | LitKind::Name(o) => self.sym(o),
-                        _ => continue,
-                    };
-                    if let Some(j) = members.iter().position(|&m| m == sym) {
+                    let sym = self.literal(&c.value);
+                    if let Some(j) = members.iter().position(|&m| m as f64 == sym) {
                         let p = self.expr(&c.prob, env);
                         probs[j].push(p);
                     }
@@ -1682,6 +1650,33 @@ impl<'a> Grounder<'a> {
                     Box::new(G::Const(0.0)),
                     Box::new(draw),
                 ))
+            }
+        }
+    }
+
+    /// The ground tree of an aggregation whose variables' types are known.
+    fn aggregation(&mut self, e: &'a Expr, plan: &AggPlan<'a>, env: &mut Vec<(&'a str, u32)>) -> G {
+        let mut items = Vec::new();
+        let mut arg_items = Vec::new();
+        self.aggregate(plan, 0, env, &mut items, &mut arg_items);
+        let op = &plan.op;
+        match op {
+            AggOp::Sum => G::Nary(Nary::Sum, items),
+            AggOp::Prod => G::Nary(Nary::Prod, items),
+            AggOp::Min => G::Nary(Nary::Min, items),
+            AggOp::Max => G::Nary(Nary::Max, items),
+            AggOp::Forall => G::Nary(Nary::All, items),
+            AggOp::Exists => G::Nary(Nary::Any, items),
+            AggOp::Argmin | AggOp::Argmax => {
+                if arg_items.is_empty() {
+                    self.error(
+                        e.span,
+                        "argmin/argmax over a type with no objects".into(),
+                        "give the type at least one object",
+                    );
+                    return G::Const(0.0);
+                }
+                G::Arg(*op == AggOp::Argmax, arg_items)
             }
         }
     }
@@ -1715,6 +1710,7 @@ impl<'a> Grounder<'a> {
             types,
             guards,
             drivers,
+            closed: !has_free_var(e, &mut Vec::new()),
         });
         self.agg_plans.insert(key, plan.clone());
         plan
@@ -2028,6 +2024,8 @@ struct AggPlan<'a> {
     guards: Vec<Vec<&'a Expr>>,
     /// Per variable, the non-fluent that enumerates it, if any.
     drivers: Vec<Option<Driver<'a>>>,
+    /// Reads no variable bound outside it: grounded once per instance.
+    closed: bool,
 }
 
 /// A non-fluent conjunct that enumerates one aggregation variable.

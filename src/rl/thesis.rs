@@ -336,9 +336,9 @@ impl Model {
         let mut policy =
             crate::plan::by_name(planner, &self.task, &config).map_err(|e| e.to_string())?;
         let mut sim = Simulator::new(&self.task);
-        let mut out = self.task.noop();
-        policy.act(&mut sim, &x, steps.max(1) as u64, rng, &mut out);
         let noop = self.task.noop();
+        let mut out = noop.clone();
+        policy.act(&mut sim, &x, steps.max(1) as u64, rng, &mut out);
         Ok(out
             .iter()
             .zip(&noop)
