@@ -337,6 +337,29 @@ pub struct QualityAnchor {
     pub noop: Option<f64>,
     pub random: Option<f64>,
     pub prost: Option<f64>,
+    /// The standard deviation of PROST's returns, and over how many rounds.
+    pub prost_sd: Option<f64>,
+    pub prost_rounds: Option<u32>,
+}
+
+/// The standard deviation in a cell such as "336.10 ± 13.62" (the PROST
+/// table gives mean ± sd).
+fn cell_sd(s: &str) -> Option<f64> {
+    let m = s.split('±').nth(1)?.trim().replace('−', "-");
+    m.split_whitespace().next()?.parse().ok()
+}
+
+/// How a mean compares with PROST's: "ahead" or "behind" when the gap is
+/// more than two standard errors of the difference, else "level".
+pub fn verdict(mean: f64, se: f64, prost: f64, prost_sd: f64, prost_rounds: u32) -> &'static str {
+    let sigma = (se * se + prost_sd * prost_sd / prost_rounds.max(1) as f64).sqrt();
+    if mean - 2.0 * sigma > prost {
+        "ahead"
+    } else if mean + 2.0 * sigma < prost {
+        "behind"
+    } else {
+        "level"
+    }
 }
 
 /// The mean in a cell such as "159.60 ± 6.81 (37.32)", "−41.48 ± 11.82" or "-40.00 ± 0".
@@ -350,6 +373,7 @@ pub fn quality_anchors(anchors: &Path) -> std::io::Result<Vec<(String, QualityAn
     let text = std::fs::read_to_string(anchors)?;
     let mut out: Vec<(String, QualityAnchor)> = Vec::new();
     let mut table = 0;
+    let mut prost_rounds = None;
     for line in text.lines() {
         if line.starts_with("| instance (IPPC) | noop") {
             table = 1;
@@ -357,6 +381,12 @@ pub fn quality_anchors(anchors: &Path) -> std::io::Result<Vec<(String, QualityAn
         }
         if line.starts_with("| instance | PROST mean") {
             table = 2;
+            // "PROST mean ± sd (10 rounds)"
+            prost_rounds = line
+                .split('(')
+                .nth(1)
+                .and_then(|r| r.split_whitespace().next())
+                .and_then(|n| n.parse().ok());
             continue;
         }
         if !line.starts_with('|') {
@@ -388,6 +418,8 @@ pub fn quality_anchors(anchors: &Path) -> std::io::Result<Vec<(String, QualityAn
             a.random = cell_mean(cols[2]);
         } else if table == 2 {
             a.prost = cell_mean(cols[1]);
+            a.prost_sd = cell_sd(cols[1]);
+            a.prost_rounds = prost_rounds;
         }
     }
     Ok(out)
@@ -431,6 +463,8 @@ pub struct PlanRow {
     pub optimum: Option<f64>,
     pub score: Option<f64>,
     pub prost_score: Option<f64>,
+    /// Ours against PROST's mean, given both runs' noise (see [`verdict`]).
+    pub vs_prost: Option<&'static str>,
     pub trials_per_decision: f64,
     pub sim_steps_per_second: f64,
     pub seconds: f64,
@@ -495,7 +529,7 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
     );
     let _ = writeln!(
         out,
-        "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9} {:>10}",
+        "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>8} {:>9} {:>10}",
         "instance",
         "ours mean ± se",
         "PROST",
@@ -504,6 +538,7 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
         "random",
         "score",
         "PROST",
+        "vs PROST",
         "trials/d",
         "steps/s"
     );
@@ -520,7 +555,7 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
         };
         let _ = writeln!(
             out,
-            "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>9.0} {:>10.0}",
+            "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>8} {:>9.0} {:>10.0}",
             format!("{} {}", r.domain.get(4..8).unwrap_or(""), r.instance),
             format!("{:.2} ± {:.2}", r.mean, r.se),
             f(r.prost),
@@ -529,6 +564,7 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
             format!("{:.2}{star}", r.random),
             f(r.score),
             f(r.prost_score),
+            r.vs_prost.unwrap_or("–"),
             r.trials_per_decision,
             r.sim_steps_per_second
         );
@@ -546,6 +582,24 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
             "mean IPPC score (best = PROST) over {} instances: ours {ours:.3}, PROST 1.000; below PROST on: {}",
             scored.len(),
             if below.is_empty() { "none".to_string() } else { below.join(", ") }
+        );
+        let of = |v: &str| -> String {
+            let names: Vec<&str> = scored
+                .iter()
+                .filter(|r| r.vs_prost == Some(v))
+                .map(|r| r.instance.as_str())
+                .collect();
+            if names.is_empty() {
+                "none".into()
+            } else {
+                names.join(", ")
+            }
+        };
+        let _ = writeln!(
+            out,
+            "beyond two standard errors of the difference: behind PROST on {}; ahead on {}",
+            of("behind"),
+            of("ahead")
         );
     }
     Ok((out, rows))
@@ -570,6 +624,7 @@ fn plan_one(
         optimum: None,
         score: None,
         prost_score: None,
+        vs_prost: None,
         trials_per_decision: 0.0,
         sim_steps_per_second: 0.0,
         seconds: 0.0,
@@ -654,6 +709,9 @@ fn plan_one(
     if let Some(p) = anchor.prost {
         row.score = Some(ippc_score(row.mean, base, p));
         row.prost_score = Some(ippc_score(p, base, p));
+        if let (Some(sd), Some(n)) = (anchor.prost_sd, anchor.prost_rounds) {
+            row.vs_prost = Some(verdict(row.mean, row.se, p, sd, n));
+        }
     }
     row
 }
@@ -935,4 +993,48 @@ pub fn learn(
         let _ = writeln!(out, "  peak memory       {:>9.0} MB", rss as f64 / 1e6);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// PROST's table gives mean ± sd over the rounds its header names;
+    /// the baseline table gives mean ± se (sd). Figures as anchors.md
+    /// writes them.
+    #[test]
+    fn anchors_give_prost_means_deviations_and_rounds() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/anchors.md");
+        let a = quality_anchors(&path).unwrap();
+        let get = |n: &str| {
+            a.iter()
+                .find(|(m, _)| m == n)
+                .map(|(_, a)| a.clone())
+                .unwrap()
+        };
+        let s = get("sysadmin_inst_mdp__1");
+        assert_eq!(
+            (s.prost, s.prost_sd, s.prost_rounds),
+            (Some(336.10), Some(13.62), Some(10))
+        );
+        assert_eq!((s.noop, s.random), (Some(159.60), Some(222.77)));
+        let e = get("elevators_inst_mdp__1");
+        assert_eq!((e.prost, e.prost_sd), (Some(-41.48), Some(11.82)));
+        let n = get("navigation_inst_mdp__1");
+        assert_eq!((n.prost, n.prost_sd), (Some(-8.0), Some(0.0)));
+    }
+
+    /// Two standard errors of the difference: with se 3 and PROST's sd
+    /// 13.62 over 10 rounds, σ = sqrt(9 + 18.55) = 5.25, so the band is
+    /// PROST's 336.1 ± 10.5.
+    #[test]
+    fn verdict_needs_a_gap_beyond_the_noise() {
+        assert_eq!(verdict(320.0, 3.0, 336.1, 13.62, 10), "behind");
+        assert_eq!(verdict(330.0, 3.0, 336.1, 13.62, 10), "level");
+        assert_eq!(verdict(342.0, 3.0, 336.1, 13.62, 10), "level");
+        assert_eq!(verdict(350.0, 3.0, 336.1, 13.62, 10), "ahead");
+        // No noise on either side: any gap counts.
+        assert_eq!(verdict(-8.0, 0.0, -8.0, 0.0, 10), "level");
+        assert_eq!(verdict(-7.9, 0.0, -8.0, 0.0, 10), "ahead");
+    }
 }

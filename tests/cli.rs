@@ -715,3 +715,79 @@ fn rl_changes_and_learners_are_checked() {
     assert_eq!(instances, ["cranfield_det", "cranfield_fasten"]);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `relplan plan --trace`: one line per step, whose rewards add up to each
+/// round's return, whose changes chain (each change starts from the value
+/// the earlier lines left, from the initial state on), and whose decisions
+/// say what the search did.
+#[test]
+fn plan_trace_replays_the_run() {
+    let tw = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
+    let trace = std::env::temp_dir().join(format!("relplan-trace-{}.jsonl", std::process::id()));
+    let o = relplan(&[
+        "plan",
+        p(&tw),
+        "--instance",
+        "triangle_tireworld_1",
+        "--rounds",
+        "3",
+        "--time-per-decision",
+        "0",
+        "--iterations",
+        "50",
+        "--seed",
+        "4",
+        "--json",
+        "--trace",
+        p(&trace),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let _ = std::fs::remove_file(&trace);
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len() as u64, v["steps"].as_u64().unwrap());
+    let task = relplan::load::load(&[tw.clone()], Some("triangle_tireworld_1"))
+        .unwrap_or_else(|e| panic!("{}", e.message));
+    let returns = v["returns"].as_array().unwrap();
+    let mut state: std::collections::HashMap<String, f64> = Default::default();
+    let mut sums = vec![0.0; returns.len()];
+    let mut last_step = 0;
+    for l in &lines {
+        let round = l["round"].as_u64().unwrap() as usize;
+        let step = l["step"].as_u64().unwrap();
+        if step == 1 {
+            state = task
+                .state
+                .iter()
+                .zip(&task.init)
+                .map(|(f, v)| (f.name.clone(), *v))
+                .collect();
+        } else {
+            assert_eq!(step, last_step + 1);
+        }
+        last_step = step;
+        sums[round - 1] += l["reward"].as_f64().unwrap();
+        for c in l["changed"].as_array().unwrap() {
+            let name = c["fluent"].as_str().unwrap();
+            assert_eq!(state[name], c["from"].as_f64().unwrap(), "{name} in {l}");
+            state.insert(name.to_string(), c["to"].as_f64().unwrap());
+        }
+        assert!(
+            l["actions"].as_array().unwrap().len() <= 1,
+            "max-nondef-actions is 1"
+        );
+        assert!(l["decision"]["trials"].as_u64().unwrap() <= 50);
+    }
+    for (s, r) in sums.iter().zip(returns) {
+        assert!((s - r.as_f64().unwrap()).abs() < 1e-9, "{s} vs {r}");
+    }
+}

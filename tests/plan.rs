@@ -480,3 +480,40 @@ fn partial_bellman_backups_run_on_correlated_draws() {
         );
     }
 }
+
+/// IDS's two leaf assumptions, on a deterministic task whose depth-2
+/// values are worked out by hand. The budget (10 simulated steps per
+/// depth) lets depth 2 finish (8 steps: noop and its 3 successors, grab and
+/// the 2 reasonable ones after it, work, whose successor state is noop's)
+/// but not depth 3 (15), and one trial only expands the root, so the root's
+/// value is the best IDS value at depth 2, with 10 steps to go:
+/// - persist (the last step's reward goes on for the steps left):
+///   work then grab, 0.6 + 1 × 9 = 9.6 (grab then work: 1 + 0.6 × 9 = 6.4;
+///   noop then grab: 9);
+/// - average (the path's mean reward goes on, × 10 / 2): grab then work and
+///   work then grab are both 5 × 1.6 = 8 (noop then grab: 5).
+///
+/// The optimum is 6.4; both overestimate, persist more.
+#[test]
+fn ids_values_beyond_the_searched_depth_follow_the_leaf_assumption() {
+    let task = load(&[root().join("tests/data/plan/grab.rddl")], None);
+    for (leaf, want) in [
+        (relplan::plan::IdsLeaf::Persist, 9.6),
+        (relplan::plan::IdsLeaf::Average, 8.0),
+    ] {
+        let cfg = Config {
+            ids_budget: 10,
+            ids_leaf: leaf,
+            ..iterations(1)
+        };
+        let (planner, _) = decide(&task, cfg, 1);
+        let d = planner
+            .last_decision()
+            .expect("a search reports its decision");
+        let v = d["root_value"].as_f64().unwrap();
+        assert!(
+            (v - want).abs() < 1e-9,
+            "{leaf:?}: root value {v}, want {want}"
+        );
+    }
+}

@@ -522,6 +522,11 @@ struct PlanArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Write every step as a JSON line to FILE: round, step, the actions
+    /// taken, the reward, the state fluents that changed, and what the
+    /// search did for that decision.
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
 }
 
 /// Budgets and components of the search planners.
@@ -551,6 +556,11 @@ struct SearchArgs {
     /// Simulated steps one IDS initialization may spend.
     #[arg(long)]
     ids_budget: Option<u64>,
+    /// What IDS assumes beyond the depth it searched: persist (the last
+    /// step's reward goes on) or average (the searched path's mean reward
+    /// goes on, as PROST scales it).
+    #[arg(long)]
+    ids_leaf: Option<relplan::plan::IdsLeaf>,
     /// PRADA: plan with these NDR rules (libPRADA's format) instead of the task's DBN.
     #[arg(long, value_name = "FILE")]
     rules: Option<PathBuf>,
@@ -600,6 +610,9 @@ impl SearchArgs {
             c.exploration = e;
         }
         c.memory_bytes = self.memory_mb.saturating_mul(1 << 20);
+        if let Some(l) = self.ids_leaf {
+            c.ids_leaf = l;
+        }
         if let Some(b) = self.ids_budget {
             c.ids_budget = b;
         }
@@ -1959,14 +1972,40 @@ fn plan(args: PlanArgs) -> Result<i32> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_message(format!("{} on {}", args.planner, task.instance));
-    let run = relplan::sim::run::run_with(
+    let mut trace = match &args.trace {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .with_context(|| format!("creating the trace {}", path.display()))?,
+        )),
+        None => None,
+    };
+    let mut trace_error: Option<std::io::Error> = None;
+    let mut on_step = |step: &relplan::sim::run::Step| {
+        if let (Some(w), None) = (trace.as_mut(), trace_error.as_ref()) {
+            let line = trace_line(&task, step);
+            if let Err(e) = writeln!(w, "{line}") {
+                trace_error = Some(e);
+            }
+        }
+    };
+    let run = relplan::sim::run::run_traced(
         &task,
         policy.as_mut(),
         args.rounds,
         args.seed,
         &mut |_, _| bar.inc(1),
+        if args.trace.is_some() {
+            Some(&mut on_step)
+        } else {
+            None
+        },
     );
     bar.finish_and_clear();
+    if let (Some(path), Some(w)) = (&args.trace, trace.as_mut()) {
+        if let Some(e) = trace_error.take().or_else(|| w.flush().err()) {
+            return Err(e).with_context(|| format!("writing the trace {}", path.display()));
+        }
+    }
     let stats = match run {
         Ok(s) => s,
         Err(e) => {
@@ -2021,6 +2060,38 @@ fn plan(args: PlanArgs) -> Result<i32> {
         }
     }
     Ok(0)
+}
+
+/// One step of `relplan plan --trace` as a JSON object.
+fn trace_line(
+    task: &relplan::ground::GroundTask,
+    step: &relplan::sim::run::Step,
+) -> serde_json::Value {
+    let actions: Vec<serde_json::Value> = task
+        .actions
+        .iter()
+        .zip(step.actions)
+        .filter(|(a, v)| **v != a.default)
+        .map(|(a, v)| match a.range {
+            relplan::ground::Range::Bool => serde_json::json!(a.name),
+            _ => serde_json::json!({ "action": a.name, "value": v }),
+        })
+        .collect();
+    let changed: Vec<serde_json::Value> = task
+        .state
+        .iter()
+        .zip(step.state.iter().zip(step.next))
+        .filter(|(_, (a, b))| a != b)
+        .map(|(f, (a, b))| serde_json::json!({ "fluent": f.name, "from": a, "to": b }))
+        .collect();
+    serde_json::json!({
+        "round": step.round + 1,
+        "step": step.step + 1,
+        "actions": actions,
+        "reward": step.reward,
+        "changed": changed,
+        "decision": step.policy.last_decision(),
+    })
 }
 
 fn serve(args: ServeArgs) -> Result<i32> {

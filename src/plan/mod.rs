@@ -19,7 +19,7 @@ pub mod vi;
 use crate::ground::{GroundTask, Op, Range};
 use crate::sim::policy::{self, Policy};
 
-pub use thts::{Backup, Config, Initializer, Recommendation, Thts};
+pub use thts::{Backup, Config, IdsLeaf, Initializer, Recommendation, Thts};
 pub use vi::ValueIteration;
 
 /// Why a planner cannot run on a task.

@@ -51,6 +51,18 @@ pub enum Initializer {
     Ids,
 }
 
+/// What IDS assumes about the steps beyond the depth it searched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IdsLeaf {
+    /// The reward of the last searched step goes on for every step left.
+    Persist,
+    /// The mean reward per step of the searched path goes on (Keller and
+    /// Eyerich's scaling by steps to go / depth); a path that ends in a
+    /// reward lock or a terminal state is valued exactly instead.
+    Average,
+}
+
 /// Which root action is recommended when the search stops.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -77,6 +89,7 @@ macro_rules! parse_enum {
 }
 parse_enum!(Backup, "mc" => Backup::MonteCarlo, "pb" => Backup::PartialBellman);
 parse_enum!(Initializer, "none" => Initializer::None, "random-walk" => Initializer::RandomWalk, "ids" => Initializer::Ids);
+parse_enum!(IdsLeaf, "persist" => IdsLeaf::Persist, "average" => IdsLeaf::Average);
 parse_enum!(Recommendation, "most-visited" => Recommendation::MostVisited, "best-value" => Recommendation::BestValue);
 
 /// A THTS configuration and its budgets.
@@ -100,6 +113,8 @@ pub struct Config {
     pub ids_budget: u64,
     /// Deepest IDS lookahead.
     pub ids_max_depth: u32,
+    /// What IDS assumes beyond the depth it searched.
+    pub ids_leaf: IdsLeaf,
     /// Recognise states from which the reward can no longer change and
     /// solve them at once (see [`Simulator::reward_lock`]).
     pub reward_locks: bool,
@@ -120,6 +135,7 @@ impl Default for Config {
             memory_bytes: 2 << 30,
             ids_budget: 400,
             ids_max_depth: 15,
+            ids_leaf: IdsLeaf::Persist,
             reward_locks: true,
             prada: crate::plan::prada::Params::default(),
         }
@@ -226,7 +242,9 @@ pub struct Thts {
     terminate: Option<Code>,
     space: Option<ActionSpace>,
     tree: Tree,
-    ids_memo: FxHashMap<(StateKey, u32), f64>,
+    /// IDS values by (state, top depth, depth left, steps left): the value
+    /// and whether it is exact (see [`IdsLeaf::Average`]).
+    ids_memo: FxHashMap<(StateKey, u64), (f64, bool)>,
     ids_left: i64,
     path: Vec<(u32, u32, u32, f64)>,
     act_buf: Vec<f64>,
@@ -527,11 +545,12 @@ impl Thts {
     /// IDS: the value of each legal action under the most-likely
     /// determinization, searched as deep as `ids_budget` simulated steps
     /// allow (depth 1 always). A state reached that is a reward lock is
-    /// valued exactly; beyond the depth searched, the reward of the last
-    /// step is assumed to persist for the remaining steps (a running cost
-    /// keeps running). Checking for locks first keeps a one-time goal
-    /// reward, which leads into a lock, from being counted many times over
-    /// (as scaling the searched sum by steps / depth would).
+    /// valued exactly; beyond the depth searched, [`IdsLeaf`] says what is
+    /// assumed: the last step's reward persists, or the searched path's
+    /// mean reward does. Valuing a path into a lock exactly keeps a
+    /// one-time goal reward, which leads into a lock, from being counted
+    /// many times over (as scaling every searched sum by steps / depth
+    /// would).
     fn ids(
         &mut self,
         sim: &mut Simulator,
@@ -549,9 +568,15 @@ impl Thts {
             };
             let mut qs = Vec::with_capacity(legal.len());
             let mut complete = true;
+            let scale = match self.cfg.ids_leaf {
+                IdsLeaf::Persist => 1.0,
+                IdsLeaf::Average => {
+                    geometric(self.discount, steps) / geometric(self.discount, depth)
+                }
+            };
             for &a in legal {
-                match self.dls_q(sim, state, a, depth, steps)? {
-                    Some(q) => qs.push(q),
+                match self.dls_q(sim, state, a, depth, steps, (depth, scale))? {
+                    Some((q, _)) => qs.push(q),
                     None => {
                         complete = false;
                         break;
@@ -567,7 +592,11 @@ impl Thts {
     }
 
     /// The determinized value of action `a` in `state` with `steps` to go,
-    /// searched `depth` steps deep; `None` when the budget ran out.
+    /// searched `depth` steps deep, and whether it is exact (the path ends
+    /// in a lock, a terminal state or the horizon); `None` when the budget
+    /// ran out. `top` is the depth of this IDS iteration and the factor by
+    /// which a path cut off by the depth has its rewards scaled
+    /// ([`IdsLeaf::Average`]; 1 under [`IdsLeaf::Persist`]).
     fn dls_q(
         &mut self,
         sim: &mut Simulator,
@@ -575,7 +604,8 @@ impl Thts {
         a: u32,
         depth: u32,
         steps: u32,
-    ) -> Result<Option<f64>, crate::sim::SimError> {
+        top: (u32, f64),
+    ) -> Result<Option<(f64, bool)>, crate::sim::SimError> {
         self.ids_left -= 1;
         if self.ids_left < 0 {
             return Ok(None);
@@ -584,32 +614,51 @@ impl Thts {
         let r = sim.step_most_likely(state, &self.act_buf)?;
         self.steps += 1;
         if steps <= 1 {
-            return Ok(Some(r));
+            return Ok(Some((r, true)));
         }
         let next = sim.next.clone();
         if self.terminal(sim, &next) {
-            return Ok(Some(r));
+            return Ok(Some((r, true)));
         }
         let next_key = self.coder.key(&next);
         if self.cfg.reward_locks {
             if let Some(lock) = self.reward_lock(sim, &next_key, &next) {
-                return Ok(Some(
+                return Ok(Some((
                     r + self.discount * lock * geometric(self.discount, steps - 1),
-                ));
+                    true,
+                )));
             }
         }
+        let average = self.cfg.ids_leaf == IdsLeaf::Average;
         if depth <= 1 {
-            return Ok(Some(r * geometric(self.discount, steps)));
+            return Ok(Some(if average {
+                (r * top.1, false)
+            } else {
+                (r * geometric(self.discount, steps), false)
+            }));
         }
-        let key = (next_key, (depth - 1) << 16 | (steps - 1).min(0xffff));
+        let level = if average { top.0 as u64 } else { 0 };
+        let key = (
+            next_key,
+            level << 40 | ((depth - 1) as u64) << 32 | (steps - 1) as u64,
+        );
+        let g = self.discount;
+        let scaled = move |(v, exact): (f64, bool)| {
+            let r = if average && !exact { r * top.1 } else { r };
+            (r + g * v, exact)
+        };
         if let Some(&v) = self.ids_memo.get(&key) {
-            return Ok(Some(r + self.discount * v));
+            return Ok(Some(scaled(v)));
         }
         let legal = self.reasonable(sim, &next);
-        let mut best = f64::NEG_INFINITY;
+        let mut best = (f64::NEG_INFINITY, true);
         for &b in legal.iter() {
-            match self.dls_q(sim, &next, b, depth - 1, steps - 1)? {
-                Some(q) => best = best.max(q),
+            match self.dls_q(sim, &next, b, depth - 1, steps - 1, top)? {
+                Some(q) => {
+                    if q.0 > best.0 {
+                        best = q;
+                    }
+                }
                 None => return Ok(None),
             }
         }
@@ -617,7 +666,7 @@ impl Thts {
             self.ids_memo.clear();
         }
         self.ids_memo.insert(key, best);
-        Ok(Some(r + self.discount * best))
+        Ok(Some(scaled(best)))
     }
 
     /// UCB1 over the unsolved children; untried ones first, ties broken at
@@ -995,6 +1044,10 @@ impl Policy for Thts {
 
     fn set_time_budget(&mut self, budget: Duration) {
         self.cfg.time_per_decision = Some(budget);
+    }
+
+    fn last_decision(&self) -> Option<serde_json::Value> {
+        serde_json::to_value(&self.last).ok()
     }
 
     fn search_report(&self) -> Option<serde_json::Value> {

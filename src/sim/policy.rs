@@ -26,6 +26,11 @@ pub trait Policy {
     fn search_report(&self) -> Option<serde_json::Value> {
         None
     }
+    /// What the last decision of a searching policy did (its trials, root
+    /// value, why it stopped), for step traces.
+    fn last_decision(&self) -> Option<serde_json::Value> {
+        None
+    }
 }
 
 /// Every action at its default (rddlsim's NoopPolicy sends `<actions/>`).

@@ -53,6 +53,18 @@ pub fn run(
     run_with(task, policy, rounds, seed, &mut |_, _| {})
 }
 
+/// One step of a run, as [`run_traced`] reports it.
+pub struct Step<'a> {
+    pub round: usize,
+    /// 0 for the first step of a round.
+    pub step: u64,
+    pub state: &'a [f64],
+    pub actions: &'a [f64],
+    pub reward: f64,
+    pub next: &'a [f64],
+    pub policy: &'a dyn Policy,
+}
+
 /// [`run`], calling `on_round(round, return)` after each round (for
 /// progress bars and logs).
 pub fn run_with(
@@ -61,6 +73,19 @@ pub fn run_with(
     rounds: usize,
     seed: u64,
     on_round: &mut dyn FnMut(usize, f64),
+) -> Result<RunStats, SimError> {
+    run_traced(task, policy, rounds, seed, on_round, None)
+}
+
+/// [`run_with`], also calling `on_step` after every step (for traces).
+/// The trace does not change the run: the same seed gives the same steps.
+pub fn run_traced(
+    task: &GroundTask,
+    policy: &mut dyn Policy,
+    rounds: usize,
+    seed: u64,
+    on_round: &mut dyn FnMut(usize, f64),
+    mut on_step: Option<&mut dyn FnMut(&Step)>,
 ) -> Result<RunStats, SimError> {
     // Precomputing the tables is not part of the timed run.
     let mut sim = Simulator::new(task);
@@ -91,6 +116,17 @@ pub fn run_with(
             let reward = sim.step_checked(&state, &actions, &mut sim_rng)?;
             total += discount * reward;
             discount *= task.discount;
+            if let Some(f) = on_step.as_mut() {
+                f(&Step {
+                    round: r,
+                    step: t,
+                    state: &state,
+                    actions: &actions,
+                    reward,
+                    next: &sim.next,
+                    policy: &*policy,
+                });
+            }
             std::mem::swap(&mut state, &mut sim.next);
             steps += 1;
         }
