@@ -517,3 +517,43 @@ fn ids_values_beyond_the_searched_depth_follow_the_leaf_assumption() {
         );
     }
 }
+
+/// PROST's guard against starving an action: once the most visited of a
+/// node's unsolved children has more than `max_visit_ratio` times the
+/// visits of the least visited, the least visited is chosen, so at the
+/// root (checked after a decision) most ≤ ratio × least + 1. On academic
+/// advising, where IDS values every action but the one first explored
+/// deeply at the penalty for 40 steps, UCB1 alone leaves the others far
+/// behind.
+#[test]
+fn no_root_action_is_starved_beyond_the_visit_ratio() {
+    let d = root().join("../shared/corpus/rddl/ippc2014/academicadvising/mdp");
+    let task = load(&[d.join("domain.rddl"), d.join("instance1.rddl")], None);
+    let spread = |ratio: u32| {
+        let cfg = Config {
+            max_visit_ratio: ratio,
+            ..iterations(2000)
+        };
+        let (planner, _) = decide(&task, cfg, 3);
+        let d = planner.last_decision().unwrap();
+        let visits: Vec<u64> = d["root"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|k| !k["solved"].as_bool().unwrap())
+            .map(|k| k["visits"].as_u64().unwrap())
+            .collect();
+        assert!(visits.len() > 2);
+        (*visits.iter().min().unwrap(), *visits.iter().max().unwrap())
+    };
+    let (least, most) = spread(20);
+    assert!(
+        most <= 20 * least + 1,
+        "ratio 20: {least} and {most} visits"
+    );
+    let (least, most) = spread(0);
+    assert!(
+        most > 20 * least + 1,
+        "without the guard: {least} and {most} visits"
+    );
+}

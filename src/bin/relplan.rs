@@ -550,6 +550,10 @@ struct SearchArgs {
     /// UCB1 exploration constant (times the magnitude of the node's value).
     #[arg(long)]
     exploration: Option<f64>,
+    /// Choose a node's least visited action when the most visited one has
+    /// more than this many times its visits (default 20; 0: never).
+    #[arg(long)]
+    max_visit_ratio: Option<u32>,
     /// Memory bound of the search tree, in MiB.
     #[arg(long, default_value_t = 2048)]
     memory_mb: usize,
@@ -561,6 +565,10 @@ struct SearchArgs {
     /// goes on, as PROST scales it).
     #[arg(long)]
     ids_leaf: Option<relplan::plan::IdsLeaf>,
+    /// The factor on IDS's values when they initialize a node (PROST's
+    /// heuristic weight; default 1).
+    #[arg(long)]
+    heuristic_weight: Option<f64>,
     /// PRADA: plan with these NDR rules (libPRADA's format) instead of the task's DBN.
     #[arg(long, value_name = "FILE")]
     rules: Option<PathBuf>,
@@ -609,9 +617,18 @@ impl SearchArgs {
         if let Some(e) = self.exploration {
             c.exploration = e;
         }
+        if let Some(m) = self.max_visit_ratio {
+            c.max_visit_ratio = m;
+        }
         c.memory_bytes = self.memory_mb.saturating_mul(1 << 20);
         if let Some(l) = self.ids_leaf {
             c.ids_leaf = l;
+        }
+        if let Some(w) = self.heuristic_weight {
+            if !w.is_finite() {
+                anyhow::bail!("--heuristic-weight must be a finite number");
+            }
+            c.heuristic_weight = w;
         }
         if let Some(b) = self.ids_budget {
             c.ids_budget = b;

@@ -100,8 +100,16 @@ pub struct Config {
     pub recommend: Recommendation,
     /// UCB1's exploration constant, times the magnitude of the node's value.
     pub exploration: f64,
+    /// When the most visited unsolved child of a node has more than this
+    /// many times the visits of the least visited one, the least visited is
+    /// chosen (PROST's action selection does this with 50; 20 measured
+    /// better here, see docs/planners.md); 0: never.
+    pub max_visit_ratio: u32,
     /// How many visits a heuristic value counts for.
     pub init_weight: u32,
+    /// The factor on IDS's values when they initialize a node (PROST's
+    /// heuristic weight).
+    pub heuristic_weight: f64,
     /// Search time per decision (`None`: no time limit).
     pub time_per_decision: Option<Duration>,
     /// Trials per decision (`None`: no limit). With no time limit the search
@@ -129,7 +137,9 @@ impl Default for Config {
             init: Initializer::Ids,
             recommend: Recommendation::BestValue,
             exploration: std::f64::consts::SQRT_2,
+            max_visit_ratio: 20,
             init_weight: 1,
+            heuristic_weight: 1.0,
             time_per_decision: Some(Duration::from_millis(500)),
             iterations: None,
             memory_bytes: 2 << 30,
@@ -261,6 +271,8 @@ pub struct Thts {
     enumerate: bool,
     lock_checks: u64,
     lock_hits: u64,
+    /// The task's action names, for reports.
+    action_names: Vec<String>,
     /// The last decision's figures.
     pub last: DecisionStats,
     pub totals: SearchTotals,
@@ -328,6 +340,7 @@ impl Thts {
             enumerate,
             lock_checks: 0,
             lock_hits: 0,
+            action_names: task.actions.iter().map(|a| a.name.clone()).collect(),
             last: DecisionStats::default(),
             totals: SearchTotals::default(),
             notes,
@@ -488,7 +501,8 @@ impl Thts {
                 }
                 Initializer::Ids => {
                     let qs = self.ids(sim, &state, steps, &legal)?;
-                    init.extend(qs.into_iter().map(|q| (q, false, self.cfg.init_weight)));
+                    let w = self.cfg.heuristic_weight;
+                    init.extend(qs.into_iter().map(|q| (w * q, false, self.cfg.init_weight)));
                 }
             }
         }
@@ -687,6 +701,30 @@ impl Thts {
         }
         if let Some((c, _)) = untried {
             return c;
+        }
+        if self.cfg.max_visit_ratio > 0 {
+            let (mut least, mut most) = (u32::MAX, 0u32);
+            for c in kids.clone() {
+                let cn = &self.tree.c[c as usize];
+                if !cn.solved {
+                    least = least.min(cn.visits);
+                    most = most.max(cn.visits);
+                }
+            }
+            if least != u32::MAX && (least as u64) * (self.cfg.max_visit_ratio as u64) < most as u64
+            {
+                let (mut pick, mut ties) = (u32::MAX, 0u32);
+                for c in kids.clone() {
+                    let cn = &self.tree.c[c as usize];
+                    if !cn.solved && cn.visits == least {
+                        ties += 1;
+                        if rng.random_range(0..ties) == 0 {
+                            pick = c;
+                        }
+                    }
+                }
+                return pick;
+            }
         }
         let n: u32 = kids
             .clone()
@@ -1046,8 +1084,30 @@ impl Policy for Thts {
         self.cfg.time_per_decision = Some(budget);
     }
 
+    /// The last decision's figures, and the root's children (the actions
+    /// switched on, visits, value estimate, solved), best value first.
     fn last_decision(&self) -> Option<serde_json::Value> {
-        serde_json::to_value(&self.last).ok()
+        let mut v = serde_json::to_value(&self.last).ok()?;
+        let mut kids: Vec<(Vec<&str>, u32, f64, bool)> = Vec::new();
+        if let (Some(root), Some(space)) = (self.tree.d.first(), self.space.as_ref()) {
+            for c in root.children.clone() {
+                let cn = &self.tree.c[c as usize];
+                let names = space
+                    .set(cn.action)
+                    .iter()
+                    .map(|&i| self.action_names[i as usize].as_str())
+                    .collect();
+                kids.push((names, cn.visits, cn.value, cn.solved));
+            }
+        }
+        kids.sort_by(|a, b| b.2.total_cmp(&a.2));
+        v["root"] = kids
+            .into_iter()
+            .map(|(a, n, q, solved)| {
+                serde_json::json!({ "actions": a, "visits": n, "value": q, "solved": solved })
+            })
+            .collect();
+        Some(v)
     }
 
     fn search_report(&self) -> Option<serde_json::Value> {
