@@ -651,10 +651,12 @@ impl Thts {
                 (r * geometric(self.discount, steps), false)
             }));
         }
-        let level = if average { top.0 as u64 } else { 0 };
+        // Under `Average` a value depends on the iteration's scale, which
+        // the top depth and the steps left determine.
+        let top_depth = if average { top.0 as u64 } else { 0 };
         let key = (
             next_key,
-            level << 40 | ((depth - 1) as u64) << 32 | (steps - 1) as u64,
+            top_depth << 40 | ((depth - 1) as u64) << 32 | (steps - 1) as u64,
         );
         let g = self.discount;
         let scaled = move |(v, exact): (f64, bool)| {
