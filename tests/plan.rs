@@ -282,7 +282,11 @@ fn every_component_combination_plans_legally() {
 fn concurrent_actions_are_enumerated_and_chosen() {
     let task = lights("two_lights_together");
     let (p, a) = decide(&task, iterations(500), 2);
-    let sets: Vec<Vec<u32>> = p.root_children().into_iter().map(|(s, _, _)| s).collect();
+    let sets: Vec<Vec<u32>> = p
+        .root_children()
+        .into_iter()
+        .map(|(s, _, _, _)| s)
+        .collect();
     assert_eq!(sets.len(), 4, "noop, a, b and both: {sets:?}");
     assert_eq!(switched_on(&task, &a), vec!["press(a)", "press(b)"]);
     let task = lights("two_lights_one_at_a_time");
@@ -297,7 +301,7 @@ fn only_legal_action_sets_are_searched() {
     let task = lights("chained_lights");
     let (p, _) = decide(&task, iterations(200), 3);
     let b = task.action_index("press(b)").unwrap() as u32;
-    for (set, _, _) in p.root_children() {
+    for (set, _, _, _) in p.root_children() {
         assert!(!set.contains(&b), "press(b) searched while illegal");
     }
     // On IPPC instances, the root's children are exactly the random
@@ -315,7 +319,7 @@ fn only_legal_action_sets_are_searched() {
         let mut ours: Vec<Vec<f64>> = p
             .root_children()
             .into_iter()
-            .map(|(s, _, _)| {
+            .map(|(s, _, _, _)| {
                 let mut a = task.noop();
                 for i in s {
                     a[i as usize] = 1.0;
@@ -516,6 +520,18 @@ fn ids_values_beyond_the_searched_depth_follow_the_leaf_assumption() {
             "{leaf:?}: root value {v}, want {want}"
         );
     }
+    // The heuristic weight scales the values IDS gives a new node:
+    // 0.5 × 9.6 under persist.
+    let cfg = Config {
+        ids_budget: 10,
+        heuristic_weight: 0.5,
+        ..iterations(1)
+    };
+    let (planner, _) = decide(&task, cfg, 1);
+    let v = planner.last_decision().unwrap()["root_value"]
+        .as_f64()
+        .unwrap();
+    assert!((v - 4.8).abs() < 1e-9, "weighted root value {v}");
 }
 
 /// PROST's guard against starving an action: once the most visited of a

@@ -354,8 +354,8 @@ impl Thts {
     }
 
     /// The root's children after the last decision: action set (indices
-    /// switched on), visits and value.
-    pub fn root_children(&self) -> Vec<(Vec<u32>, u32, f64)> {
+    /// switched on), visits, value and whether it is solved.
+    pub fn root_children(&self) -> Vec<(Vec<u32>, u32, f64, bool)> {
         let (Some(root), Some(space)) = (self.tree.d.first(), &self.space) else {
             return Vec::new();
         };
@@ -363,7 +363,7 @@ impl Thts {
             .clone()
             .map(|c| {
                 let c = &self.tree.c[c as usize];
-                (space.set(c.action).to_vec(), c.visits, c.value)
+                (space.set(c.action).to_vec(), c.visits, c.value, c.solved)
             })
             .collect()
     }
@@ -690,49 +690,46 @@ impl Thts {
     fn select(&self, d: u32, rng: &mut SimRng) -> u32 {
         let node = &self.tree.d[d as usize];
         let kids = node.children.clone();
-        let mut untried: Option<(u32, u32)> = None; // (child, how many seen)
+        // One pass: an untried child (reservoir-sampled), the visits in
+        // all, and the fewest and most visits of the unsolved children.
+        let mut untried: Option<u32> = None;
         let mut seen = 0u32;
+        let (mut n, mut least, mut most) = (0u32, u32::MAX, 0u32);
         for c in kids.clone() {
             let cn = &self.tree.c[c as usize];
-            if !cn.solved && cn.visits == 0 {
+            n += cn.visits;
+            if cn.solved {
+                continue;
+            }
+            least = least.min(cn.visits);
+            most = most.max(cn.visits);
+            if cn.visits == 0 {
                 seen += 1;
                 if rng.random_range(0..seen) == 0 {
-                    untried = Some((c, seen));
+                    untried = Some(c);
                 }
             }
         }
-        if let Some((c, _)) = untried {
+        if let Some(c) = untried {
             return c;
         }
-        if self.cfg.max_visit_ratio > 0 {
-            let (mut least, mut most) = (u32::MAX, 0u32);
+        if self.cfg.max_visit_ratio > 0
+            && least != u32::MAX
+            && (least as u64) * (self.cfg.max_visit_ratio as u64) < most as u64
+        {
+            let (mut pick, mut ties) = (u32::MAX, 0u32);
             for c in kids.clone() {
                 let cn = &self.tree.c[c as usize];
-                if !cn.solved {
-                    least = least.min(cn.visits);
-                    most = most.max(cn.visits);
-                }
-            }
-            if least != u32::MAX && (least as u64) * (self.cfg.max_visit_ratio as u64) < most as u64
-            {
-                let (mut pick, mut ties) = (u32::MAX, 0u32);
-                for c in kids.clone() {
-                    let cn = &self.tree.c[c as usize];
-                    if !cn.solved && cn.visits == least {
-                        ties += 1;
-                        if rng.random_range(0..ties) == 0 {
-                            pick = c;
-                        }
+                if !cn.solved && cn.visits == least {
+                    ties += 1;
+                    if rng.random_range(0..ties) == 0 {
+                        pick = c;
                     }
                 }
-                return pick;
             }
+            return pick;
         }
-        let n: u32 = kids
-            .clone()
-            .map(|c| self.tree.c[c as usize].visits)
-            .sum::<u32>()
-            .max(1);
+        let n = n.max(1);
         let ln_n = (n as f64).ln();
         let scale = if node.value.abs() > EPS {
             node.value.abs()
@@ -1090,23 +1087,16 @@ impl Policy for Thts {
     /// switched on, visits, value estimate, solved), best value first.
     fn last_decision(&self) -> Option<serde_json::Value> {
         let mut v = serde_json::to_value(&self.last).ok()?;
-        let mut kids: Vec<(Vec<&str>, u32, f64, bool)> = Vec::new();
-        if let (Some(root), Some(space)) = (self.tree.d.first(), self.space.as_ref()) {
-            for c in root.children.clone() {
-                let cn = &self.tree.c[c as usize];
-                let names = space
-                    .set(cn.action)
-                    .iter()
-                    .map(|&i| self.action_names[i as usize].as_str())
-                    .collect();
-                kids.push((names, cn.visits, cn.value, cn.solved));
-            }
-        }
+        let mut kids = self.root_children();
         kids.sort_by(|a, b| b.2.total_cmp(&a.2));
         v["root"] = kids
             .into_iter()
-            .map(|(a, n, q, solved)| {
-                serde_json::json!({ "actions": a, "visits": n, "value": q, "solved": solved })
+            .map(|(set, n, q, solved)| {
+                let names: Vec<&str> = set
+                    .iter()
+                    .map(|&i| self.action_names[i as usize].as_str())
+                    .collect();
+                serde_json::json!({ "actions": names, "visits": n, "value": q, "solved": solved })
             })
             .collect();
         Some(v)
