@@ -285,6 +285,46 @@ fn v_min_asks_only_when_no_plan_is_worth_v_min() {
     assert!(low[0].exploratory >= 1, "{low:?}");
 }
 
+/// The thesis's V-MIN experiment (Triangle Tireworld problem 1, P(flat) =
+/// 0.35, V_min 85, ζ = 3): the agent learns the safe road, asking the
+/// teacher a few times. The thesis reports about 4 demonstrations and the
+/// safe road in nearly every run; we hold two runs to success in each of
+/// the last three of 20 episodes, at most 10 demonstrations in all and at
+/// most one in the last five episodes. An agent that never asked would not
+/// learn the road with spares in time; one that always asked would ask
+/// every episode.
+#[test]
+fn v_min_learns_the_safe_road_with_few_demonstrations() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
+    let cfg = Config {
+        algo: Algo::VMin,
+        episodes: 20,
+        zeta: 3,
+        samples: 500,
+        horizon: 15,
+        seed: 1,
+        vmin: 85.0,
+        rmax: 100.0,
+        ..Default::default()
+    };
+    let mut teacher = AutoTeacher::new(&task).unwrap();
+    for run in 0..2 {
+        let eps = rl::run(&task, &cfg, run, &mut teacher).unwrap();
+        assert_eq!(eps.len(), 20);
+        assert!(eps[17..].iter().all(|e| e.success), "run {run}: {eps:?}");
+        let asked: usize = eps.iter().map(|e| e.demonstrations).sum();
+        assert!(
+            (1..=10).contains(&asked),
+            "run {run}: {asked} demonstrations"
+        );
+        let late: usize = eps[15..].iter().map(|e| e.demonstrations).sum();
+        assert!(
+            late <= 1,
+            "run {run}: {late} demonstrations in episodes 16-20"
+        );
+    }
+}
+
 /// V_min changes online: by the schedule, and by the teacher.
 #[test]
 fn v_min_follows_its_schedule_and_the_teacher() {

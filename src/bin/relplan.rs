@@ -119,7 +119,7 @@ enum Command {
     /// Learn by acting with a teacher in the loop (REX, REX-D, V-MIN):
     /// per-episode CSV and an SVG plot.
     #[command(
-        after_help = "Examples:\n  relplan rl --algo rex-d --domain domains/exploding-blocksworld --problem exploding_blocksworld_5_s1 --episodes 10 --runs 5 -o results/rexd\n  relplan rl --algo v-min --vmin 85 --domain domains/triangle-tireworld --problem triangle_tireworld_vmin_1 --episodes 10 -o results/vmin\n  relplan rl --algo rex-d --dead-ends --domain domains/triangle-tireworld --problem triangle_tireworld_1 -o results/dead-ends\n  relplan rl --algo rex-d --teacher human --runs 1 --domain domains/cranfield --problem cranfield_det -o results/human"
+        after_help = "Examples:\n  relplan rl --algo rex-d --domain domains/exploding-blocksworld --problem exploding_blocksworld_5_s1 --episodes 10 --runs 5 -o results/rexd\n  relplan rl --algo v-min --vmin 85 --zeta 3 --domain domains/triangle-tireworld --problem triangle_tireworld_vmin_1 --episodes 10 -o results/vmin\n  relplan rl --algo rex-d --dead-ends --domain domains/triangle-tireworld --problem triangle_tireworld_1 -o results/dead-ends\n  relplan rl --algo rex-d --teacher human --runs 1 --domain domains/cranfield --problem cranfield_det -o results/human"
     )]
     Rl(RlArgs),
 }
