@@ -184,11 +184,25 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
         "UCT's estimate {} against {best_v}",
         u.value
     );
-    // With a flat tire and no spare nothing helps: doing nothing is best.
+    // With a flat tire and no spare nothing helps: doing nothing is best,
+    // and neither planner has a plan.
     let c = vi
         .plan(&flat, 10, task.discount, &[], &|_, _| 0.0, &vocab)
         .unwrap();
     assert_eq!(c.first, None);
+    let u = vi
+        .uct(
+            &flat,
+            10,
+            task.discount,
+            &[],
+            &|_, _| 0.0,
+            &vocab,
+            2_000,
+            &mut rng,
+        )
+        .unwrap();
+    assert_eq!(u.first, None, "UCT plans {:?} from a dead end", u.first);
     // Forbidding the best first move makes the plan worse, never better.
     let best = vi
         .plan(&task.init, 10, task.discount, &[], &|_, _| 0.0, &vocab)
@@ -323,6 +337,49 @@ fn v_min_learns_the_safe_road_with_few_demonstrations() {
             "run {run}: {late} demonstrations in episodes 16-20"
         );
     }
+}
+
+/// `constants: false` keeps objects out of the learned contexts (Pasula's
+/// learner otherwise names them: on Triangle Tireworld, a location), and
+/// `vi_states` bounds value iteration on the rules.
+#[test]
+fn the_learner_and_planner_limits_reach_the_loop() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let cfg = Config {
+        algo: Algo::RexD,
+        episodes: 4,
+        samples: 200,
+        horizon: 8,
+        seed: 2,
+        ..Default::default()
+    };
+    let has_constant = |rules: &relplan::ndr::RuleFile| {
+        rules.rules.iter().any(|r| {
+            r.context.iter().any(|l| {
+                l.atom
+                    .args
+                    .iter()
+                    .any(|t| matches!(t, relplan::ndr::Term::Const(_)))
+            })
+        })
+    };
+    let mut teacher = AutoTeacher::new(&task).unwrap();
+    let with = rl::run_full(&task, &cfg, 0, &mut teacher).unwrap();
+    assert!(has_constant(&with.rules), "{:?}", with.rules.rules);
+    let without = Config {
+        constants: false,
+        ..cfg.clone()
+    };
+    let r = rl::run_full(&task, &without, 0, &mut teacher).unwrap();
+    assert!(!has_constant(&r.rules), "{:?}", r.rules.rules);
+    // Value iteration alone, allowed one state: it cannot plan, and says so.
+    let tiny = Config {
+        planner: rl::Planner::Vi,
+        vi_states: 1,
+        ..cfg.clone()
+    };
+    let err = rl::run(&task, &tiny, 0, &mut teacher).unwrap_err();
+    assert!(err.contains("more than 1 states"), "{err}");
 }
 
 /// V_min changes online: by the schedule, and by the teacher.

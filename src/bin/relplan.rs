@@ -333,6 +333,14 @@ struct RlArgs {
     /// PRADA's samples on the learned rules.
     #[arg(long, default_value_t = 1000)]
     samples: usize,
+    /// The most states value iteration on the learned rules may reach
+    /// before it gives up (then `--planner auto` plans with PRADA).
+    #[arg(long, default_value_t = relplan::rl::vi::DEFAULT_MAX_STATES)]
+    vi_states: usize,
+    /// Pasula's learner names no objects in rule contexts (only the
+    /// action's arguments and deictic variables).
+    #[arg(long)]
+    no_constants: bool,
     /// Runs in parallel (default: every core).
     #[arg(long)]
     jobs: Option<usize>,
@@ -1467,6 +1475,8 @@ fn rl(args: RlArgs) -> Result<i32> {
         learner,
         episodes: args.episodes,
         zeta: args.zeta,
+        vi_states: args.vi_states,
+        constants: !args.no_constants,
         max_actions: args.max_actions,
         samples: args.samples,
         horizon: args.horizon,

@@ -160,6 +160,13 @@ pub struct Config {
     pub subgoals: bool,
     /// Pasula's complexity penalty α.
     pub alpha: f64,
+    /// The most states value iteration on the rules may reach before it
+    /// gives up ([`vi::RuleVi::max_states`]; `Planner::Auto` then plans
+    /// with PRADA).
+    pub vi_states: usize,
+    /// Whether Pasula's learner may name objects in contexts
+    /// ([`crate::learn::pasula::Params::constants`]).
+    pub constants: bool,
 }
 
 impl Default for Config {
@@ -182,6 +189,8 @@ impl Default for Config {
             dead_ends: false,
             subgoals: true,
             alpha: 0.5,
+            vi_states: vi::DEFAULT_MAX_STATES,
+            constants: true,
         }
     }
 }
@@ -388,6 +397,7 @@ impl<'t> Agent<'t> {
             thesis: None,
             params: crate::learn::pasula::Params {
                 alpha: cfg.alpha,
+                constants: cfg.constants,
                 ..Default::default()
             },
         })
@@ -613,7 +623,9 @@ impl<'t> Agent<'t> {
         rng: &mut SimRng,
     ) -> Result<vi::Choice, String> {
         if self.vi.is_none() {
-            self.vi = Some(vi::RuleVi::new(self.task, &self.rules, self.goal)?);
+            let mut vi = vi::RuleVi::new(self.task, &self.rules, self.goal)?;
+            vi.max_states = self.cfg.vi_states;
+            self.vi = Some(vi);
         }
         let mut vi = self.vi.take().expect("just built");
         let this = &*self;
@@ -720,6 +732,7 @@ impl<'t> Agent<'t> {
             Some((g, vi)) if g == sub => vi,
             _ => vi::RuleVi::toward(self.task, &self.rules, self.goal, sub.clone())?,
         };
+        vi.max_states = self.cfg.vi_states;
         let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
         let choice = vi.plan(s, horizon, 1.0, &[], &|_, _| 0.0, &self.v);
         self.sub_vi = Some((sub.clone(), vi));

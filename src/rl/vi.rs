@@ -60,6 +60,10 @@ pub struct RuleVi<'t> {
     pub max_states: usize,
 }
 
+/// How many states value iteration on the rules reaches before it gives up,
+/// unless told otherwise.
+pub const DEFAULT_MAX_STATES: usize = 3_000;
+
 /// The cost of a step toward a subgoal (shorter ways first).
 pub const SUBGOAL_STEP_COST: f64 = 1e-3;
 
@@ -80,7 +84,7 @@ impl<'t> RuleVi<'t> {
             goal,
             nstates: FxHashMap::default(),
             subgoal: None,
-            max_states: 3_000,
+            max_states: DEFAULT_MAX_STATES,
         })
     }
 
@@ -260,7 +264,8 @@ impl<'t> RuleVi<'t> {
     /// Monte-Carlo descents of `horizon` steps from `s0`, UCB1 over doing
     /// nothing and every task action (each tried once first), outcomes
     /// sampled from the rules, Monte-Carlo backups, the most visited first
-    /// action; the exploration constant is the range of the returns seen.
+    /// action, when it is worth more than doing nothing; the exploration
+    /// constant is the range of the returns seen.
     /// For states too many to enumerate; `Err` only past `max_states` × 50
     /// states.
     #[allow(clippy::too_many_arguments)]
@@ -351,9 +356,13 @@ impl<'t> RuleVi<'t> {
                     x.0.cmp(&y.0).then(x.1.total_cmp(&y.1))
                 })
                 .unwrap_or(0);
+            // As for value iteration, a plan must be worth more than doing
+            // nothing: when no descent found anything better (every return
+            // the same, say, because none reached the goal), there is none.
+            let value = node.1[best].1;
             Ok(Choice {
-                first: best.checked_sub(1),
-                value: node.1[best].1,
+                first: best.checked_sub(1).filter(|_| value > nothing + 1e-9),
+                value,
                 nothing,
             })
         })();
