@@ -215,6 +215,93 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
     assert!(other.value <= best.value + 1e-9);
 }
 
+/// On five blocks, where the states within ten steps are too many for
+/// value iteration, the search in the most-likely determinization of the
+/// true rules finds a way to the goal: followed in the task itself (every
+/// Bernoulli at its most likely value, no block detonates), each step is
+/// legal and the goal is reached. It never plans a forbidden action, and
+/// where the goal is lost (the block the goal stacks on is destroyed)
+/// it finds nothing.
+#[test]
+fn the_determinized_search_finds_the_way_to_five_blocks() {
+    let task = load(
+        "domains/exploding-blocksworld",
+        "exploding_blocksworld_5_s1",
+    );
+    let vocab = rl::Vocab::new(&task).unwrap();
+    let g = fluent(&task, "goal-reward-received");
+    let goal = rl::excuse::goal_literals(&task, g)
+        .unwrap()
+        .expect("a conjunctive goal");
+    let rules = rules("exploding-blocksworld.rules");
+    let mut vi = rl::vi::RuleVi::new(&task, &rules, Some(g)).unwrap();
+    let none = |_: Option<usize>, _: usize| 0.0;
+    assert!(
+        vi.plan(&task.init, 10, 1.0, &[], &none, &vocab).is_err(),
+        "value iteration should give up on five blocks"
+    );
+    let mut vi = rl::vi::RuleVi::new(&task, &rules, Some(g)).unwrap();
+    let follow = |plan: &[usize]| -> bool {
+        let mut sim = relplan::sim::Simulator::new(&task);
+        let mut s = task.init.clone();
+        for &a in plan {
+            let mut act = task.noop();
+            act[a] = 1.0;
+            sim.check_actions(&s, &act)
+                .unwrap_or_else(|v| panic!("{} is illegal: {v}", task.actions[a].name));
+            sim.step_most_likely(&s, &act).unwrap();
+            s = sim.next.clone();
+        }
+        s[g] == 1.0 || rl::excuse::holds(&s, &goal)
+    };
+    let plan = vi
+        .determinized(&task.init, 10, 1.0, &[], Some(&goal), &none, &vocab)
+        .unwrap()
+        .expect("a plan");
+    let names: Vec<&str> = plan
+        .iter()
+        .map(|&a| task.actions[a].name.as_str())
+        .collect();
+    // Three blocks must move (b4 off b1, then b1 and b3), two actions each.
+    assert!((6..=10).contains(&plan.len()), "{names:?}");
+    assert!(follow(&plan), "{names:?} does not reach the goal");
+    // Without the goal literals the search is breadth-first: it still
+    // finds a way, as short as any.
+    let bfs = vi
+        .determinized(&task.init, 10, 1.0, &[], None, &none, &vocab)
+        .unwrap()
+        .expect("a plan");
+    assert_eq!(bfs.len(), 6, "{bfs:?}");
+    assert!(follow(&bfs));
+    // b4 sits on b1 and only pick-up(b4, b1) takes it off: forbidden, no
+    // way at all.
+    let off = task
+        .actions
+        .iter()
+        .position(|a| a.name == "pick-up(b4, b1)")
+        .unwrap();
+    assert_eq!(plan[0], off);
+    assert_eq!(
+        vi.determinized(&task.init, 10, 1.0, &[off], Some(&goal), &none, &vocab)
+            .unwrap(),
+        None
+    );
+    // Too short a horizon: no way.
+    assert_eq!(
+        vi.determinized(&task.init, 5, 1.0, &[], Some(&goal), &none, &vocab)
+            .unwrap(),
+        None
+    );
+    // b2 destroyed: b1 can never be put on it.
+    let mut lost = task.init.clone();
+    lost[fluent(&task, "destroyed(b2)")] = 1.0;
+    assert_eq!(
+        vi.determinized(&lost, 10, 1.0, &[], Some(&goal), &none, &vocab)
+            .unwrap(),
+        None
+    );
+}
+
 /// With a flat tire, a spare and rules that believe changing tires does
 /// nothing, there is no plan; the excuse is a good tire, which the move
 /// rule requires, and the guidance says so.

@@ -346,6 +346,8 @@ struct Agent<'t> {
     count: Counts,
     model: Option<RuleModel<'t>>,
     vi: Option<vi::RuleVi<'t>>,
+    /// The determinized search's cache of steps (for the current rules).
+    det: Option<vi::RuleVi<'t>>,
     /// Value iteration gave up (too many states) when the agent had this
     /// many experiences: PRADA plans (`Planner::Auto`) until it has twice
     /// as many (early rules, still wrong, reach states the world never
@@ -388,6 +390,7 @@ impl<'t> Agent<'t> {
             count: Counts::default(),
             model: None,
             vi: None,
+            det: None,
             vi_failed: None,
             optimistic: false,
             dangerous: BTreeMap::new(),
@@ -448,6 +451,7 @@ impl<'t> Agent<'t> {
         self.rules = rules;
         self.model = None;
         self.vi = None;
+        self.det = None;
         self.sub_vi = None;
     }
 
@@ -610,7 +614,65 @@ impl<'t> Agent<'t> {
         let m = self.model()?;
         m.set_forbidden(forbidden)?;
         let p = crate::plan::prada::prada(m, belief, horizon, &params, rng)?;
+        if p.actions.is_empty() && self.cfg.planner == Planner::Auto {
+            // PRADA's random sequences miss long ways (five blocks): the
+            // determinization's best plan, judged by PRADA's own value.
+            if let Some(seq) =
+                self.plan_determinized(belief, horizon, params.discount, forbidden)?
+            {
+                let m = self.model()?;
+                let value =
+                    crate::plan::prada::evaluate(m, belief, &seq, horizon, params.discount)?;
+                tracing::debug!(
+                    "rl: no PRADA plan; the determinization's {seq:?} is worth {value:.3} (nothing {:.3}; {} states)",
+                    p.do_nothing,
+                    self.det.as_ref().map_or(0, |d| d.states_len())
+                );
+                if value > p.do_nothing + params.threshold {
+                    return Ok((seq, value, p.do_nothing));
+                }
+            }
+        }
         Ok((p.actions, p.value, p.do_nothing))
+    }
+
+    /// The best plan in the most-likely-outcome determinization of the
+    /// rules ([`vi::RuleVi::determinized`]), over at most as many states
+    /// as value iteration may reach (`--vi-states`); its steps are kept for
+    /// the current rules.
+    fn plan_determinized(
+        &mut self,
+        belief: &[f64],
+        horizon: usize,
+        discount: f64,
+        forbidden: &[usize],
+    ) -> Result<Option<Vec<usize>>, String> {
+        if self.det.is_none() {
+            let mut vi = vi::RuleVi::new(self.task, &self.rules, self.goal)?;
+            vi.max_states = self.cfg.vi_states;
+            self.det = Some(vi);
+        }
+        let mut det = self.det.take().expect("just built");
+        let this = &*self;
+        let bonus = |cover: Option<usize>, a: usize| -> f64 {
+            this.bonus(match cover {
+                Some(i) => Cover::Rule(i),
+                None => Cover::Default(&this.v.atoms[a].0),
+            })
+        };
+        let s = &belief[..self.task.state.len()];
+        let goal = self.goal_lits.as_deref();
+        let plan = det.determinized(s, horizon, discount, forbidden, goal, &bonus, &self.v);
+        // Full: the next search starts afresh (each is bounded by the limit).
+        if det.states_len() < det.max_states {
+            self.det = Some(det);
+        } else {
+            tracing::debug!(
+                "rl: the determinized search passed {} states",
+                det.max_states
+            );
+        }
+        plan
     }
 
     /// Value iteration on the rules (see [`vi`]).

@@ -100,6 +100,11 @@ impl<'t> RuleVi<'t> {
         Ok(vi)
     }
 
+    /// How many states the model has reached so far.
+    pub fn states_len(&self) -> usize {
+        self.states.len()
+    }
+
     fn id(&mut self, s: &[f64]) -> Result<u32, String> {
         let k = self.coder.key(s);
         if let Some(&i) = self.index.get(&k) {
@@ -258,6 +263,128 @@ impl<'t> RuleVi<'t> {
             }
         }
         Ok(choice)
+    }
+
+    /// A plan of at most `horizon` steps (γ = `discount`) in the
+    /// most-likely-outcome determinization of the rules, where every step
+    /// takes its most probable outcome (the first of equals) and a plan
+    /// stops at any step to do nothing for the rest, as PRADA's sequences
+    /// do. Never plans a `forbidden` action.
+    ///
+    /// A greedy best-first search: states with fewer of the `goal`
+    /// literals unmet first, shallower first among equals (breadth-first
+    /// without a goal), each state once. It returns the first plan found
+    /// that beats doing nothing from `s0`; `None` when there is none within
+    /// the horizon, or when the states reached pass [`Self::max_states`]
+    /// first.
+    ///
+    /// The plan is a candidate only: its value here is that of a world in
+    /// which nothing unlikely happens, so the caller judges it on the
+    /// stochastic model. It is for when value iteration gives up and
+    /// PRADA's random sequences miss a long way to the goal (five blocks).
+    #[allow(clippy::too_many_arguments)]
+    pub fn determinized(
+        &mut self,
+        s0: &[f64],
+        horizon: usize,
+        discount: f64,
+        forbidden: &[usize],
+        goal: Option<&[Lit]>,
+        bonus: &dyn Fn(Option<usize>, usize) -> f64,
+        vocab: &Vocab,
+    ) -> Result<Option<Vec<usize>>, String> {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        let n_actions = self.task.actions.len();
+        // disc[t] = γ^t; tail[t]: the discount mass of steps t..horizon.
+        let mut disc = vec![1.0; horizon];
+        for t in 1..horizon {
+            disc[t] = disc[t - 1] * discount;
+        }
+        let mut tail = vec![0.0; horizon + 1];
+        for t in (0..horizon).rev() {
+            tail[t] = tail[t + 1] + disc[t];
+        }
+        // Doing nothing from depth `d` on: step by step until the state
+        // stays as it is (the goal marker may change once).
+        let stop_value =
+            |this: &mut Self, mut s: u32, d: usize, mut v: f64| -> Result<f64, String> {
+                for t in d..horizon {
+                    this.step(s, None, vocab)?;
+                    let st = &this.steps[&(s, 0)];
+                    let j = st.outcomes.first().map_or(s, |o| o.1);
+                    if j == s {
+                        return Ok(v + tail[t] * st.reward);
+                    }
+                    v += disc[t] * st.reward;
+                    s = j;
+                }
+                Ok(v)
+            };
+        let unmet = |this: &Self, s: u32| -> usize {
+            goal.map_or(0, |g| {
+                let st = &this.states[s as usize];
+                g.iter().filter(|&&(v, x)| (st[v] >= 0.5) != x).count()
+            })
+        };
+        let root = self.id(s0)?;
+        let nothing = stop_value(self, root, 0, 0.0)?;
+        // Nodes: (state, parent node, action, depth, value so far).
+        let mut nodes: Vec<(u32, u32, u32, usize, f64)> = vec![(root, 0, 0, 0, 0.0)];
+        let mut seen: FxHashMap<u32, ()> = FxHashMap::default();
+        seen.insert(root, ());
+        let mut open = BinaryHeap::new();
+        open.push(Reverse((unmet(self, root), 0usize, 0u32)));
+        let mut found: Option<usize> = None;
+        'search: while let Some(Reverse((_, d, n))) = open.pop() {
+            let (s, _, _, _, v) = nodes[n as usize];
+            if d > 0 {
+                let Ok(x) = stop_value(self, s, d, v) else {
+                    break 'search;
+                };
+                if x > nothing + 1e-9 {
+                    found = Some(n as usize);
+                    break 'search;
+                }
+            }
+            if d == horizon {
+                continue;
+            }
+            for a in 0..n_actions {
+                if forbidden.contains(&a) {
+                    continue;
+                }
+                if self.step(s, Some(a), vocab).is_err() {
+                    break 'search;
+                }
+                let st = &self.steps[&(s, a as u32 + 1)];
+                let Some(&(_, j)) = st
+                    .outcomes
+                    .iter()
+                    .reduce(|x, y| if y.0 > x.0 { y } else { x })
+                else {
+                    continue;
+                };
+                let w = v + disc[d] * (st.reward + bonus(st.cover, a));
+                if seen.insert(j, ()).is_some() {
+                    continue;
+                }
+                nodes.push((j, n, a as u32, d + 1, w));
+                let h = unmet(self, j);
+                open.push(Reverse((h, d + 1, nodes.len() as u32 - 1)));
+            }
+        }
+        let Some(mut n) = found else {
+            return Ok(None);
+        };
+        let mut plan = Vec::new();
+        while n != 0 {
+            let (_, parent, a, _, _) = nodes[n];
+            plan.push(a as usize);
+            n = parent as usize;
+        }
+        plan.reverse();
+        Ok(Some(plan))
     }
 
     /// UCT on the same model (Kocsis & Szepesvári): `iterations`
