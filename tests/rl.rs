@@ -61,6 +61,38 @@ fn rex_d_learns_exploding_blocksworld_with_few_demonstrations() {
     assert!(rex.iter().all(|e| e.demonstrations == 0));
 }
 
+/// Exploding Blocksworld with 5 blocks (the thesis's problem size), where
+/// value iteration on the rules gives up and PRADA's samples rarely hold
+/// the six actions to the goal: with the determinized search behind PRADA
+/// the agent asks within the thesis's 5–7 demonstrations, and not at all in
+/// the last three of six episodes (before the search: 17.2 demonstrations
+/// per run over 10 episodes, about one in every episode).
+#[test]
+fn rex_d_learns_five_blocks_with_few_demonstrations() {
+    let task = load(
+        "domains/exploding-blocksworld",
+        "exploding_blocksworld_5_s1",
+    );
+    let cfg = Config {
+        algo: Algo::RexD,
+        episodes: 6,
+        samples: 500,
+        seed: 1,
+        constants: false,
+        ..Default::default()
+    };
+    for run in 0..2 {
+        let mut teacher = AutoTeacher::new(&task).unwrap();
+        let eps = rl::run(&task, &cfg, run, &mut teacher).unwrap();
+        let asked: usize = eps.iter().map(|e| e.demonstrations).sum();
+        assert!((1..=7).contains(&asked), "run {run}: {eps:?}");
+        assert!(
+            eps[3..].iter().all(|e| e.demonstrations == 0 && e.success),
+            "run {run}: {eps:?}"
+        );
+    }
+}
+
 #[test]
 fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     let task = load("domains/triangle-tireworld", "triangle_tireworld_1");

@@ -297,8 +297,10 @@ struct RlArgs {
     #[arg(long, value_name = "E:PROBLEM,...", value_delimiter = ',')]
     change_at: Vec<String>,
     /// The agent's planner on its learned rules: auto (value iteration
-    /// when the reachable states are few, else PRADA), prada, vi or uct
-    /// (`--samples` iterations per decision).
+    /// when the reachable states are few, else PRADA, and where PRADA finds
+    /// no plan, a search in the rules' most-likely determinization whose
+    /// plan PRADA then values), prada, vi or uct (`--samples` iterations
+    /// per decision).
     #[arg(long, default_value = "auto")]
     planner: String,
     /// The learner: pasula (NDR rules) or thesis (LFIT and operator
@@ -334,7 +336,8 @@ struct RlArgs {
     #[arg(long, default_value_t = 1000)]
     samples: usize,
     /// The most states value iteration on the learned rules may reach
-    /// before it gives up (then `--planner auto` plans with PRADA).
+    /// before it gives up (then `--planner auto` plans with PRADA); also
+    /// the bound of each determinized search.
     #[arg(long, default_value_t = relplan::rl::vi::DEFAULT_MAX_STATES)]
     vi_states: usize,
     /// Pasula's learner names no objects in rule contexts (only the

@@ -98,7 +98,9 @@ impl Algo {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Planner {
     /// Value iteration when the states within the horizon are few enough
-    /// ([`vi::RuleVi::max_states`]), PRADA otherwise.
+    /// ([`vi::RuleVi::max_states`]), PRADA otherwise; where PRADA finds no
+    /// plan, the most-likely determinization's ([`vi::RuleVi::determinized`]),
+    /// if PRADA values it above doing nothing.
     Auto,
     Prada,
     Vi,
