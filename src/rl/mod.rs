@@ -638,6 +638,23 @@ impl<'t> Agent<'t> {
         Ok((p.actions, p.value, p.do_nothing))
     }
 
+    /// A model of the current rules for value iteration, UCT and the
+    /// determinized search, limited to `--vi-states` states.
+    fn rule_vi(&self) -> Result<vi::RuleVi<'t>, String> {
+        let mut vi = vi::RuleVi::new(self.task, &self.rules, self.goal)?;
+        vi.max_states = self.cfg.vi_states;
+        Ok(vi)
+    }
+
+    /// The extra reward of a step of action `a` that `cover` covers (the
+    /// default rule when `None`), as [`Agent::bonus`] gives it.
+    fn step_bonus(&self, cover: Option<usize>, a: usize) -> f64 {
+        self.bonus(match cover {
+            Some(i) => Cover::Rule(i),
+            None => Cover::Default(&self.v.atoms[a].0),
+        })
+    }
+
     /// The best plan in the most-likely-outcome determinization of the
     /// rules ([`vi::RuleVi::determinized`]), over at most as many states
     /// as value iteration may reach (`--vi-states`); its steps are kept for
@@ -650,18 +667,11 @@ impl<'t> Agent<'t> {
         forbidden: &[usize],
     ) -> Result<Option<Vec<usize>>, String> {
         if self.det.is_none() {
-            let mut vi = vi::RuleVi::new(self.task, &self.rules, self.goal)?;
-            vi.max_states = self.cfg.vi_states;
-            self.det = Some(vi);
+            self.det = Some(self.rule_vi()?);
         }
         let mut det = self.det.take().expect("just built");
         let this = &*self;
-        let bonus = |cover: Option<usize>, a: usize| -> f64 {
-            this.bonus(match cover {
-                Some(i) => Cover::Rule(i),
-                None => Cover::Default(&this.v.atoms[a].0),
-            })
-        };
+        let bonus = |cover: Option<usize>, a: usize| this.step_bonus(cover, a);
         let s = &belief[..self.task.state.len()];
         let goal = self.goal_lits.as_deref();
         let plan = det.determinized(s, horizon, discount, forbidden, goal, &bonus, &self.v);
@@ -687,18 +697,11 @@ impl<'t> Agent<'t> {
         rng: &mut SimRng,
     ) -> Result<vi::Choice, String> {
         if self.vi.is_none() {
-            let mut vi = vi::RuleVi::new(self.task, &self.rules, self.goal)?;
-            vi.max_states = self.cfg.vi_states;
-            self.vi = Some(vi);
+            self.vi = Some(self.rule_vi()?);
         }
         let mut vi = self.vi.take().expect("just built");
         let this = &*self;
-        let bonus = |cover: Option<usize>, a: usize| -> f64 {
-            this.bonus(match cover {
-                Some(i) => Cover::Rule(i),
-                None => Cover::Default(&this.v.atoms[a].0),
-            })
-        };
+        let bonus = |cover: Option<usize>, a: usize| this.step_bonus(cover, a);
         let s = &belief[..self.task.state.len()];
         let choice = if self.cfg.planner == Planner::Uct {
             vi.uct(
