@@ -24,7 +24,7 @@ use crate::ndr::semantics::{covered_transition, NState};
 use crate::ndr::RuleFile;
 use crate::plan::{KeyCoder, StateKey};
 use crate::sim::belief::Frontier;
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// One step's cached model: the covering rule (None: the default rule),
 /// the expected task reward, and the outcomes (probability, next state).
@@ -329,15 +329,16 @@ impl<'t> RuleVi<'t> {
         };
         let root = self.id(s0)?;
         let nothing = stop_value(self, root, 0, 0.0)?;
-        // Nodes: (state, parent node, action, depth, value so far).
-        let mut nodes: Vec<(u32, u32, u32, usize, f64)> = vec![(root, 0, 0, 0, 0.0)];
-        let mut seen: FxHashMap<u32, ()> = FxHashMap::default();
-        seen.insert(root, ());
+        // Nodes: (state, parent node, action, value so far); the queue holds
+        // (goal literals unmet, depth, node).
+        let mut nodes: Vec<(u32, u32, u32, f64)> = vec![(root, 0, 0, 0.0)];
+        let mut seen: FxHashSet<u32> = FxHashSet::default();
+        seen.insert(root);
         let mut open = BinaryHeap::new();
         open.push(Reverse((unmet(self, root), 0usize, 0u32)));
         let mut found: Option<usize> = None;
         'search: while let Some(Reverse((_, d, n))) = open.pop() {
-            let (s, _, _, _, v) = nodes[n as usize];
+            let (s, _, _, v) = nodes[n as usize];
             if d > 0 {
                 let Ok(x) = stop_value(self, s, d, v) else {
                     break 'search;
@@ -366,10 +367,10 @@ impl<'t> RuleVi<'t> {
                     continue;
                 };
                 let w = v + disc[d] * (st.reward + bonus(st.cover, a));
-                if seen.insert(j, ()).is_some() {
+                if !seen.insert(j) {
                     continue;
                 }
-                nodes.push((j, n, a as u32, d + 1, w));
+                nodes.push((j, n, a as u32, w));
                 let h = unmet(self, j);
                 open.push(Reverse((h, d + 1, nodes.len() as u32 - 1)));
             }
@@ -379,7 +380,7 @@ impl<'t> RuleVi<'t> {
         };
         let mut plan = Vec::new();
         while n != 0 {
-            let (_, parent, a, _, _) = nodes[n];
+            let (_, parent, a, _) = nodes[n];
             plan.push(a as usize);
             n = parent as usize;
         }
