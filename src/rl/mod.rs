@@ -164,7 +164,7 @@ pub struct Config {
     pub alpha: f64,
     /// The most states value iteration on the rules may reach before it
     /// gives up ([`vi::RuleVi::max_states`]; `Planner::Auto` then plans
-    /// with PRADA).
+    /// with PRADA), and the bound of each determinized search.
     pub vi_states: usize,
     /// Whether Pasula's learner may name objects in contexts
     /// ([`crate::learn::pasula::Params::constants`]).
@@ -617,8 +617,8 @@ impl<'t> Agent<'t> {
         m.set_forbidden(forbidden)?;
         let p = crate::plan::prada::prada(m, belief, horizon, &params, rng)?;
         if p.actions.is_empty() && self.cfg.planner == Planner::Auto {
-            // PRADA's random sequences miss long ways (five blocks): the
-            // determinization's best plan, judged by PRADA's own value.
+            // PRADA's random sequences miss long ways (five blocks): a plan
+            // of the determinization, judged by PRADA's own value.
             if let Some(seq) =
                 self.plan_determinized(belief, horizon, params.discount, forbidden)?
             {
@@ -655,8 +655,8 @@ impl<'t> Agent<'t> {
         })
     }
 
-    /// The best plan in the most-likely-outcome determinization of the
-    /// rules ([`vi::RuleVi::determinized`]), over at most as many states
+    /// A plan in the most-likely-outcome determinization of the rules, the
+    /// first the greedy search finds ([`vi::RuleVi::determinized`]), over at most as many states
     /// as value iteration may reach (`--vi-states`); its steps are kept for
     /// the current rules.
     fn plan_determinized(
