@@ -534,6 +534,53 @@ fn ids_values_beyond_the_searched_depth_follow_the_leaf_assumption() {
     assert!((v - 4.8).abs() < 1e-9, "weighted root value {v}");
 }
 
+/// With `ids_cache` IDS's values are kept per state, whatever the steps
+/// to go, as values per step, and scaled to the steps left (PROST's reward
+/// cache). On the grab task (see the test above; budget 10, one trial per
+/// decision, persist), the initial state searched with 10 steps to go is
+/// valued 9.6, 0.96 per step. Asked again with 5 steps to go, a fresh
+/// search gives work then grab, 0.6 + 1 × 4 = 4.6; the cache gives
+/// 0.96 × 5 = 4.8 and simulates nothing.
+#[test]
+fn the_ids_cache_scales_a_state_s_values_to_the_steps_left() {
+    let task = load(&[root().join("tests/data/plan/grab.rddl")], None);
+    let run = |cache: bool| {
+        let cfg = Config {
+            ids_budget: 10,
+            ids_cache: cache,
+            ..iterations(1)
+        };
+        let mut planner = Thts::new(&task, cfg).unwrap();
+        let mut sim = Simulator::new(&task);
+        let mut out = task.noop();
+        let mut values = Vec::new();
+        let mut steps = Vec::new();
+        for left in [10, 5] {
+            planner.act(&mut sim, &task.init, left, &mut rng(1), &mut out);
+            let d = planner.last_decision().unwrap();
+            values.push(d["root_value"].as_f64().unwrap());
+            steps.push(planner.last.sim_steps);
+        }
+        (values, steps)
+    };
+    let (fresh, fresh_steps) = run(false);
+    let (cached, cached_steps) = run(true);
+    for (got, want) in [
+        (fresh[0], 9.6),
+        (fresh[1], 4.6),
+        (cached[0], 9.6),
+        (cached[1], 4.8),
+    ] {
+        assert!((got - want).abs() < 1e-9, "root value {got}, want {want}");
+    }
+    assert_eq!(
+        cached_steps[0], fresh_steps[0],
+        "a first search is the same"
+    );
+    assert_eq!(cached_steps[1], 0, "a cached state is not searched again");
+    assert!(fresh_steps[1] > 0);
+}
+
 /// PROST's guard against starving an action: once the most visited of a
 /// node's unsolved children has more than `max_visit_ratio` times the
 /// visits of the least visited, the least visited is chosen, so at the

@@ -576,6 +576,10 @@ struct SearchArgs {
     /// goes on, as PROST scales it).
     #[arg(long)]
     ids_leaf: Option<relplan::plan::IdsLeaf>,
+    /// Keep IDS's values per state for the whole run, whatever the steps to
+    /// go, scaled to the steps left (PROST's reward cache): true or false.
+    #[arg(long)]
+    ids_cache: Option<bool>,
     /// The factor on IDS's values when they initialize a node (PROST's
     /// heuristic weight; default 1).
     #[arg(long)]
@@ -634,6 +638,9 @@ impl SearchArgs {
         c.memory_bytes = self.memory_mb.saturating_mul(1 << 20);
         if let Some(l) = self.ids_leaf {
             c.ids_leaf = l;
+        }
+        if let Some(b) = self.ids_cache {
+            c.ids_cache = b;
         }
         if let Some(w) = self.heuristic_weight {
             if !w.is_finite() {

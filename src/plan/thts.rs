@@ -123,6 +123,11 @@ pub struct Config {
     pub ids_max_depth: u32,
     /// What IDS assumes beyond the depth it searched.
     pub ids_leaf: IdsLeaf,
+    /// Keep IDS's action values per state, whatever the steps to go, for
+    /// the planner's whole life (PROST's reward cache): a state searched
+    /// once is not searched again, its values per step of the horizon are
+    /// scaled to the steps left.
+    pub ids_cache: bool,
     /// Recognise states from which the reward can no longer change and
     /// solve them at once (see [`Simulator::reward_lock`]).
     pub reward_locks: bool,
@@ -146,6 +151,7 @@ impl Default for Config {
             ids_budget: 400,
             ids_max_depth: 15,
             ids_leaf: IdsLeaf::Persist,
+            ids_cache: false,
             reward_locks: true,
             prada: crate::plan::prada::Params::default(),
         }
@@ -255,6 +261,10 @@ pub struct Thts {
     /// IDS values by (state, top depth, depth left, steps left): the value
     /// and whether it is exact (see [`IdsLeaf::Average`]).
     ids_memo: FxHashMap<(StateKey, u64), (f64, bool)>,
+    /// With [`Config::ids_cache`]: per state, IDS's value of each of its
+    /// reasonable actions divided by the discounted length of the steps
+    /// left when it was searched.
+    ids_cache: FxHashMap<StateKey, Rc<[f64]>>,
     ids_left: i64,
     path: Vec<(u32, u32, u32, f64)>,
     act_buf: Vec<f64>,
@@ -330,6 +340,7 @@ impl Thts {
             space: None,
             tree: Tree::default(),
             ids_memo: FxHashMap::default(),
+            ids_cache: FxHashMap::default(),
             ids_left: 0,
             path: Vec::new(),
             act_buf: task.noop(),
@@ -500,7 +511,11 @@ impl Thts {
                     }
                 }
                 Initializer::Ids => {
-                    let qs = self.ids(sim, &state, steps, &legal)?;
+                    let qs = if self.cfg.ids_cache {
+                        self.ids_cached(sim, &state, steps, &legal)?
+                    } else {
+                        self.ids(sim, &state, steps, &legal)?
+                    };
                     let w = self.cfg.heuristic_weight;
                     init.extend(qs.into_iter().map(|q| (w * q, false, self.cfg.init_weight)));
                 }
@@ -565,6 +580,29 @@ impl Thts {
     /// one-time goal reward, which leads into a lock, from being counted
     /// many times over (as scaling every searched sum by steps / depth
     /// would).
+    fn ids_cached(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        steps: u32,
+        legal: &[u32],
+    ) -> Result<Vec<f64>, crate::sim::SimError> {
+        let key = self.coder.key(state);
+        let length = geometric(self.discount, steps);
+        if let Some(per_step) = self.ids_cache.get(&key) {
+            if per_step.len() == legal.len() {
+                return Ok(per_step.iter().map(|v| v * length).collect());
+            }
+        }
+        let qs = self.ids(sim, state, steps, legal)?;
+        if self.ids_cache.len() >= 1 << 20 {
+            self.ids_cache.clear();
+        }
+        let per_step: Rc<[f64]> = qs.iter().map(|q| q / length).collect();
+        self.ids_cache.insert(key, per_step);
+        Ok(qs)
+    }
+
     fn ids(
         &mut self,
         sim: &mut Simulator,
