@@ -339,6 +339,90 @@ fn plan_prints_json_and_reports_what_it_cannot_do() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("too large"));
 }
 
+/// `relplan plan --regret` values every step against the exact optimum:
+/// V*(s) − Q*(s, a) summed over a round. Value iteration's own actions
+/// lose nothing; noop on Triangle Tireworld changes nothing, so its regret
+/// is the optimum minus its return, exactly; and for any policy the mean
+/// regret estimates optimum − expected return (the difference of the two
+/// is a sum of zero-mean terms), so random's agrees with its returns
+/// within their noise.
+#[test]
+fn plan_regret_is_the_loss_against_the_optimum() {
+    let tw = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
+    let run = |planner: &str, rounds: &str| -> serde_json::Value {
+        let o = relplan(&[
+            "plan",
+            p(&tw),
+            "--instance",
+            "triangle_tireworld_1",
+            "--planner",
+            planner,
+            "--rounds",
+            rounds,
+            "--seed",
+            "3",
+            "--regret",
+            "--json",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_str(&stdout(&o)).unwrap()
+    };
+    let vi = run("vi", "50");
+    let optimum = vi["regret"]["optimum"].as_f64().unwrap();
+    assert_eq!(
+        vi["search"]["initial_value"].as_f64().unwrap(),
+        optimum,
+        "the optimum is value iteration's"
+    );
+    assert_eq!(vi["regret"]["steps_not_valued"], 0);
+    for r in vi["regret"]["per_round"].as_array().unwrap() {
+        assert!(r.as_f64().unwrap().abs() < 1e-9, "value iteration lost {r}");
+    }
+    let noop = run("noop", "3");
+    for (r, ret) in noop["regret"]["per_round"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(noop["returns"].as_array().unwrap())
+    {
+        let (r, ret) = (r.as_f64().unwrap(), ret.as_f64().unwrap());
+        assert!(
+            (r - (optimum - ret)).abs() < 1e-6,
+            "noop: regret {r}, return {ret}"
+        );
+    }
+    let random = run("random", "400");
+    let regret = random["regret"]["mean"].as_f64().unwrap();
+    let loss = optimum - random["mean"].as_f64().unwrap();
+    let se = random["regret"]["se"]
+        .as_f64()
+        .unwrap()
+        .hypot(random["se"].as_f64().unwrap());
+    assert!(regret > 1.0, "random loses against the optimum");
+    assert!(
+        (regret - loss).abs() <= 4.0 * se,
+        "random: regret {regret}, optimum − mean {loss}, se {se}"
+    );
+    // An instance value iteration cannot solve is refused.
+    let sa =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/rddl/ippc2011/sysadmin/mdp");
+    let o = relplan(&[
+        "plan",
+        p(&sa.join("domain.rddl")),
+        p(&sa.join("instance10.rddl")),
+        "--planner",
+        "noop",
+        "--regret",
+    ]);
+    assert_eq!(o.status.code(), Some(11));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--regret"));
+}
+
 /// `relplan convert` both ways through files on disk, and PPDDL problems
 /// run by `simulate` and `plan` like RDDL instances.
 #[test]

@@ -538,6 +538,12 @@ struct PlanArgs {
     /// search did for that decision.
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
+    /// Solve the instance exactly first (as `--planner vi`) and report each
+    /// round's regret: the sum over its steps of V*(s) − Q*(s, a) for the
+    /// actions the planner took. Its mean estimates optimum − expected
+    /// return without the outcomes' noise. Small boolean instances only.
+    #[arg(long)]
+    regret: bool,
 }
 
 /// Budgets and components of the search planners.
@@ -2003,6 +2009,21 @@ fn plan(args: PlanArgs) -> Result<i32> {
             return Ok(EXIT_PLANNER);
         }
     };
+    let optimum = if args.regret {
+        match relplan::plan::ValueIteration::solve(&task, &relplan::plan::vi::Limits::default()) {
+            Ok(vi) => Some(vi),
+            Err(e) => {
+                eprintln!("error: --regret needs the exact optimum: {e}");
+                return Ok(EXIT_PLANNER);
+            }
+        }
+    } else {
+        None
+    };
+    let horizon = task.horizon.unwrap_or(0);
+    let mut regret_sim = relplan::sim::Simulator::new(&task);
+    let mut regrets: Vec<f64> = Vec::new();
+    let mut regret_unknown = 0u64;
     let bar = indicatif::ProgressBar::new(args.rounds as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} rounds, {elapsed}")
@@ -2024,6 +2045,19 @@ fn plan(args: PlanArgs) -> Result<i32> {
                 trace_error = Some(e);
             }
         }
+        if let Some(vi) = &optimum {
+            if regrets.len() <= step.round {
+                regrets.resize(step.round + 1, 0.0);
+            }
+            let left = horizon.saturating_sub(step.step).min(u32::MAX as u64) as u32;
+            match (
+                vi.value(step.state, left),
+                vi.q_value(&mut regret_sim, step.state, step.actions, left),
+            ) {
+                (Some(v), Some(q)) => regrets[step.round] += v - q,
+                _ => regret_unknown += 1,
+            }
+        }
     };
     let run = relplan::sim::run::run_traced(
         &task,
@@ -2031,13 +2065,30 @@ fn plan(args: PlanArgs) -> Result<i32> {
         args.rounds,
         args.seed,
         &mut |_, _| bar.inc(1),
-        if args.trace.is_some() {
+        if args.trace.is_some() || args.regret {
             Some(&mut on_step)
         } else {
             None
         },
     );
     bar.finish_and_clear();
+    let regret = optimum.as_ref().map(|vi| {
+        let n = regrets.len().max(1) as f64;
+        let mean = regrets.iter().sum::<f64>() / n;
+        let sd = if regrets.len() > 1 {
+            (regrets.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+        } else {
+            0.0
+        };
+        serde_json::json!({
+            "optimum": vi.initial_value(horizon.min(u32::MAX as u64) as u32),
+            "mean": mean,
+            "sd": sd,
+            "se": sd / n.sqrt(),
+            "per_round": regrets,
+            "steps_not_valued": regret_unknown,
+        })
+    });
     if let (Some(path), Some(w)) = (&args.trace, trace.as_mut()) {
         if let Some(e) = trace_error.take().or_else(|| w.flush().err()) {
             return Err(e).with_context(|| format!("writing the trace {}", path.display()));
@@ -2066,6 +2117,10 @@ fn plan(args: PlanArgs) -> Result<i32> {
             "seconds": stats.seconds,
             "search": search,
         });
+        let mut v = v;
+        if let Some(r) = &regret {
+            v["regret"] = r.clone();
+        }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         for (i, r) in stats.returns.iter().enumerate() {
@@ -2081,6 +2136,18 @@ fn plan(args: PlanArgs) -> Result<i32> {
             stats.sd,
             stats.seconds
         );
+        if let Some(r) = &regret {
+            println!(
+                "regret against the optimum {:.4}: {:.4} ± {:.4} per round{}",
+                r["optimum"].as_f64().unwrap_or(0.0),
+                r["mean"].as_f64().unwrap_or(0.0),
+                r["se"].as_f64().unwrap_or(0.0),
+                match r["steps_not_valued"].as_u64().unwrap_or(0) {
+                    0 => String::new(),
+                    k => format!(" ({k} steps in states value iteration did not reach)"),
+                }
+            );
+        }
         if let Some(s) = search {
             if let Some(x) = s.get("sim_steps_per_second").and_then(|v| v.as_f64()) {
                 println!(

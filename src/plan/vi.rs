@@ -109,6 +109,12 @@ pub struct ValueIteration {
     pub states: usize,
     pub transitions: usize,
     init: u32,
+    /// Whether next states come from the per-fluent product (else from
+    /// enumerating the step's draws), as in [`ValueIteration::solve`].
+    factored: bool,
+    discount: f64,
+    limits: Limits,
+    terminate: Option<crate::ground::Code>,
 }
 
 impl ValueIteration {
@@ -242,6 +248,10 @@ impl ValueIteration {
             states: n,
             transitions: outcomes.len(),
             init: 0,
+            factored,
+            discount: g,
+            limits: limits.clone(),
+            terminate: task.terminate_when.clone(),
         })
     }
 
@@ -255,6 +265,62 @@ impl ValueIteration {
     pub fn value(&self, state: &[f64], steps: u32) -> Option<f64> {
         let s = *self.index.get(&self.coder.key(state))?;
         Some(self.values[steps.min(self.horizon) as usize][s as usize])
+    }
+}
+
+impl ValueIteration {
+    /// The optimal expected return from `state` with `steps` to go when
+    /// `actions` are taken first and the optimal policy after:
+    /// Q*(state, actions). `None` when the state or one of its successors
+    /// was not reached from the initial state, or the step has more
+    /// outcomes than the limits allow. The actions are not checked for
+    /// legality.
+    pub fn q_value(
+        &self,
+        sim: &mut Simulator,
+        state: &[f64],
+        actions: &[f64],
+        steps: u32,
+    ) -> Option<f64> {
+        let t = steps.min(self.horizon) as usize;
+        self.index.get(&self.coder.key(state))?;
+        if t == 0
+            || self
+                .terminate
+                .as_ref()
+                .is_some_and(|c| sim.evaluate(&c.ops, state) != 0.0)
+        {
+            return Some(0.0);
+        }
+        let prev = &self.values[t - 1];
+        let value_of = |next: &[f64]| -> Option<f64> {
+            let s = *self.index.get(&self.coder.key(next))?;
+            Some(prev[s as usize])
+        };
+        let g = self.discount;
+        if self.factored {
+            let reward = sim.step(state, actions, &mut rng(0)).ok()?;
+            let p = sim.next_state_probabilities(state, actions)?;
+            let mut future = 0.0;
+            let mut missing = false;
+            for_each_product(&p, &self.limits, &mut |next, prob| {
+                match value_of(next) {
+                    Some(v) => future += prob * v,
+                    None => missing = true,
+                }
+                Ok(())
+            })
+            .ok()?;
+            (!missing).then_some(reward + g * future)
+        } else {
+            let paths = 1usize << self.limits.max_uncertain.min(40);
+            let outs = sim.outcomes(state, actions, paths)?;
+            let mut q = 0.0;
+            for o in outs {
+                q += o.prob * (o.reward + g * value_of(&o.next)?);
+            }
+            Some(q)
+        }
     }
 }
 
