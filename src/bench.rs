@@ -461,6 +461,11 @@ pub struct PlanRow {
     /// The optimal expected return, where value iteration can enumerate
     /// the instance.
     pub optimum: Option<f64>,
+    /// Where the optimum is known, the mean and standard error over the
+    /// rounds of each round's regret, the sum of V*(s) − Q*(s, a) over its
+    /// steps (see [`crate::plan::vi::Regret`]): the loss against the
+    /// optimum without the outcomes' noise.
+    pub regret: Option<(f64, f64)>,
     pub score: Option<f64>,
     pub prost_score: Option<f64>,
     /// Ours against PROST's mean, given both runs' noise (see [`verdict`]).
@@ -522,18 +527,19 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
     let t = b.config.time_per_decision.map(|d| d.as_secs_f64());
     let _ = writeln!(
         out,
-        "planner {} ({} s per decision), {} rounds per instance; PROST, noop and random from anchors.md where given (else our simulator, marked *); optimum: value iteration, where the instance is small enough",
+        "planner {} ({} s per decision), {} rounds per instance; PROST, noop and random from anchors.md where given (else our simulator, marked *); optimum: value iteration, where the instance is small enough; regret: the loss per round against it, V*(s) − Q*(s, a) summed over the steps taken",
         b.planner,
         t.map(|t| t.to_string()).unwrap_or("no time limit".into()),
         b.rounds
     );
     let _ = writeln!(
         out,
-        "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>8} {:>9} {:>10}",
+        "{:<39} {:>18} {:>9} {:>9} {:>15} {:>9} {:>9} {:>6} {:>6} {:>8} {:>9} {:>10}",
         "instance",
         "ours mean ± se",
         "PROST",
         "optimum",
+        "regret ± se",
         "noop",
         "random",
         "score",
@@ -555,11 +561,14 @@ pub fn plan(shared: &Path, b: &PlanBench) -> std::io::Result<(String, Vec<PlanRo
         };
         let _ = writeln!(
             out,
-            "{:<39} {:>18} {:>9} {:>9} {:>9} {:>9} {:>6} {:>6} {:>8} {:>9.0} {:>10.0}",
+            "{:<39} {:>18} {:>9} {:>9} {:>15} {:>9} {:>9} {:>6} {:>6} {:>8} {:>9.0} {:>10.0}",
             format!("{} {}", r.domain.get(4..8).unwrap_or(""), r.instance),
             format!("{:.2} ± {:.2}", r.mean, r.se),
             f(r.prost),
             f(r.optimum),
+            r.regret
+                .map(|(m, se)| format!("{m:.2} ± {se:.2}"))
+                .unwrap_or("–".into()),
             format!("{:.2}{star}", r.noop),
             format!("{:.2}{star}", r.random),
             f(r.score),
@@ -622,6 +631,7 @@ fn plan_one(
         baseline_source: "relplan",
         prost: None,
         optimum: None,
+        regret: None,
         score: None,
         prost_score: None,
         vs_prost: None,
@@ -681,7 +691,29 @@ fn plan_one(
             return row;
         }
     };
-    match crate::sim::run::run(&task, policy.as_mut(), b.rounds, b.seed) {
+    let limits = crate::plan::vi::Limits {
+        max_states: 200_000,
+        max_transitions: 10_000_000,
+        max_uncertain: 20,
+    };
+    let mut regret = crate::plan::ValueIteration::solve(&task, &limits)
+        .ok()
+        .filter(|_| task.horizon.is_some())
+        .map(|vi| crate::plan::vi::Regret::new(&task, vi));
+    let mut record = |step: &crate::sim::run::Step| {
+        if let Some(r) = regret.as_mut() {
+            r.record(step);
+        }
+    };
+    let run = crate::sim::run::run_traced(
+        &task,
+        policy.as_mut(),
+        b.rounds,
+        b.seed,
+        &mut |_, _| {},
+        Some(&mut record),
+    );
+    match run {
         Ok(s) => {
             row.mean = s.mean;
             row.se = s.se;
@@ -697,13 +729,10 @@ fn plan_one(
         row.sim_steps_per_second = rep["sim_steps_per_second"].as_f64().unwrap_or(0.0);
     }
     row.prost = anchor.prost;
-    let limits = crate::plan::vi::Limits {
-        max_states: 200_000,
-        max_transitions: 10_000_000,
-        max_uncertain: 20,
-    };
-    if let Ok(vi) = crate::plan::ValueIteration::solve(&task, &limits) {
-        row.optimum = task.horizon.map(|h| vi.initial_value(h as u32));
+    if let Some(r) = &regret {
+        row.optimum = Some(r.optimum());
+        let (mean, _, se) = r.summary();
+        row.regret = Some((mean, se));
     }
     let base = row.noop.max(row.random);
     if let Some(p) = anchor.prost {

@@ -525,6 +525,7 @@ fn ids_values_beyond_the_searched_depth_follow_the_leaf_assumption() {
     let cfg = Config {
         ids_budget: 10,
         heuristic_weight: 0.5,
+        ids_leaf: relplan::plan::IdsLeaf::Persist,
         ..iterations(1)
     };
     let (planner, _) = decide(&task, cfg, 1);
@@ -548,6 +549,7 @@ fn the_ids_cache_scales_a_state_s_values_to_the_steps_left() {
         let cfg = Config {
             ids_budget: 10,
             ids_cache: cache,
+            ids_leaf: relplan::plan::IdsLeaf::Persist,
             ..iterations(1)
         };
         let mut planner = Thts::new(&task, cfg).unwrap();

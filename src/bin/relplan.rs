@@ -577,13 +577,14 @@ struct SearchArgs {
     /// Simulated steps one IDS initialization may spend.
     #[arg(long)]
     ids_budget: Option<u64>,
-    /// What IDS assumes beyond the depth it searched: persist (the last
-    /// step's reward goes on) or average (the searched path's mean reward
-    /// goes on, as PROST scales it).
+    /// What IDS assumes beyond the depth it searched: average (the searched
+    /// path's mean reward goes on, as PROST scales it; the default) or
+    /// persist (the last step's reward goes on).
     #[arg(long)]
     ids_leaf: Option<relplan::plan::IdsLeaf>,
     /// Keep IDS's values per state for the whole run, whatever the steps to
-    /// go, scaled to the steps left (PROST's reward cache): true or false.
+    /// go, scaled to the steps left (PROST's reward cache): true (the
+    /// default) or false.
     #[arg(long)]
     ids_cache: Option<bool>,
     /// The factor on IDS's values when they initialize a node (PROST's
@@ -2009,9 +2010,9 @@ fn plan(args: PlanArgs) -> Result<i32> {
             return Ok(EXIT_PLANNER);
         }
     };
-    let optimum = if args.regret {
+    let mut regret = if args.regret {
         match relplan::plan::ValueIteration::solve(&task, &relplan::plan::vi::Limits::default()) {
-            Ok(vi) => Some(vi),
+            Ok(vi) => Some(relplan::plan::vi::Regret::new(&task, vi)),
             Err(e) => {
                 eprintln!("error: --regret needs the exact optimum: {e}");
                 return Ok(EXIT_PLANNER);
@@ -2020,10 +2021,6 @@ fn plan(args: PlanArgs) -> Result<i32> {
     } else {
         None
     };
-    let horizon = task.horizon.unwrap_or(0);
-    let mut regret_sim = relplan::sim::Simulator::new(&task);
-    let mut regrets: Vec<f64> = Vec::new();
-    let mut regret_unknown = 0u64;
     let bar = indicatif::ProgressBar::new(args.rounds as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} rounds, {elapsed}")
@@ -2045,18 +2042,8 @@ fn plan(args: PlanArgs) -> Result<i32> {
                 trace_error = Some(e);
             }
         }
-        if let Some(vi) = &optimum {
-            if regrets.len() <= step.round {
-                regrets.resize(step.round + 1, 0.0);
-            }
-            let left = horizon.saturating_sub(step.step).min(u32::MAX as u64) as u32;
-            match (
-                vi.value(step.state, left),
-                vi.q_value(&mut regret_sim, step.state, step.actions, left),
-            ) {
-                (Some(v), Some(q)) => regrets[step.round] += v - q,
-                _ => regret_unknown += 1,
-            }
+        if let Some(r) = regret.as_mut() {
+            r.record(step);
         }
     };
     let run = relplan::sim::run::run_traced(
@@ -2072,23 +2059,7 @@ fn plan(args: PlanArgs) -> Result<i32> {
         },
     );
     bar.finish_and_clear();
-    let regret = optimum.as_ref().map(|vi| {
-        let n = regrets.len().max(1) as f64;
-        let mean = regrets.iter().sum::<f64>() / n;
-        let sd = if regrets.len() > 1 {
-            (regrets.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-        } else {
-            0.0
-        };
-        serde_json::json!({
-            "optimum": vi.initial_value(horizon.min(u32::MAX as u64) as u32),
-            "mean": mean,
-            "sd": sd,
-            "se": sd / n.sqrt(),
-            "per_round": regrets,
-            "steps_not_valued": regret_unknown,
-        })
-    });
+    let regret = regret.as_ref().map(|r| r.to_json());
     if let (Some(path), Some(w)) = (&args.trace, trace.as_mut()) {
         if let Some(e) = trace_error.take().or_else(|| w.flush().err()) {
             return Err(e).with_context(|| format!("writing the trace {}", path.display()));

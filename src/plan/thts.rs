@@ -150,8 +150,8 @@ impl Default for Config {
             memory_bytes: 2 << 30,
             ids_budget: 400,
             ids_max_depth: 15,
-            ids_leaf: IdsLeaf::Persist,
-            ids_cache: false,
+            ids_leaf: IdsLeaf::Average,
+            ids_cache: true,
             reward_locks: true,
             prada: crate::plan::prada::Params::default(),
         }
@@ -264,7 +264,9 @@ pub struct Thts {
     /// With [`Config::ids_cache`]: per state, IDS's value of each of its
     /// reasonable actions divided by the discounted length of the steps
     /// left when it was searched.
-    ids_cache: FxHashMap<StateKey, Rc<[f64]>>,
+    ids_cache: FxHashMap<StateKey, Box<[f64]>>,
+    /// Values held in `ids_cache`; it is emptied at [`IDS_CACHE_VALUES`].
+    ids_cache_values: usize,
     ids_left: i64,
     path: Vec<(u32, u32, u32, f64)>,
     act_buf: Vec<f64>,
@@ -289,6 +291,10 @@ pub struct Thts {
     /// Why the configuration was changed for this task, if it was.
     pub notes: Vec<String>,
 }
+
+/// The most action values [`Config::ids_cache`] keeps (128 MiB of them)
+/// before it starts again.
+const IDS_CACHE_VALUES: usize = 1 << 24;
 
 /// Values closer than this are ties.
 const EPS: f64 = 1e-9;
@@ -341,6 +347,7 @@ impl Thts {
             tree: Tree::default(),
             ids_memo: FxHashMap::default(),
             ids_cache: FxHashMap::default(),
+            ids_cache_values: 0,
             ids_left: 0,
             path: Vec::new(),
             act_buf: task.noop(),
@@ -580,6 +587,9 @@ impl Thts {
     /// one-time goal reward, which leads into a lock, from being counted
     /// many times over (as scaling every searched sum by steps / depth
     /// would).
+    /// [`Thts::ids`] through the state cache of [`Config::ids_cache`]: a
+    /// state's values are searched once, kept per unit of the discounted
+    /// steps left, and scaled to the steps left whenever it comes again.
     fn ids_cached(
         &mut self,
         sim: &mut Simulator,
@@ -595,11 +605,15 @@ impl Thts {
             }
         }
         let qs = self.ids(sim, state, steps, legal)?;
-        if self.ids_cache.len() >= 1 << 20 {
+        if self.ids_cache_values + qs.len() > IDS_CACHE_VALUES {
             self.ids_cache.clear();
+            self.ids_cache_values = 0;
         }
-        let per_step: Rc<[f64]> = qs.iter().map(|q| q / length).collect();
-        self.ids_cache.insert(key, per_step);
+        let per_step: Box<[f64]> = qs.iter().map(|q| q / length).collect();
+        self.ids_cache_values += qs.len();
+        if let Some(old) = self.ids_cache.insert(key, per_step) {
+            self.ids_cache_values -= old.len();
+        }
         Ok(qs)
     }
 

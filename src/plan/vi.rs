@@ -358,3 +358,82 @@ impl Policy for ValueIteration {
         }))
     }
 }
+
+/// Each round's regret against the exact optimum: the sum over its steps of
+/// V*(s) − Q*(s, a) for the actions taken. Its mean estimates optimum −
+/// expected return; the difference of the two is a sum of zero-mean terms
+/// (each step's outcome against its expectation), so the regret is free of
+/// the outcomes' noise and needs far fewer rounds to tell planners apart.
+pub struct Regret<'a> {
+    vi: ValueIteration,
+    sim: Simulator<'a>,
+    horizon: u64,
+    per_round: Vec<f64>,
+    /// Steps in states (or with successors) value iteration did not reach.
+    pub not_valued: u64,
+}
+
+impl<'a> Regret<'a> {
+    pub fn new(task: &'a GroundTask, vi: ValueIteration) -> Regret<'a> {
+        Regret {
+            vi,
+            sim: Simulator::new(task),
+            horizon: task.horizon.unwrap_or(0),
+            per_round: Vec::new(),
+            not_valued: 0,
+        }
+    }
+
+    /// Adds one step of a run (see [`crate::sim::run::run_traced`]).
+    pub fn record(&mut self, step: &crate::sim::run::Step) {
+        if self.per_round.len() <= step.round {
+            self.per_round.resize(step.round + 1, 0.0);
+        }
+        let left = self.horizon.saturating_sub(step.step).min(u32::MAX as u64) as u32;
+        match (
+            self.vi.value(step.state, left),
+            self.vi
+                .q_value(&mut self.sim, step.state, step.actions, left),
+        ) {
+            (Some(v), Some(q)) => self.per_round[step.round] += v - q,
+            _ => self.not_valued += 1,
+        }
+    }
+
+    /// The optimal expected return from the initial state.
+    pub fn optimum(&self) -> f64 {
+        self.vi
+            .initial_value(self.horizon.min(u32::MAX as u64) as u32)
+    }
+
+    pub fn per_round(&self) -> &[f64] {
+        &self.per_round
+    }
+
+    /// Mean, standard deviation and standard error over the rounds.
+    pub fn summary(&self) -> (f64, f64, f64) {
+        let r = &self.per_round;
+        let n = r.len().max(1) as f64;
+        let mean = r.iter().sum::<f64>() / n;
+        let sd = if r.len() > 1 {
+            (r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+        } else {
+            0.0
+        };
+        (mean, sd, sd / n.sqrt())
+    }
+
+    /// The regret as JSON: optimum, mean, sd, se, per_round,
+    /// steps_not_valued.
+    pub fn to_json(&self) -> serde_json::Value {
+        let (mean, sd, se) = self.summary();
+        serde_json::json!({
+            "optimum": self.optimum(),
+            "mean": mean,
+            "sd": sd,
+            "se": se,
+            "per_round": self.per_round,
+            "steps_not_valued": self.not_valued,
+        })
+    }
+}
