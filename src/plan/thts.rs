@@ -265,8 +265,9 @@ pub struct Thts {
     /// reasonable actions divided by the discounted length of the steps
     /// left when it was searched.
     ids_cache: FxHashMap<StateKey, Box<[f64]>>,
-    /// Values held in `ids_cache`; it is emptied at [`IDS_CACHE_VALUES`].
-    ids_cache_values: usize,
+    /// The estimated size of `ids_cache`; it is emptied at
+    /// [`IDS_CACHE_BYTES`].
+    ids_cache_bytes: usize,
     ids_left: i64,
     path: Vec<(u32, u32, u32, f64)>,
     act_buf: Vec<f64>,
@@ -292,9 +293,8 @@ pub struct Thts {
     pub notes: Vec<String>,
 }
 
-/// The most action values [`Config::ids_cache`] keeps (128 MiB of them)
-/// before it starts again.
-const IDS_CACHE_VALUES: usize = 1 << 24;
+/// The estimated size at which [`Config::ids_cache`] starts again.
+const IDS_CACHE_BYTES: usize = 256 << 20;
 
 /// Values closer than this are ties.
 const EPS: f64 = 1e-9;
@@ -347,7 +347,7 @@ impl Thts {
             tree: Tree::default(),
             ids_memo: FxHashMap::default(),
             ids_cache: FxHashMap::default(),
-            ids_cache_values: 0,
+            ids_cache_bytes: 0,
             ids_left: 0,
             path: Vec::new(),
             act_buf: task.noop(),
@@ -605,14 +605,18 @@ impl Thts {
             }
         }
         let qs = self.ids(sim, state, steps, legal)?;
-        if self.ids_cache_values + qs.len() > IDS_CACHE_VALUES {
+        // The table's slot, the key's and the values' allocations.
+        let bytes = |words: usize, values: usize| 64 + 8 * (words + values);
+        let cost = bytes(key.len(), qs.len());
+        if self.ids_cache_bytes + cost > IDS_CACHE_BYTES {
             self.ids_cache.clear();
-            self.ids_cache_values = 0;
+            self.ids_cache_bytes = 0;
         }
         let per_step: Box<[f64]> = qs.iter().map(|q| q / length).collect();
-        self.ids_cache_values += qs.len();
+        self.ids_cache_bytes += cost;
+        let words = key.len();
         if let Some(old) = self.ids_cache.insert(key, per_step) {
-            self.ids_cache_values -= old.len();
+            self.ids_cache_bytes -= bytes(words, old.len());
         }
         Ok(qs)
     }
