@@ -70,6 +70,9 @@ impl Default for Config {
 pub struct Entry {
     pub task: GroundTask,
     pub task_b64: String,
+    /// The instance's exact optimum, when [`Catalog::solve_optima`] found
+    /// it: every round's regret is then logged.
+    pub optimum: Option<relplan::plan::vi::Optimum>,
 }
 
 /// The instances of a directory, by name.
@@ -130,6 +133,7 @@ impl Catalog {
                 let entry = Entry {
                     task_b64: ptask::encode_task(&domain, &instance),
                     task,
+                    optimum: None,
                 };
                 cat.instances.insert(inst.name.clone(), Arc::new(entry));
             }
@@ -159,12 +163,50 @@ impl Catalog {
                 let entry = Entry {
                     task_b64: ptask::encode_task(&tr.domain_text, &tr.instance_text),
                     task,
+                    optimum: None,
                 };
                 cat.instances
                     .insert(tr.instance_name.clone(), Arc::new(entry));
             }
         }
         Ok((cat, problems))
+    }
+
+    /// Solves the instances named in `only` (every instance when it is
+    /// empty) that value iteration can enumerate within `limits`, so that
+    /// the server logs each round's regret against the optimum: the sum
+    /// over the turns of V*(s) − Q*(s, a) for the actions the client sent
+    /// (noop where they were refused). Returns, per instance tried, whether
+    /// it was solved or why not. Call before serving.
+    pub fn solve_optima(
+        &mut self,
+        only: &[String],
+        limits: &relplan::plan::vi::Limits,
+    ) -> Vec<(String, Result<(), String>)> {
+        let mut out = Vec::new();
+        for name in only {
+            if !self.instances.contains_key(name) {
+                out.push((name.clone(), Err("no such instance on this server".into())));
+            }
+        }
+        for (name, entry) in self.instances.iter_mut() {
+            if !only.is_empty() && !only.contains(name) {
+                continue;
+            }
+            let Some(e) = Arc::get_mut(entry) else {
+                out.push((name.clone(), Err("the instance is being served".into())));
+                continue;
+            };
+            match relplan::plan::ValueIteration::solve(&e.task, limits) {
+                Ok(vi) if e.task.horizon.is_some() => {
+                    e.optimum = Some(vi.into_optimum());
+                    out.push((name.clone(), Ok(())));
+                }
+                Ok(_) => out.push((name.clone(), Err("no finite horizon".into()))),
+                Err(err) => out.push((name.clone(), Err(err.to_string()))),
+            }
+        }
+        out
     }
 }
 
@@ -185,6 +227,11 @@ pub struct RoundRecord {
     pub errors: u64,
     /// horizon, terminal, time, error or disconnect.
     pub ended: String,
+    /// With the instance's optimum solved (`relplan serve --regret`): the
+    /// sum over the round's turns of V*(s) − Q*(s, a), the expected loss of
+    /// the actions taken against the optimal policy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regret: Option<f64>,
 }
 
 /// The JSON-lines results log: one line per finished round, flushed at once.
@@ -243,20 +290,30 @@ pub fn summarize(records: &[RoundRecord]) -> String {
             .push(r);
     }
     let mut out = format!(
-        "{:<20} {:<34} {:>6} {:>20} {:>8} {:>7}\n",
-        "client", "instance", "rounds", "mean ± se", "turns", "errors"
+        "{:<20} {:<34} {:>6} {:>20} {:>8} {:>7} {:>20}\n",
+        "client", "instance", "rounds", "mean ± se", "turns", "errors", "regret ± se"
     );
     for ((client, instance), rs) in groups {
         let rewards: Vec<f64> = rs.iter().map(|r| r.reward).collect();
         let (mean, _, se) = relplan::sim::run::summary(&rewards);
+        // Only when every round of the group was valued.
+        let regrets: Option<Vec<f64>> = rs.iter().map(|r| r.regret).collect();
+        let regret = match regrets {
+            Some(v) if !v.is_empty() => {
+                let (m, _, se) = relplan::sim::run::summary(&v);
+                format!("{m:.4} ± {se:.4}")
+            }
+            _ => "–".to_string(),
+        };
         out.push_str(&format!(
-            "{:<20} {:<34} {:>6} {:>20} {:>8} {:>7}\n",
+            "{:<20} {:<34} {:>6} {:>20} {:>8} {:>7} {:>20}\n",
             client,
             instance,
             rs.len(),
             format!("{mean:.4} ± {se:.4}"),
             rs.iter().map(|r| r.turns).sum::<u64>(),
-            rs.iter().map(|r| r.errors).sum::<u64>()
+            rs.iter().map(|r| r.errors).sum::<u64>(),
+            regret
         ));
     }
     out
@@ -521,6 +578,8 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
     let task = &entry.task;
     let names = Names::new(task);
     let mut sim = Simulator::new(task);
+    // Valuing the actions must not touch the round's simulator.
+    let mut judge = entry.optimum.as_ref().map(|o| (o, Simulator::new(task)));
     let mut r: SimRng = rng(seed);
     let pomdp = !task.observs.is_empty();
     let horizon = task
@@ -563,6 +622,7 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
         let mut last_reward = 0.0;
         let mut turns = 0u64;
         let mut errors = 0u64;
+        let mut regret = judge.as_ref().map(|_| 0.0);
         let mut ended = "horizon";
         for turn in 0..horizon {
             if let Some(t) = &task.terminate_when {
@@ -640,6 +700,17 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
                 }
                 actions.copy_from_slice(&noop);
             }
+            if let (Some((opt, vsim)), Some(acc_regret)) = (judge.as_mut(), regret.as_mut()) {
+                let left = (horizon - turn).min(u32::MAX as u64) as u32;
+                match (
+                    opt.value(&state, left),
+                    opt.q_value(vsim, &state, &actions, left),
+                ) {
+                    (Some(v), Some(q)) => *acc_regret += v - q,
+                    // A state value iteration never reached: unknown.
+                    _ => regret = None,
+                }
+            }
             let reward = match sim.step_checked(&state, &actions, &mut r) {
                 Ok(rw) => rw,
                 Err(e) => {
@@ -676,6 +747,7 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
             round_start,
             errors,
             ended,
+            regret,
         );
         c.send(&ServerMessage::RoundEnd {
             instance: problem.clone(),
@@ -725,6 +797,7 @@ fn log_round(
     start: Instant,
     errors: u64,
     ended: &str,
+    regret: Option<f64>,
 ) {
     let rec = RoundRecord {
         instance: instance.to_string(),
@@ -737,6 +810,7 @@ fn log_round(
         time_used_ms: start.elapsed().as_millis() as u64,
         errors,
         ended: ended.to_string(),
+        regret,
     };
     if let Err(e) = sh.log.append(&rec) {
         tracing::error!("cannot write the results log: {e}");

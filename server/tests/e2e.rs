@@ -71,13 +71,18 @@ fn temp_log(name: &str) -> PathBuf {
 
 /// Runs `f` (blocking client code) against a server on an ephemeral port.
 fn with_server<T>(cfg: Config, f: impl FnOnce(SocketAddr) -> T) -> T {
+    with_catalog(cfg, catalog(), f)
+}
+
+/// [`with_server`] serving `cat`.
+fn with_catalog<T>(cfg: Config, cat: Catalog, f: impl FnOnce(SocketAddr) -> T) -> T {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .unwrap();
     let running = rt
-        .block_on(relplan_server::start(Config { port: 0, ..cfg }, catalog()))
+        .block_on(relplan_server::start(Config { port: 0, ..cfg }, cat))
         .unwrap();
     let addr = running.addr;
     let out = f(addr);
@@ -655,6 +660,72 @@ async fn the_session_time_limit_ends_the_session_on_the_paused_clock() {
     running.shutdown(Duration::from_millis(10)).await;
 }
 
+/// With the instance's optimum solved (`relplan serve --regret`), every
+/// logged round carries its regret, the sum of V*(s) − Q*(s, a) over the
+/// turns: zero for a client that plays value iteration's policy, and for
+/// noop on Triangle Tireworld (which changes nothing) exactly the optimum
+/// minus its reward.
+#[test]
+fn the_server_logs_each_round_s_regret_against_the_optimum() {
+    let (mut cat, _) = Catalog::load(&repo().join("domains/triangle-tireworld")).unwrap();
+    let only = [
+        "triangle_tireworld_1".to_string(),
+        "no_such_instance".to_string(),
+    ];
+    let solved = cat.solve_optima(&only, &relplan::plan::vi::Limits::default());
+    assert_eq!(solved.len(), 2, "{solved:?}");
+    assert!(
+        solved
+            .iter()
+            .any(|(n, r)| n == "triangle_tireworld_1" && r.is_ok()),
+        "{solved:?}"
+    );
+    assert!(
+        solved
+            .iter()
+            .any(|(n, r)| n == "no_such_instance" && r.is_err()),
+        "{solved:?}"
+    );
+    let task = cat.instances["triangle_tireworld_1"].task.clone();
+    let optimum = relplan::plan::ValueIteration::solve(&task, &Default::default())
+        .unwrap()
+        .initial_value(task.horizon.unwrap() as u32);
+    let log = temp_log("regret");
+    let cfg = Config {
+        rounds: 3,
+        seed: 7,
+        log: Some(log.clone()),
+        ..Config::default()
+    };
+    with_catalog(cfg, cat, |addr| {
+        for planner in ["vi", "noop"] {
+            relplan_client::play(
+                &client_cfg(addr, "triangle_tireworld_1", planner),
+                &mut |_, _| {},
+            )
+            .unwrap();
+        }
+    });
+    let recs = records(&log);
+    assert_eq!(recs.len(), 6);
+    for r in &recs {
+        let regret = r.regret.expect("every round is valued");
+        if r.session == 1 {
+            assert!(
+                regret.abs() < 1e-9,
+                "value iteration's policy lost {regret}"
+            );
+        } else {
+            assert!(
+                (regret - (optimum - r.reward)).abs() < 1e-6,
+                "noop: regret {regret}, reward {}, optimum {optimum}",
+                r.reward
+            );
+        }
+    }
+    let _ = std::fs::remove_file(&log);
+}
+
 #[test]
 fn the_results_summary_groups_by_client_and_instance() {
     let recs: Vec<RoundRecord> = (0..4)
@@ -669,11 +740,16 @@ fn the_results_summary_groups_by_client_and_instance() {
             time_used_ms: 1,
             errors: 0,
             ended: "horizon".into(),
+            // Client y's rounds were valued against the optimum, x's not.
+            regret: (i >= 2).then_some(i as f64 * 2.0),
         })
         .collect();
     let s = relplan_server::summarize(&recs);
     assert!(s.contains("0.5000 ± 0.5000"), "{s}");
     assert!(s.contains("2.5000 ± 0.5000"), "{s}");
+    assert!(s.contains("5.0000 ± 1.0000"), "y's regret: {s}");
+    let x = s.lines().find(|l| l.starts_with('x')).unwrap();
+    assert!(x.trim_end().ends_with('–'), "x has no regret: {x}");
     let _ = Arc::new(());
 }
 

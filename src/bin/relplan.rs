@@ -490,6 +490,14 @@ struct ServeArgs {
     /// rddlsim's behaviour: a bad action or violated constraint ends the round.
     #[arg(long)]
     strict: bool,
+    /// Solve these instances (comma-separated; every instance when none is
+    /// named) by value iteration before serving, and log each round's
+    /// regret against the optimum: the sum over its turns of V*(s) −
+    /// Q*(s, a) for the actions the client sent. Grades any planner (PROST,
+    /// rddlsim's clients) without the outcomes' noise. Small boolean
+    /// instances only; solving a large one can take a minute to fail.
+    #[arg(long, value_name = "INSTANCES", num_args = 0.., value_delimiter = ',')]
+    regret: Option<Vec<String>>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -2170,10 +2178,18 @@ fn trace_line(
 }
 
 fn serve(args: ServeArgs) -> Result<i32> {
-    let (catalog, problems) = server::Catalog::load(&args.dir)
+    let (mut catalog, problems) = server::Catalog::load(&args.dir)
         .with_context(|| format!("loading {}", args.dir.display()))?;
     for p in &problems {
         eprintln!("warning: {p}");
+    }
+    if let Some(only) = &args.regret {
+        for (name, solved) in catalog.solve_optima(only, &relplan::plan::vi::Limits::default()) {
+            match solved {
+                Ok(()) => tracing::info!("{name}: solved; its rounds' regret is logged"),
+                Err(e) => eprintln!("warning: {name}: no regret logged: {e}"),
+            }
+        }
     }
     if catalog.instances.is_empty() {
         eprintln!("error: no instance to serve under {}", args.dir.display());

@@ -97,17 +97,24 @@ struct Choice {
 /// A solved instance: the optimal action for every reachable state and
 /// number of steps to go.
 pub struct ValueIteration {
-    coder: KeyCoder,
+    optimum: Optimum,
     space: ActionSpace,
+    /// `policy[t - 1][s]`: the optimal action set with `t` steps to go.
+    policy: Vec<Vec<u32>>,
+    pub states: usize,
+    pub transitions: usize,
+}
+
+/// The optimal values of a solved instance, without its policy: what
+/// V*(s) and Q*(s, a) need. Unlike [`ValueIteration`] it can be shared
+/// between threads (the server keeps one per instance).
+pub struct Optimum {
+    coder: KeyCoder,
     index: FxHashMap<StateKey, u32>,
     horizon: u32,
     /// `values[t][s]`: the optimal expected return from state `s` with `t`
     /// steps to go.
     values: Vec<Vec<f64>>,
-    /// `policy[t - 1][s]`: the optimal action set with `t` steps to go.
-    policy: Vec<Vec<u32>>,
-    pub states: usize,
-    pub transitions: usize,
     init: u32,
     /// Whether next states come from the per-fluent product (else from
     /// enumerating the step's draws), as in [`ValueIteration::solve`].
@@ -239,22 +246,53 @@ impl ValueIteration {
             policy.push(pi);
         }
         Ok(ValueIteration {
-            coder,
+            optimum: Optimum {
+                coder,
+                index: reached.index,
+                horizon,
+                values,
+                init: 0,
+                factored,
+                discount: g,
+                limits: limits.clone(),
+                terminate: task.terminate_when.clone(),
+            },
             space,
-            index: reached.index,
-            horizon,
-            values,
             policy,
             states: n,
             transitions: outcomes.len(),
-            init: 0,
-            factored,
-            discount: g,
-            limits: limits.clone(),
-            terminate: task.terminate_when.clone(),
         })
     }
 
+    /// The optimal expected return from the initial state with `steps` to
+    /// go (at most the horizon).
+    pub fn initial_value(&self, steps: u32) -> f64 {
+        self.optimum.initial_value(steps)
+    }
+
+    /// The optimal expected return from `state`, if it is reachable.
+    pub fn value(&self, state: &[f64], steps: u32) -> Option<f64> {
+        self.optimum.value(state, steps)
+    }
+
+    /// Q*(state, actions): see [`Optimum::q_value`].
+    pub fn q_value(
+        &self,
+        sim: &mut Simulator,
+        state: &[f64],
+        actions: &[f64],
+        steps: u32,
+    ) -> Option<f64> {
+        self.optimum.q_value(sim, state, actions, steps)
+    }
+
+    /// The optimal values alone, without the policy.
+    pub fn into_optimum(self) -> Optimum {
+        self.optimum
+    }
+}
+
+impl Optimum {
     /// The optimal expected return from the initial state with `steps` to
     /// go (at most the horizon).
     pub fn initial_value(&self, steps: u32) -> f64 {
@@ -266,9 +304,12 @@ impl ValueIteration {
         let s = *self.index.get(&self.coder.key(state))?;
         Some(self.values[steps.min(self.horizon) as usize][s as usize])
     }
-}
 
-impl ValueIteration {
+    /// The horizon the values were computed for.
+    pub fn horizon(&self) -> u32 {
+        self.horizon
+    }
+
     /// The optimal expected return from `state` with `steps` to go when
     /// `actions` are taken first and the optimal policy after:
     /// Q*(state, actions). `None` when the state or one of its successors
@@ -337,8 +378,9 @@ impl Policy for ValueIteration {
         _rng: &mut SimRng,
         out: &mut [f64],
     ) {
-        let t = steps_left.min(self.horizon as u64) as usize;
-        let a = match self.index.get(&self.coder.key(state)) {
+        let o = &self.optimum;
+        let t = steps_left.min(o.horizon as u64) as usize;
+        let a = match o.index.get(&o.coder.key(state)) {
             Some(&s) if t > 0 => self.policy[t - 1][s as usize],
             Some(_) => super::actions::NOOP,
             None => {
@@ -353,8 +395,8 @@ impl Policy for ValueIteration {
         Some(serde_json::json!({
             "states": self.states,
             "transitions": self.transitions,
-            "horizon": self.horizon,
-            "initial_value": self.initial_value(self.horizon),
+            "horizon": self.optimum.horizon,
+            "initial_value": self.initial_value(self.optimum.horizon),
         }))
     }
 }
@@ -365,7 +407,7 @@ impl Policy for ValueIteration {
 /// (each step's outcome against its expectation), so the regret is free of
 /// the outcomes' noise and needs far fewer rounds to tell planners apart.
 pub struct Regret<'a> {
-    vi: ValueIteration,
+    vi: Optimum,
     sim: Simulator<'a>,
     horizon: u64,
     per_round: Vec<f64>,
@@ -376,7 +418,7 @@ pub struct Regret<'a> {
 impl<'a> Regret<'a> {
     pub fn new(task: &'a GroundTask, vi: ValueIteration) -> Regret<'a> {
         Regret {
-            vi,
+            vi: vi.into_optimum(),
             sim: Simulator::new(task),
             horizon: task.horizon.unwrap_or(0),
             per_round: Vec::new(),
