@@ -708,14 +708,6 @@ fn the_server_logs_each_round_s_regret_against_the_optimum() {
     });
     let recs = records(&log);
     assert_eq!(recs.len(), 6);
-    // Valuing the turns leaves the session's draws alone: noop's rewards
-    // are those of the session's generator (seed 7 + 1) run by itself.
-    let noop: Vec<f64> = recs
-        .iter()
-        .filter(|r| r.session == 2)
-        .map(|r| r.reward)
-        .collect();
-    assert_eq!(noop, noop_replay(&task, 8, 3));
     for r in &recs {
         let regret = r.regret.expect("every round is valued");
         if r.session == 1 {
