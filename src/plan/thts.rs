@@ -578,15 +578,6 @@ impl Thts {
         Ok(total)
     }
 
-    /// IDS: the value of each legal action under the most-likely
-    /// determinization, searched as deep as `ids_budget` simulated steps
-    /// allow (depth 1 always). A state reached that is a reward lock is
-    /// valued exactly; beyond the depth searched, [`IdsLeaf`] says what is
-    /// assumed: the last step's reward persists, or the searched path's
-    /// mean reward does. Valuing a path into a lock exactly keeps a
-    /// one-time goal reward, which leads into a lock, from being counted
-    /// many times over (as scaling every searched sum by steps / depth
-    /// would).
     /// [`Thts::ids`] through the state cache of [`Config::ids_cache`]: a
     /// state's values are searched once, kept per unit of the discounted
     /// steps left, and scaled to the steps left whenever it comes again.
@@ -621,6 +612,15 @@ impl Thts {
         Ok(qs)
     }
 
+    /// IDS: the value of each legal action under the most-likely
+    /// determinization, searched as deep as `ids_budget` simulated steps
+    /// allow (depth 1 always). A state reached that is a reward lock is
+    /// valued exactly; beyond the depth searched, [`IdsLeaf`] says what is
+    /// assumed: the last step's reward persists, or the searched path's
+    /// mean reward does. Valuing a path into a lock exactly keeps a
+    /// one-time goal reward, which leads into a lock, from being counted
+    /// many times over (as scaling every searched sum by steps / depth
+    /// would).
     fn ids(
         &mut self,
         sim: &mut Simulator,
