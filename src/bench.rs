@@ -696,9 +696,9 @@ fn plan_one(
         max_transitions: 10_000_000,
         max_uncertain: 20,
     };
+    // Value iteration refuses a task without a finite horizon.
     let mut regret = crate::plan::ValueIteration::solve(&task, &limits)
         .ok()
-        .filter(|_| task.horizon.is_some())
         .map(|vi| crate::plan::vi::Regret::new(&task, vi));
     let mut record = |step: &crate::sim::run::Step| {
         if let Some(r) = regret.as_mut() {

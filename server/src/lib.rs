@@ -197,12 +197,12 @@ impl Catalog {
                 out.push((name.clone(), Err("the instance is being served".into())));
                 continue;
             };
+            // Value iteration refuses a task without a finite horizon.
             match relplan::plan::ValueIteration::solve(&e.task, limits) {
-                Ok(vi) if e.task.horizon.is_some() => {
+                Ok(vi) => {
                     e.optimum = Some(vi.into_optimum());
                     out.push((name.clone(), Ok(())));
                 }
-                Ok(_) => out.push((name.clone(), Err("no finite horizon".into()))),
                 Err(err) => out.push((name.clone(), Err(err.to_string()))),
             }
         }
@@ -702,13 +702,10 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
             }
             if let (Some((opt, vsim)), Some(acc_regret)) = (judge.as_mut(), regret.as_mut()) {
                 let left = (horizon - turn).min(u32::MAX as u64) as u32;
-                match (
-                    opt.value(&state, left),
-                    opt.q_value(vsim, &state, &actions, left),
-                ) {
-                    (Some(v), Some(q)) => *acc_regret += v - q,
+                match opt.loss(vsim, &state, &actions, left) {
+                    Some(l) => *acc_regret += l,
                     // A state value iteration never reached: unknown.
-                    _ => regret = None,
+                    None => regret = None,
                 }
             }
             let reward = match sim.step_checked(&state, &actions, &mut r) {

@@ -275,17 +275,6 @@ impl ValueIteration {
         self.optimum.value(state, steps)
     }
 
-    /// Q*(state, actions): see [`Optimum::q_value`].
-    pub fn q_value(
-        &self,
-        sim: &mut Simulator,
-        state: &[f64],
-        actions: &[f64],
-        steps: u32,
-    ) -> Option<f64> {
-        self.optimum.q_value(sim, state, actions, steps)
-    }
-
     /// The optimal values alone, without the policy.
     pub fn into_optimum(self) -> Optimum {
         self.optimum
@@ -305,9 +294,17 @@ impl Optimum {
         Some(self.values[steps.min(self.horizon) as usize][s as usize])
     }
 
-    /// The horizon the values were computed for.
-    pub fn horizon(&self) -> u32 {
-        self.horizon
+    /// What taking `actions` in `state` with `steps` to go loses against
+    /// the optimal policy: V*(state) − Q*(state, actions); `None` where
+    /// [`Optimum::q_value`] is.
+    pub fn loss(
+        &self,
+        sim: &mut Simulator,
+        state: &[f64],
+        actions: &[f64],
+        steps: u32,
+    ) -> Option<f64> {
+        Some(self.value(state, steps)? - self.q_value(sim, state, actions, steps)?)
     }
 
     /// The optimal expected return from `state` with `steps` to go when
@@ -432,13 +429,9 @@ impl<'a> Regret<'a> {
             self.per_round.resize(step.round + 1, 0.0);
         }
         let left = self.horizon.saturating_sub(step.step).min(u32::MAX as u64) as u32;
-        match (
-            self.vi.value(step.state, left),
-            self.vi
-                .q_value(&mut self.sim, step.state, step.actions, left),
-        ) {
-            (Some(v), Some(q)) => self.per_round[step.round] += v - q,
-            _ => self.not_valued += 1,
+        match self.vi.loss(&mut self.sim, step.state, step.actions, left) {
+            Some(l) => self.per_round[step.round] += l,
+            None => self.not_valued += 1,
         }
     }
 
