@@ -560,3 +560,102 @@ instance v1 { domain = v; non-fluents = vnf; max-nondef-actions = 1; horizon = 1
         assert!((total - 1.0).abs() < 1e-9, "shares add up to {total}");
     }
 }
+
+/// The two ways a step indexes its tables (reading each parent, or
+/// extracting bits from a packed mirror of the values, the default where
+/// the processor has BMI2) give the same steps on every corpus instance:
+/// the same next state, interm and observation values, reward and
+/// violations, bit for bit, along random runs and from random states.
+#[test]
+fn both_table_indices_give_the_same_steps() {
+    use rand::RngExt;
+    if !Simulator::new(&corpus_task("sysadmin_inst_mdp__1", "2011")).set_bit_index(true) {
+        eprintln!("skipped: this processor has no BMI2, so steps read each parent");
+        return;
+    }
+    let same = |a: &[f64], b: &[f64]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    };
+    let mut n = 0;
+    let mut violations = 0;
+    for set in relplan::lint::collect_sets(&[shared().join("corpus/rddl")]).unwrap() {
+        let r = check_files(&set, &CheckOptions::default()).unwrap();
+        for i in 0..r.model.instances.len() {
+            let task = ground::ground(&r.model, i).unwrap();
+            let mut gather = Simulator::new(&task);
+            let mut extract = Simulator::new(&task);
+            gather.set_bit_index(false);
+            assert!(extract.set_bit_index(true));
+            let mut policy = RandomBool::new();
+            let mut pick = rng(7 + n as u64);
+            let mut state = task.init.clone();
+            let mut actions = task.noop();
+            for step in 0..60 {
+                if step % 20 == 0 {
+                    state.copy_from_slice(&task.init);
+                }
+                // Every third step from a random state, whatever it is.
+                if step % 3 == 2 {
+                    for (v, f) in state.iter_mut().zip(&task.state) {
+                        if f.range == ground::Range::Bool {
+                            *v = pick.random_range(0..2u32) as f64;
+                        }
+                    }
+                }
+                policy.act(&mut gather, &state, 40, &mut pick, &mut actions);
+                // Now and then an action set that may break the constraints.
+                if step % 5 == 4 {
+                    for (v, a) in actions.iter_mut().zip(&task.actions) {
+                        if a.range == ground::Range::Bool && pick.random_range(0..4u32) == 0 {
+                            *v = 1.0;
+                        }
+                    }
+                }
+                let seed = pick.random_range(0..u64::MAX);
+                let a = gather.step_checked(&state, &actions, &mut rng(seed));
+                let b = extract.step_checked(&state, &actions, &mut rng(seed));
+                match (&a, &b) {
+                    (Ok(x), Ok(y)) => assert!(
+                        x.to_bits() == y.to_bits()
+                            && same(&gather.next, &extract.next)
+                            && same(&gather.interm, &extract.interm)
+                            && same(&gather.observ, &extract.observ),
+                        "{}: step {step} differs",
+                        task.instance
+                    ),
+                    (Err(x), Err(y)) => {
+                        assert_eq!(x.to_string(), y.to_string(), "{}", task.instance);
+                        violations += 1;
+                    }
+                    _ => panic!("{}: step {step}: {a:?} against {b:?}", task.instance),
+                }
+                // The determinization and the unchecked step as well.
+                let x = gather.step_most_likely(&state, &actions).ok();
+                let y = extract.step_most_likely(&state, &actions).ok();
+                assert_eq!(
+                    x.map(f64::to_bits),
+                    y.map(f64::to_bits),
+                    "{}",
+                    task.instance
+                );
+                assert!(same(&gather.next, &extract.next), "{}", task.instance);
+                let x = gather.step(&state, &actions, &mut rng(seed)).ok();
+                let y = extract.step(&state, &actions, &mut rng(seed)).ok();
+                assert_eq!(
+                    x.map(f64::to_bits),
+                    y.map(f64::to_bits),
+                    "{}",
+                    task.instance
+                );
+                assert!(same(&gather.next, &extract.next), "{}", task.instance);
+                if a.is_ok() {
+                    state.copy_from_slice(&extract.next);
+                }
+            }
+            n += 1;
+        }
+    }
+    assert_eq!(n, 320);
+    // The runs reach both kinds of step.
+    assert!(violations > 0);
+}

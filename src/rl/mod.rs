@@ -1230,7 +1230,13 @@ pub fn run_changing(
                             }
                         }
                     }
-                    if agent.k(&ns, a) < cfg.zeta {
+                    let k = agent.k(&ns, a);
+                    if k < cfg.zeta {
+                        tracing::debug!(
+                            "rl: run {run} episode {} step {step}: explores {} (known {k} times)",
+                            ep + 1,
+                            task.actions[a].name
+                        );
                         e.exploratory += 1;
                     }
                     choice = Some(a);

@@ -445,6 +445,7 @@ impl<'t> Frontier<'t> {
                 parents,
                 table,
                 bernoulli,
+                ..
             } => {
                 let mut base = 0usize;
                 let mut uncertain: Vec<(usize, f64)> = Vec::new();

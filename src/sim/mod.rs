@@ -94,12 +94,93 @@ pub const TABLE_BUDGET: usize = 4 << 20;
 /// parents' values to its value (or to its probability of being true).
 enum Kernel<'t> {
     Table {
-        /// Indices into the simulator's value buffer.
+        /// Indices into the simulator's value buffer, in increasing order:
+        /// bit `j` of a table index is the truth of `parents[j]`.
         parents: Box<[u32]>,
+        /// The same parents as masks on the words of the packed mirror of
+        /// the value buffer ([`Simulator::bits`]), for the bit-extract index.
+        segs: Box<[Seg]>,
         table: Box<[f64]>,
         bernoulli: bool,
     },
     Code(&'t Code),
+}
+
+/// The parents of a table that sit in one 64-bit word of the packed value
+/// mirror: extracting `mask`'s bits of the word (in increasing order) gives
+/// the table index's bits from `shift` on.
+#[derive(Clone, Copy, Debug)]
+struct Seg {
+    word: u32,
+    shift: u32,
+    mask: u64,
+}
+
+/// The segments of sorted parents.
+fn segments(parents: &[u32]) -> Box<[Seg]> {
+    let mut segs: Vec<Seg> = Vec::new();
+    for (j, &p) in parents.iter().enumerate() {
+        let (word, bit) = (p / 64, p % 64);
+        match segs.last_mut() {
+            Some(s) if s.word == word => s.mask |= 1 << bit,
+            _ => segs.push(Seg {
+                word,
+                shift: j as u32,
+                mask: 1 << bit,
+            }),
+        }
+    }
+    segs.into_boxed_slice()
+}
+
+/// Whether this processor extracts bits (BMI2's `pext`) in a few cycles:
+/// every x86-64 with BMI2 but AMD's before Zen 3 (family 0x19), where
+/// `pext` is microcoded and slower than reading the parents one by one.
+fn fast_bit_extract() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if !has_extract() {
+            return false;
+        }
+        #[allow(unused_unsafe)]
+        let (vendor, sig) = unsafe {
+            let v = std::arch::x86_64::__cpuid(0);
+            (v, std::arch::x86_64::__cpuid(1).eax)
+        };
+        let amd = (vendor.ebx, vendor.edx, vendor.ecx) == (0x6874_7541, 0x6974_6e65, 0x444d_4163);
+        let base = (sig >> 8) & 0xf;
+        let family = if base == 0xf {
+            base + ((sig >> 20) & 0xff)
+        } else {
+            base
+        };
+        !amd || family >= 0x19
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Whether the processor has what the bit-extract path is compiled for.
+#[cfg(target_arch = "x86_64")]
+fn has_extract() -> bool {
+    std::arch::is_x86_feature_detected!("bmi2") && std::arch::is_x86_feature_detected!("avx2")
+}
+
+/// A table index from the packed mirror, with BMI2's bit extract.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "bmi2")]
+#[inline]
+unsafe fn extract_index(segs: &[Seg], bits: &[u64]) -> usize {
+    let mut idx = 0u64;
+    for s in segs {
+        // SAFETY: `Simulator::kernel` makes segments only for parents inside
+        // the value buffer, whose mirror has a word for every 64 values.
+        let w = unsafe { *bits.get_unchecked(s.word as usize) };
+        idx |= std::arch::x86_64::_pext_u64(w, s.mask) << s.shift;
+    }
+    idx as usize
 }
 
 /// Where each kind of value sits in the simulator's one value buffer.
@@ -123,6 +204,20 @@ pub struct Simulator<'t> {
     noop: Vec<f64>,
     /// `[state | actions | interm | next]`: tables read their parents here.
     vals: Vec<f64>,
+    /// A packed mirror of `vals` (bit `p % 64` of word `p / 64` is whether
+    /// `vals[p]` is nonzero), kept only during a step on the bit-extract path.
+    bits: Vec<u64>,
+    /// Whether steps index tables by extracting bits from `bits` (on
+    /// processors where that is fast) instead of reading each parent.
+    bit_index: bool,
+    /// The interm and next values some table reads, as a mask over `bits`:
+    /// only those are mirrored as a step computes them (a store to a word
+    /// the next table reads would chain every lookup to the one before).
+    watched: Vec<u64>,
+    /// Whether the action preconditions read only the state and actions,
+    /// so that a checked step on the bit-extract path can check them from
+    /// the packed mirror without loading interm and next values.
+    plain_preconds: bool,
     lay: Layout,
     kernels: Vec<Kernel<'t>>,
     interm_k: std::ops::Range<usize>,
@@ -265,6 +360,13 @@ fn table_value<R: Rng + ?Sized>(
     rng: &mut R,
     mode: Mode,
 ) -> f64 {
+    let idx = gather_index(parents, table, vals);
+    table_entry(table, idx, bernoulli, rng, mode)
+}
+
+/// A table index read parent by parent from the value buffer.
+#[inline(always)]
+fn gather_index(parents: &[u32], table: &[f64], vals: &[f64]) -> usize {
     debug_assert!(parents.iter().all(|&p| (p as usize) < vals.len()));
     debug_assert_eq!(table.len(), 1 << parents.len());
     // SAFETY: `Simulator::kernel` builds tables only with parents inside the
@@ -282,6 +384,20 @@ fn table_value<R: Rng + ?Sized>(
         idx |= bit(p) << shift;
         shift += 1;
     }
+    idx
+}
+
+/// A table's value at an index: the entry, or a draw from it for a
+/// Bernoulli table.
+#[inline(always)]
+fn table_entry<R: Rng + ?Sized>(
+    table: &[f64],
+    idx: usize,
+    bernoulli: bool,
+    rng: &mut R,
+    mode: Mode,
+) -> f64 {
+    debug_assert!(idx < table.len());
     // SAFETY: `idx` has one bit per parent, and the table has 2^parents entries
     // (checked when it is built).
     let v = unsafe { *table.get_unchecked(idx) };
@@ -312,7 +428,48 @@ fn kernel_value<R: Rng + ?Sized>(
             parents,
             table,
             bernoulli,
+            ..
         } => Ok(table_value(parents, table, *bernoulli, vals, rng, mode)),
+        Kernel::Code(code) => eval_boxed(&code.ops, &Ctx::of(vals, lay), stack, rng, mode),
+    }
+}
+
+/// [`kernel_value`] in a step: with `EXTRACT`, tables are indexed from the
+/// packed mirror `bits` (which the caller keeps up to date), and the
+/// caller must run on a processor with BMI2.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn step_kernel_value<const EXTRACT: bool, R: Rng + ?Sized>(
+    k: &Kernel,
+    vals: &[f64],
+    bits: &[u64],
+    lay: Layout,
+    stack: &mut Vec<f64>,
+    rng: &mut R,
+    mode: Mode,
+) -> Result<f64, SimError> {
+    match k {
+        Kernel::Table {
+            parents,
+            segs,
+            table,
+            bernoulli,
+        } => {
+            #[cfg(target_arch = "x86_64")]
+            let idx = if EXTRACT {
+                // SAFETY: EXTRACT is set only on processors with BMI2.
+                let _ = parents;
+                unsafe { extract_index(segs, bits) }
+            } else {
+                gather_index(parents, table, vals)
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let idx = {
+                let _ = (segs, bits);
+                gather_index(parents, table, vals)
+            };
+            Ok(table_entry(table, idx, *bernoulli, rng, mode))
+        }
         Kernel::Code(code) => eval_boxed(&code.ops, &Ctx::of(vals, lay), stack, rng, mode),
     }
 }
@@ -345,6 +502,10 @@ impl<'t> Simulator<'t> {
             observ: vec![0.0; task.observs.len()],
             noop: task.noop(),
             vals: vec![0.0; 2 * ns + na + ni],
+            bits: vec![0; (2 * ns + na + ni).div_ceil(64)],
+            bit_index: fast_bit_extract(),
+            watched: vec![0; (2 * ns + na + ni).div_ceil(64)],
+            plain_preconds: false,
             lay,
             kernels: Vec::new(),
             interm_k: 0..0,
@@ -410,6 +571,20 @@ impl<'t> Simulator<'t> {
         );
         sim.invariant_k = add(&mut sim, task.invariants.iter().map(|c| &c.code).collect());
         sim.precond_readers = sim.precondition_readers();
+        sim.plain_preconds = sim.precond_k.clone().all(|k| match &sim.kernels[k] {
+            Kernel::Table { parents, .. } => parents.iter().all(|&p| (p as usize) < lay.interm),
+            Kernel::Code(code) => code
+                .refs()
+                .iter()
+                .all(|r| !matches!(r, Op::Interm(_) | Op::Next(_))),
+        });
+        for k in &sim.kernels {
+            if let Kernel::Table { parents, .. } = k {
+                for &p in parents.iter().filter(|&&p| p as usize >= lay.interm) {
+                    sim.watched[p as usize / 64] |= 1 << (p % 64);
+                }
+            }
+        }
         sim
     }
 
@@ -450,7 +625,7 @@ impl<'t> Simulator<'t> {
             return fallback(codes);
         }
         let lay = self.lay;
-        let parents: Vec<u32> = refs
+        let mut parents: Vec<u32> = refs
             .iter()
             .map(|r| match *r {
                 Op::State(i) => i,
@@ -460,6 +635,9 @@ impl<'t> Simulator<'t> {
                 _ => 0,
             })
             .collect();
+        // In buffer order, so that the bits of each word of the packed
+        // mirror come out of a bit extract in the table's order.
+        parents.sort_unstable();
         // Evaluate on every assignment of the parents.
         let mut vals = vec![0.0; self.vals.len()];
         let mut table = Vec::with_capacity(1 << parents.len());
@@ -484,10 +662,13 @@ impl<'t> Simulator<'t> {
             table.push(sum);
         }
         self.table_entries += table.len();
-        // What `table_value` relies on to index without bounds checks.
+        // What `table_value` and `extract_index` rely on to index without
+        // bounds checks.
         assert!(parents.iter().all(|&p| (p as usize) < self.vals.len()));
+        assert!(parents.len() <= self.bits.len() * 64);
         assert_eq!(table.len(), 1 << parents.len());
         Kernel::Table {
+            segs: segments(&parents),
             parents: parents.into_boxed_slice(),
             table: table.into_boxed_slice(),
             bernoulli,
@@ -542,6 +723,11 @@ impl<'t> Simulator<'t> {
         let lay = self.lay;
         self.vals[..lay.actions].copy_from_slice(state);
         self.vals[lay.actions..lay.interm].copy_from_slice(actions);
+        #[cfg(target_arch = "x86_64")]
+        if self.bit_index && self.plain_preconds {
+            // SAFETY: `bit_index` is set only where BMI2 and AVX2 were detected.
+            return unsafe { self.step_checked_extract(rng) };
+        }
         if !self.precond_k.is_empty() {
             self.vals[lay.interm..lay.next].fill(0.0);
             self.vals[lay.next..].copy_from_slice(state);
@@ -575,49 +761,165 @@ impl<'t> Simulator<'t> {
         mode: Mode,
         given: &[(usize, f64)],
     ) -> Result<(), SimError> {
+        self.interms_given::<false, R>(rng, mode, given)
+    }
+
+    /// The interm values, in level order, each written to the value buffer
+    /// (and, with `EXTRACT`, to its packed mirror).
+    #[inline(always)]
+    fn interms_given<const EXTRACT: bool, R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        mode: Mode,
+        given: &[(usize, f64)],
+    ) -> Result<(), SimError> {
         let lay = self.lay;
         for (j, k) in self.interm_k.clone().enumerate() {
             let v = match given.iter().find(|(i, _)| *i == j) {
                 Some(&(_, v)) => v,
-                None => kernel_value(
+                None => step_kernel_value::<EXTRACT, R>(
                     &self.kernels[k],
                     &self.vals,
+                    &self.bits,
                     lay,
                     &mut self.stack,
                     rng,
                     mode,
                 )?,
             };
-            self.vals[lay.interm + j] = v;
+            self.write::<EXTRACT>(lay.interm + j, v);
         }
         Ok(())
     }
 
+    /// Writes a value computed in a step.
+    #[inline(always)]
+    fn write<const EXTRACT: bool>(&mut self, p: usize, v: f64) {
+        self.vals[p] = v;
+        if EXTRACT && (self.watched[p / 64] >> (p % 64)) & 1 != 0 {
+            self.bits[p / 64] |= ((v != 0.0) as u64) << (p % 64);
+        }
+    }
+
     fn step_loaded<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
-        self.interms_loaded(rng, mode, &[])?;
-        self.after_interms(rng, mode)
+        #[cfg(target_arch = "x86_64")]
+        if self.bit_index {
+            // SAFETY: `bit_index` is set only where BMI2 and AVX2 were detected.
+            return unsafe { self.step_loaded_extract(rng, mode) };
+        }
+        self.interms_given::<false, R>(rng, mode, &[])?;
+        self.after_interms_with::<false, R>(rng, mode)
+    }
+
+    /// [`Self::step_loaded`] with tables indexed by bit extracts from the
+    /// packed mirror of the loaded state and actions.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "bmi2,avx2")]
+    unsafe fn step_loaded_extract<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        mode: Mode,
+    ) -> Result<f64, SimError> {
+        self.pack_loaded();
+        self.interms_given::<true, R>(rng, mode, &[])?;
+        self.after_interms_with::<true, R>(rng, mode)
+    }
+
+    /// [`Self::step_checked`] on the bit-extract path, with the state and
+    /// actions loaded: packs them once for the preconditions and the step.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "bmi2,avx2")]
+    unsafe fn step_checked_extract<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+    ) -> Result<f64, SimError> {
+        self.pack_loaded();
+        for (j, k) in self.precond_k.clone().enumerate() {
+            let holds = step_kernel_value::<true, _>(
+                &self.kernels[k],
+                &self.vals,
+                &self.bits,
+                self.lay,
+                &mut self.stack,
+                &mut self.check_rng,
+                Mode::Sample,
+            )
+            .unwrap_or(0.0)
+                != 0.0;
+            if !holds {
+                let c = &self.task.preconditions[j];
+                return Err(SimError::Violation(Violation::Constraint {
+                    kind: c.kind,
+                    text: c.text.clone(),
+                }));
+            }
+        }
+        self.interms_given::<true, R>(rng, Mode::Sample, &[])?;
+        self.after_interms_with::<true, R>(rng, Mode::Sample)
+    }
+
+    /// Packs the loaded state and actions into `bits`, with every interm
+    /// and next bit clear (they are set as the step computes them).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn pack_loaded(&mut self) {
+        use std::arch::x86_64::*;
+        let n = self.lay.interm;
+        self.bits.fill(0);
+        let zero = _mm256_setzero_pd();
+        // Sixty-four values to a word, built in a register.
+        for (w, vals) in self.vals[..n].chunks(64).enumerate() {
+            let mut acc = 0u64;
+            let mut chunks = vals.chunks_exact(4);
+            let mut b = 0;
+            for c in &mut chunks {
+                // SAFETY: `c` has four values; unaligned loads are allowed.
+                let v = unsafe { _mm256_loadu_pd(c.as_ptr()) };
+                // Not equal or unordered: NaN is true, as `!= 0.0` is.
+                let m = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NEQ_UQ>(v, zero)) as u64;
+                acc |= m << b;
+                b += 4;
+            }
+            for &v in chunks.remainder() {
+                acc |= ((v != 0.0) as u64) << b;
+                b += 1;
+            }
+            self.bits[w] = acc;
+        }
     }
 
     fn after_interms<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
+        self.after_interms_with::<false, R>(rng, mode)
+    }
+
+    #[inline(always)]
+    fn after_interms_with<const EXTRACT: bool, R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        mode: Mode,
+    ) -> Result<f64, SimError> {
         let lay = self.lay;
         // Next values are computed in order; a cpf reads the current state
         // and the next values computed before it.
         for &i in &self.task.next_order {
             let k = self.next_k.start + i as usize;
-            let v = kernel_value(
+            let v = step_kernel_value::<EXTRACT, R>(
                 &self.kernels[k],
                 &self.vals,
+                &self.bits,
                 lay,
                 &mut self.stack,
                 rng,
                 mode,
             )?;
-            self.vals[lay.next + i as usize] = v;
+            self.write::<EXTRACT>(lay.next + i as usize, v);
         }
         for (j, k) in self.observ_k.clone().enumerate() {
-            self.observ[j] = kernel_value(
+            self.observ[j] = step_kernel_value::<EXTRACT, R>(
                 &self.kernels[k],
                 &self.vals,
+                &self.bits,
                 lay,
                 &mut self.stack,
                 rng,
@@ -626,9 +928,10 @@ impl<'t> Simulator<'t> {
         }
         let mut reward = 0.0;
         for k in self.reward_k.clone() {
-            reward += kernel_value(
+            reward += step_kernel_value::<EXTRACT, R>(
                 &self.kernels[k],
                 &self.vals,
+                &self.bits,
                 lay,
                 &mut self.stack,
                 rng,
@@ -639,6 +942,28 @@ impl<'t> Simulator<'t> {
         self.interm
             .copy_from_slice(&self.vals[lay.interm..lay.next]);
         Ok(reward)
+    }
+
+    /// Whether steps index tables by bit extracts (on processors where
+    /// that is fast) rather than by reading each parent.
+    pub fn bit_index(&self) -> bool {
+        self.bit_index
+    }
+
+    /// Chooses how steps index tables: `true` asks for bit extracts, which
+    /// are used only where the processor has BMI2; returns the choice in
+    /// force. Both give the same steps (a test checks it); the default is
+    /// the faster one for this processor.
+    pub fn set_bit_index(&mut self, on: bool) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.bit_index = on && has_extract();
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = on;
+        }
+        self.bit_index
     }
 
     /// Evaluates code on a state with every action at its default and no
@@ -1045,6 +1370,7 @@ impl<'t> Simulator<'t> {
             parents,
             table,
             bernoulli,
+            ..
         } = &self.kernels[k]
         else {
             return 3;
