@@ -116,6 +116,58 @@ struct Seg {
     mask: u64,
 }
 
+/// One kernel of a step on the bit-extract path, flattened so that the
+/// common case (a table whose parents sit in one word of the packed
+/// mirror) is a few instructions: extract, look up, maybe draw, store.
+#[derive(Clone, Copy)]
+struct Lookup {
+    /// The parents' mask on word `word` (single-word tables).
+    mask: u64,
+    /// The table's entries (single-word tables; null otherwise).
+    table: TablePtr,
+    word: u32,
+    /// The value slot written (interm and next kernels).
+    dest: u32,
+    /// The kernel, for every other case.
+    kernel: u32,
+    flags: u8,
+}
+
+/// A single-word table.
+const L_SINGLE: u8 = 1;
+/// A Bernoulli table: the entry is a probability to draw from.
+const L_BERNOULLI: u8 = 2;
+/// Some table reads the slot written, so its bit is mirrored.
+const L_WATCHED: u8 = 4;
+
+/// A pointer to a kernel's table entries, which the simulator owns and
+/// never changes after it is built.
+#[derive(Clone, Copy)]
+struct TablePtr(*const f64);
+// SAFETY: the entries are immutable for the simulator's whole life and are
+// owned by it (`Simulator::kernels`), so sharing or sending the pointer
+// with it is as safe as sharing or sending the boxed slice it points into.
+unsafe impl Send for TablePtr {}
+unsafe impl Sync for TablePtr {}
+
+/// The entry of a single-word table of the plan for the packed values.
+///
+/// # Safety
+/// `l` must be a single-word table made by `Simulator::lookup` of the
+/// simulator that owns `bits`: its word is inside the mirror, and its table
+/// has an entry for every subset of its mask's bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "bmi2")]
+#[inline]
+unsafe fn plan_entry(l: &Lookup, bits: &[u64]) -> f64 {
+    unsafe {
+        let w = *bits.get_unchecked(l.word as usize);
+        *l.table
+            .0
+            .add(std::arch::x86_64::_pext_u64(w, l.mask) as usize)
+    }
+}
+
 /// The segments of sorted parents.
 fn segments(parents: &[u32]) -> Box<[Seg]> {
     let mut segs: Vec<Seg> = Vec::new();
@@ -214,6 +266,10 @@ pub struct Simulator<'t> {
     /// only those are mirrored as a step computes them (a store to a word
     /// the next table reads would chain every lookup to the one before).
     watched: Vec<u64>,
+    /// The interm, next and reward kernels as the bit-extract path runs
+    /// them: interms in level order, then next values in `next_order`.
+    plan_values: Vec<Lookup>,
+    plan_reward: Vec<Lookup>,
     /// Whether the action preconditions read only the state and actions,
     /// so that a checked step on the bit-extract path can check them from
     /// the packed mirror without loading interm and next values.
@@ -404,6 +460,12 @@ fn table_entry<R: Rng + ?Sized>(
     if !bernoulli {
         return v;
     }
+    bernoulli_entry(v, rng, mode)
+}
+
+/// The value of a Bernoulli table's entry `v` (its probability) in a mode.
+#[inline(always)]
+fn bernoulli_entry<R: Rng + ?Sized>(v: f64, rng: &mut R, mode: Mode) -> f64 {
     match mode {
         Mode::Probability => v,
         Mode::MostLikely => b(v >= 0.5),
@@ -434,12 +496,15 @@ fn kernel_value<R: Rng + ?Sized>(
     }
 }
 
-/// [`kernel_value`] in a step: with `EXTRACT`, tables are indexed from the
-/// packed mirror `bits` (which the caller keeps up to date), and the
-/// caller must run on a processor with BMI2.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn step_kernel_value<const EXTRACT: bool, R: Rng + ?Sized>(
+/// [`kernel_value`] on the bit-extract path: tables are indexed from the
+/// packed mirror `bits`, which the caller keeps up to date.
+///
+/// # Safety
+/// The processor must have BMI2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "bmi2")]
+#[inline]
+unsafe fn extract_kernel_value<R: Rng + ?Sized>(
     k: &Kernel,
     vals: &[f64],
     bits: &[u64],
@@ -450,24 +515,13 @@ fn step_kernel_value<const EXTRACT: bool, R: Rng + ?Sized>(
 ) -> Result<f64, SimError> {
     match k {
         Kernel::Table {
-            parents,
             segs,
             table,
             bernoulli,
+            ..
         } => {
-            #[cfg(target_arch = "x86_64")]
-            let idx = if EXTRACT {
-                // SAFETY: EXTRACT is set only on processors with BMI2.
-                let _ = parents;
-                unsafe { extract_index(segs, bits) }
-            } else {
-                gather_index(parents, table, vals)
-            };
-            #[cfg(not(target_arch = "x86_64"))]
-            let idx = {
-                let _ = (segs, bits);
-                gather_index(parents, table, vals)
-            };
+            // SAFETY: BMI2 is the caller's to check.
+            let idx = unsafe { extract_index(segs, bits) };
             Ok(table_entry(table, idx, *bernoulli, rng, mode))
         }
         Kernel::Code(code) => eval_boxed(&code.ops, &Ctx::of(vals, lay), stack, rng, mode),
@@ -505,6 +559,8 @@ impl<'t> Simulator<'t> {
             bits: vec![0; (2 * ns + na + ni).div_ceil(64)],
             bit_index: fast_bit_extract(),
             watched: vec![0; (2 * ns + na + ni).div_ceil(64)],
+            plan_values: Vec::new(),
+            plan_reward: Vec::new(),
             plain_preconds: false,
             lay,
             kernels: Vec::new(),
@@ -585,7 +641,56 @@ impl<'t> Simulator<'t> {
                 }
             }
         }
+        let values: Vec<(usize, usize)> = sim
+            .interm_k
+            .clone()
+            .enumerate()
+            .map(|(j, k)| (k, lay.interm + j))
+            .chain(
+                task.next_order
+                    .iter()
+                    .map(|&i| (sim.next_k.start + i as usize, lay.next + i as usize)),
+            )
+            .collect();
+        sim.plan_values = values
+            .iter()
+            .map(|&(k, dest)| sim.lookup(k, dest))
+            .collect();
+        sim.plan_reward = sim.reward_k.clone().map(|k| sim.lookup(k, 0)).collect();
         sim
+    }
+
+    /// Kernel `k` as the bit-extract path runs it, writing slot `dest`.
+    fn lookup(&self, k: usize, dest: usize) -> Lookup {
+        let watched = (self.watched[dest / 64] >> (dest % 64)) & 1 != 0;
+        let mut l = Lookup {
+            mask: 0,
+            table: TablePtr(std::ptr::null()),
+            word: 0,
+            dest: dest as u32,
+            kernel: k as u32,
+            flags: if watched { L_WATCHED } else { 0 },
+        };
+        if let Kernel::Table {
+            segs,
+            table,
+            bernoulli,
+            ..
+        } = &self.kernels[k]
+        {
+            if let [seg] = &segs[..] {
+                debug_assert_eq!(seg.shift, 0);
+                l.mask = seg.mask;
+                l.word = seg.word;
+                l.table = TablePtr(table.as_ptr());
+                l.flags |= L_SINGLE | if *bernoulli { L_BERNOULLI } else { 0 };
+            } else if segs.is_empty() {
+                // No parents: one entry, at index 0 of any word.
+                l.table = TablePtr(table.as_ptr());
+                l.flags |= L_SINGLE | if *bernoulli { L_BERNOULLI } else { 0 };
+            }
+        }
+        l
     }
 
     fn boolean_refs(&self, refs: &[Op]) -> bool {
@@ -761,44 +866,22 @@ impl<'t> Simulator<'t> {
         mode: Mode,
         given: &[(usize, f64)],
     ) -> Result<(), SimError> {
-        self.interms_given::<false, R>(rng, mode, given)
-    }
-
-    /// The interm values, in level order, each written to the value buffer
-    /// (and, with `EXTRACT`, to its packed mirror).
-    #[inline(always)]
-    fn interms_given<const EXTRACT: bool, R: Rng + ?Sized>(
-        &mut self,
-        rng: &mut R,
-        mode: Mode,
-        given: &[(usize, f64)],
-    ) -> Result<(), SimError> {
         let lay = self.lay;
         for (j, k) in self.interm_k.clone().enumerate() {
             let v = match given.iter().find(|(i, _)| *i == j) {
                 Some(&(_, v)) => v,
-                None => step_kernel_value::<EXTRACT, R>(
+                None => kernel_value(
                     &self.kernels[k],
                     &self.vals,
-                    &self.bits,
                     lay,
                     &mut self.stack,
                     rng,
                     mode,
                 )?,
             };
-            self.write::<EXTRACT>(lay.interm + j, v);
+            self.vals[lay.interm + j] = v;
         }
         Ok(())
-    }
-
-    /// Writes a value computed in a step.
-    #[inline(always)]
-    fn write<const EXTRACT: bool>(&mut self, p: usize, v: f64) {
-        self.vals[p] = v;
-        if EXTRACT && (self.watched[p / 64] >> (p % 64)) & 1 != 0 {
-            self.bits[p / 64] |= ((v != 0.0) as u64) << (p % 64);
-        }
     }
 
     fn step_loaded<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
@@ -807,8 +890,8 @@ impl<'t> Simulator<'t> {
             // SAFETY: `bit_index` is set only where BMI2 and AVX2 were detected.
             return unsafe { self.step_loaded_extract(rng, mode) };
         }
-        self.interms_given::<false, R>(rng, mode, &[])?;
-        self.after_interms_with::<false, R>(rng, mode)
+        self.interms_loaded(rng, mode, &[])?;
+        self.after_interms(rng, mode)
     }
 
     /// [`Self::step_loaded`] with tables indexed by bit extracts from the
@@ -821,8 +904,7 @@ impl<'t> Simulator<'t> {
         mode: Mode,
     ) -> Result<f64, SimError> {
         self.pack_loaded();
-        self.interms_given::<true, R>(rng, mode, &[])?;
-        self.after_interms_with::<true, R>(rng, mode)
+        self.run_plan(rng, mode)
     }
 
     /// [`Self::step_checked`] on the bit-extract path, with the state and
@@ -835,7 +917,7 @@ impl<'t> Simulator<'t> {
     ) -> Result<f64, SimError> {
         self.pack_loaded();
         for (j, k) in self.precond_k.clone().enumerate() {
-            let holds = step_kernel_value::<true, _>(
+            let holds = extract_kernel_value(
                 &self.kernels[k],
                 &self.vals,
                 &self.bits,
@@ -854,8 +936,93 @@ impl<'t> Simulator<'t> {
                 }));
             }
         }
-        self.interms_given::<true, R>(rng, Mode::Sample, &[])?;
-        self.after_interms_with::<true, R>(rng, Mode::Sample)
+        self.run_plan(rng, Mode::Sample)
+    }
+
+    /// The step's kernels on the bit-extract path, from the packed mirror
+    /// of the loaded state and actions: interm and next values (each
+    /// mirrored when a table reads it), observations, the reward.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "bmi2,avx2")]
+    #[inline]
+    unsafe fn run_plan<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        mode: Mode,
+    ) -> Result<f64, SimError> {
+        let lay = self.lay;
+        for i in 0..self.plan_values.len() {
+            // SAFETY: `i` is inside the plan.
+            let l = unsafe { *self.plan_values.get_unchecked(i) };
+            let v = if l.flags & L_SINGLE != 0 {
+                // SAFETY: as in `plan_entry`.
+                let v = unsafe { plan_entry(&l, &self.bits) };
+                if l.flags & L_BERNOULLI == 0 {
+                    v
+                } else {
+                    bernoulli_entry(v, rng, mode)
+                }
+            } else {
+                self.plan_kernel(l.kernel, rng, mode)?
+            };
+            let p = l.dest as usize;
+            self.vals[p] = v;
+            if l.flags & L_WATCHED != 0 {
+                self.bits[p / 64] |= ((v != 0.0) as u64) << (p % 64);
+            }
+        }
+        for (j, k) in self.observ_k.clone().enumerate() {
+            self.observ[j] = extract_kernel_value(
+                &self.kernels[k],
+                &self.vals,
+                &self.bits,
+                lay,
+                &mut self.stack,
+                rng,
+                mode,
+            )?;
+        }
+        let mut reward = 0.0;
+        for i in 0..self.plan_reward.len() {
+            // SAFETY: `i` is inside the plan.
+            let l = unsafe { *self.plan_reward.get_unchecked(i) };
+            reward += if l.flags & L_SINGLE != 0 {
+                // SAFETY: as in `plan_entry`.
+                let v = unsafe { plan_entry(&l, &self.bits) };
+                if l.flags & L_BERNOULLI == 0 {
+                    v
+                } else {
+                    bernoulli_entry(v, rng, mode)
+                }
+            } else {
+                self.plan_kernel(l.kernel, rng, mode)?
+            };
+        }
+        self.next.copy_from_slice(&self.vals[lay.next..]);
+        self.interm
+            .copy_from_slice(&self.vals[lay.interm..lay.next]);
+        Ok(reward)
+    }
+
+    /// A kernel of [`Self::run_plan`] that is not a single-word table.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "bmi2,avx2")]
+    #[inline(never)]
+    unsafe fn plan_kernel<R: Rng + ?Sized>(
+        &mut self,
+        k: u32,
+        rng: &mut R,
+        mode: Mode,
+    ) -> Result<f64, SimError> {
+        extract_kernel_value(
+            &self.kernels[k as usize],
+            &self.vals,
+            &self.bits,
+            self.lay,
+            &mut self.stack,
+            rng,
+            mode,
+        )
     }
 
     /// Packs the loaded state and actions into `bits`, with every interm
@@ -890,36 +1057,25 @@ impl<'t> Simulator<'t> {
     }
 
     fn after_interms<R: Rng + ?Sized>(&mut self, rng: &mut R, mode: Mode) -> Result<f64, SimError> {
-        self.after_interms_with::<false, R>(rng, mode)
-    }
-
-    #[inline(always)]
-    fn after_interms_with<const EXTRACT: bool, R: Rng + ?Sized>(
-        &mut self,
-        rng: &mut R,
-        mode: Mode,
-    ) -> Result<f64, SimError> {
         let lay = self.lay;
         // Next values are computed in order; a cpf reads the current state
         // and the next values computed before it.
         for &i in &self.task.next_order {
             let k = self.next_k.start + i as usize;
-            let v = step_kernel_value::<EXTRACT, R>(
+            let v = kernel_value(
                 &self.kernels[k],
                 &self.vals,
-                &self.bits,
                 lay,
                 &mut self.stack,
                 rng,
                 mode,
             )?;
-            self.write::<EXTRACT>(lay.next + i as usize, v);
+            self.vals[lay.next + i as usize] = v;
         }
         for (j, k) in self.observ_k.clone().enumerate() {
-            self.observ[j] = step_kernel_value::<EXTRACT, R>(
+            self.observ[j] = kernel_value(
                 &self.kernels[k],
                 &self.vals,
-                &self.bits,
                 lay,
                 &mut self.stack,
                 rng,
@@ -928,10 +1084,9 @@ impl<'t> Simulator<'t> {
         }
         let mut reward = 0.0;
         for k in self.reward_k.clone() {
-            reward += step_kernel_value::<EXTRACT, R>(
+            reward += kernel_value(
                 &self.kernels[k],
                 &self.vals,
-                &self.bits,
                 lay,
                 &mut self.stack,
                 rng,
