@@ -158,12 +158,8 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
         out,
         "simulator steps/s on one core, about {seconds} s per line (ratio = ours / theirs; anchors: ../shared/reference/anchors.md)"
     );
-    let _ = writeln!(
-        out,
-        "{:<34} {:>7} {:>12} {:>14} {:>16}",
-        "instance", "policy", "steps/s", "vs rddlsim", "vs pyRDDLGym"
-    );
     let mut worst: Option<(f64, String)> = None;
+    let mut index_shown = false;
     for domain in [
         "sysadmin",
         "gameoflife",
@@ -191,6 +187,20 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
             let Ok(task) = crate::ground::ground(&report.model, 0) else {
                 continue;
             };
+            if !index_shown {
+                index_shown = true;
+                let how = if crate::sim::Simulator::new(&task).bit_index() {
+                    "bit extracts from a packed mirror of the values (BMI2)"
+                } else {
+                    "each parent read in turn (no fast bit extract here, or RELPLAN_TABLE_INDEX=gather)"
+                };
+                let _ = writeln!(out, "table index: {how}");
+                let _ = writeln!(
+                    out,
+                    "{:<34} {:>7} {:>12} {:>14} {:>16}",
+                    "instance", "policy", "steps/s", "vs rddlsim", "vs pyRDDLGym"
+                );
+            }
             let anchor = anchors
                 .iter()
                 .find(|(a, _)| *a == task.instance)

@@ -563,7 +563,8 @@ instance v1 { domain = v; non-fluents = vnf; max-nondef-actions = 1; horizon = 1
 
 /// The two ways a step indexes its tables (reading each parent, or
 /// extracting bits from a packed mirror of the values, the default where
-/// the processor has BMI2) give the same steps on every corpus instance:
+/// the processor has BMI2), and the kernel-by-kernel walk of a step with
+/// given interm values, give the same steps on every corpus instance:
 /// the same next state, interm and observation values, reward and
 /// violations, bit for bit, along random runs and from random states.
 #[test]
@@ -644,6 +645,18 @@ fn both_table_indices_give_the_same_steps() {
                 assert_eq!(
                     x.map(f64::to_bits),
                     y.map(f64::to_bits),
+                    "{}",
+                    task.instance
+                );
+                assert!(same(&gather.next, &extract.next), "{}", task.instance);
+                // And the kernel-by-kernel walk that steps with given interm
+                // values take, here with none given.
+                let z = gather
+                    .step_with_interms(&state, &actions, &[], &mut rng(seed))
+                    .ok();
+                assert_eq!(
+                    x.map(f64::to_bits),
+                    z.map(f64::to_bits),
                     "{}",
                     task.instance
                 );

@@ -123,8 +123,11 @@ struct Seg {
 struct Lookup {
     /// The parents' mask on word `word` (single-word tables).
     mask: u64,
-    /// The table's entries (single-word tables; null otherwise).
+    /// The table's entries (tables; null otherwise).
     table: TablePtr,
+    /// The table's parents (tables), for reading them one by one.
+    parents: ParentsPtr,
+    n_parents: u32,
     word: u32,
     /// The value slot written (interm and next kernels).
     dest: u32,
@@ -133,8 +136,10 @@ struct Lookup {
     flags: u8,
 }
 
-/// A single-word table.
+/// A table whose parents sit in one word of the packed mirror.
 const L_SINGLE: u8 = 1;
+/// A table (of any parents).
+const L_TABLE: u8 = 8;
 /// A Bernoulli table: the entry is a probability to draw from.
 const L_BERNOULLI: u8 = 2;
 /// Some table reads the slot written, so its bit is mirrored.
@@ -149,6 +154,13 @@ struct TablePtr(*const f64);
 // with it is as safe as sharing or sending the boxed slice it points into.
 unsafe impl Send for TablePtr {}
 unsafe impl Sync for TablePtr {}
+
+/// A pointer to a kernel's parents, owned and kept as [`TablePtr`]'s entries.
+#[derive(Clone, Copy)]
+struct ParentsPtr(*const u32);
+// SAFETY: as for `TablePtr`.
+unsafe impl Send for ParentsPtr {}
+unsafe impl Sync for ParentsPtr {}
 
 /// The entry of a single-word table of the plan for the packed values.
 ///
@@ -166,6 +178,11 @@ unsafe fn plan_entry(l: &Lookup, bits: &[u64]) -> f64 {
             .0
             .add(std::arch::x86_64::_pext_u64(w, l.mask) as usize)
     }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+unsafe fn plan_entry(_: &Lookup, _: &[u64]) -> f64 {
+    unreachable!("the bit-extract path is for x86-64 only")
 }
 
 /// The segments of sorted parents.
@@ -416,15 +433,15 @@ fn table_value<R: Rng + ?Sized>(
     rng: &mut R,
     mode: Mode,
 ) -> f64 {
-    let idx = gather_index(parents, table, vals);
+    debug_assert_eq!(table.len(), 1 << parents.len());
+    let idx = gather_index(parents, vals);
     table_entry(table, idx, bernoulli, rng, mode)
 }
 
 /// A table index read parent by parent from the value buffer.
 #[inline(always)]
-fn gather_index(parents: &[u32], table: &[f64], vals: &[f64]) -> usize {
+fn gather_index(parents: &[u32], vals: &[f64]) -> usize {
     debug_assert!(parents.iter().all(|&p| (p as usize) < vals.len()));
-    debug_assert_eq!(table.len(), 1 << parents.len());
     // SAFETY: `Simulator::kernel` builds tables only with parents inside the
     // value buffer (checked there, once), and the buffer never shrinks.
     let bit = |p: u32| unsafe { (*vals.get_unchecked(p as usize) != 0.0) as usize };
@@ -557,7 +574,8 @@ impl<'t> Simulator<'t> {
             noop: task.noop(),
             vals: vec![0.0; 2 * ns + na + ni],
             bits: vec![0; (2 * ns + na + ni).div_ceil(64)],
-            bit_index: fast_bit_extract(),
+            bit_index: fast_bit_extract()
+                && std::env::var_os("RELPLAN_TABLE_INDEX").is_none_or(|v| v != "gather"),
             watched: vec![0; (2 * ns + na + ni).div_ceil(64)],
             plan_values: Vec::new(),
             plan_reward: Vec::new(),
@@ -666,28 +684,34 @@ impl<'t> Simulator<'t> {
         let mut l = Lookup {
             mask: 0,
             table: TablePtr(std::ptr::null()),
+            parents: ParentsPtr(std::ptr::null()),
+            n_parents: 0,
             word: 0,
             dest: dest as u32,
             kernel: k as u32,
             flags: if watched { L_WATCHED } else { 0 },
         };
         if let Kernel::Table {
+            parents,
             segs,
             table,
             bernoulli,
-            ..
         } = &self.kernels[k]
         {
-            if let [seg] = &segs[..] {
-                debug_assert_eq!(seg.shift, 0);
-                l.mask = seg.mask;
-                l.word = seg.word;
-                l.table = TablePtr(table.as_ptr());
-                l.flags |= L_SINGLE | if *bernoulli { L_BERNOULLI } else { 0 };
-            } else if segs.is_empty() {
+            l.table = TablePtr(table.as_ptr());
+            l.parents = ParentsPtr(parents.as_ptr());
+            l.n_parents = parents.len() as u32;
+            l.flags |= L_TABLE | if *bernoulli { L_BERNOULLI } else { 0 };
+            match &segs[..] {
+                [seg] => {
+                    debug_assert_eq!(seg.shift, 0);
+                    l.mask = seg.mask;
+                    l.word = seg.word;
+                    l.flags |= L_SINGLE;
+                }
                 // No parents: one entry, at index 0 of any word.
-                l.table = TablePtr(table.as_ptr());
-                l.flags |= L_SINGLE | if *bernoulli { L_BERNOULLI } else { 0 };
+                [] => l.flags |= L_SINGLE,
+                _ => {}
             }
         }
         l
@@ -890,8 +914,7 @@ impl<'t> Simulator<'t> {
             // SAFETY: `bit_index` is set only where BMI2 and AVX2 were detected.
             return unsafe { self.step_loaded_extract(rng, mode) };
         }
-        self.interms_loaded(rng, mode, &[])?;
-        self.after_interms(rng, mode)
+        self.plan_body::<false, R>(rng, mode)
     }
 
     /// [`Self::step_loaded`] with tables indexed by bit extracts from the
@@ -940,8 +963,7 @@ impl<'t> Simulator<'t> {
     }
 
     /// The step's kernels on the bit-extract path, from the packed mirror
-    /// of the loaded state and actions: interm and next values (each
-    /// mirrored when a table reads it), observations, the reward.
+    /// of the loaded state and actions.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "bmi2,avx2")]
     #[inline]
@@ -950,53 +972,39 @@ impl<'t> Simulator<'t> {
         rng: &mut R,
         mode: Mode,
     ) -> Result<f64, SimError> {
+        self.plan_body::<true, R>(rng, mode)
+    }
+
+    /// The step's kernels from the loaded values, as the plan lists them:
+    /// interm and next values, observations, the reward. With `EXTRACT`
+    /// (on processors with BMI2 only) tables are indexed from the packed
+    /// mirror, and each value a table reads is mirrored as it is computed;
+    /// otherwise each parent is read in turn.
+    #[inline(always)]
+    fn plan_body<const EXTRACT: bool, R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        mode: Mode,
+    ) -> Result<f64, SimError> {
         let lay = self.lay;
         for i in 0..self.plan_values.len() {
             // SAFETY: `i` is inside the plan.
             let l = unsafe { *self.plan_values.get_unchecked(i) };
-            let v = if l.flags & L_SINGLE != 0 {
-                // SAFETY: as in `plan_entry`.
-                let v = unsafe { plan_entry(&l, &self.bits) };
-                if l.flags & L_BERNOULLI == 0 {
-                    v
-                } else {
-                    bernoulli_entry(v, rng, mode)
-                }
-            } else {
-                self.plan_kernel(l.kernel, rng, mode)?
-            };
+            let v = self.plan_value::<EXTRACT, R>(&l, rng, mode)?;
             let p = l.dest as usize;
             self.vals[p] = v;
-            if l.flags & L_WATCHED != 0 {
+            if EXTRACT && l.flags & L_WATCHED != 0 {
                 self.bits[p / 64] |= ((v != 0.0) as u64) << (p % 64);
             }
         }
         for (j, k) in self.observ_k.clone().enumerate() {
-            self.observ[j] = extract_kernel_value(
-                &self.kernels[k],
-                &self.vals,
-                &self.bits,
-                lay,
-                &mut self.stack,
-                rng,
-                mode,
-            )?;
+            self.observ[j] = self.plan_kernel::<EXTRACT, R>(k as u32, rng, mode)?;
         }
         let mut reward = 0.0;
         for i in 0..self.plan_reward.len() {
             // SAFETY: `i` is inside the plan.
             let l = unsafe { *self.plan_reward.get_unchecked(i) };
-            reward += if l.flags & L_SINGLE != 0 {
-                // SAFETY: as in `plan_entry`.
-                let v = unsafe { plan_entry(&l, &self.bits) };
-                if l.flags & L_BERNOULLI == 0 {
-                    v
-                } else {
-                    bernoulli_entry(v, rng, mode)
-                }
-            } else {
-                self.plan_kernel(l.kernel, rng, mode)?
-            };
+            reward += self.plan_value::<EXTRACT, R>(&l, rng, mode)?;
         }
         self.next.copy_from_slice(&self.vals[lay.next..]);
         self.interm
@@ -1004,25 +1012,62 @@ impl<'t> Simulator<'t> {
         Ok(reward)
     }
 
-    /// A kernel of [`Self::run_plan`] that is not a single-word table.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "bmi2,avx2")]
+    /// One kernel of the plan: a table looked up inline, or any other kernel.
+    #[inline(always)]
+    fn plan_value<const EXTRACT: bool, R: Rng + ?Sized>(
+        &mut self,
+        l: &Lookup,
+        rng: &mut R,
+        mode: Mode,
+    ) -> Result<f64, SimError> {
+        let inline = if EXTRACT { L_SINGLE } else { L_TABLE };
+        if l.flags & inline == 0 {
+            return self.plan_kernel::<EXTRACT, R>(l.kernel, rng, mode);
+        }
+        // SAFETY: `Simulator::lookup` took the table, parents and word from
+        // kernel `l.kernel` of this simulator, which owns and never changes
+        // them; `plan_entry` needs BMI2, which EXTRACT implies.
+        let v = unsafe {
+            if EXTRACT {
+                plan_entry(l, &self.bits)
+            } else {
+                let parents = std::slice::from_raw_parts(l.parents.0, l.n_parents as usize);
+                let idx = gather_index(parents, &self.vals);
+                *l.table.0.add(idx)
+            }
+        };
+        Ok(if l.flags & L_BERNOULLI == 0 {
+            v
+        } else {
+            bernoulli_entry(v, rng, mode)
+        })
+    }
+
+    /// A kernel of the plan that is not looked up inline.
     #[inline(never)]
-    unsafe fn plan_kernel<R: Rng + ?Sized>(
+    fn plan_kernel<const EXTRACT: bool, R: Rng + ?Sized>(
         &mut self,
         k: u32,
         rng: &mut R,
         mode: Mode,
     ) -> Result<f64, SimError> {
-        extract_kernel_value(
-            &self.kernels[k as usize],
-            &self.vals,
-            &self.bits,
-            self.lay,
-            &mut self.stack,
-            rng,
-            mode,
-        )
+        let k = &self.kernels[k as usize];
+        #[cfg(target_arch = "x86_64")]
+        if EXTRACT {
+            // SAFETY: EXTRACT is set only on processors with BMI2.
+            return unsafe {
+                extract_kernel_value(
+                    k,
+                    &self.vals,
+                    &self.bits,
+                    self.lay,
+                    &mut self.stack,
+                    rng,
+                    mode,
+                )
+            };
+        }
+        kernel_value(k, &self.vals, self.lay, &mut self.stack, rng, mode)
     }
 
     /// Packs the loaded state and actions into `bits`, with every interm
@@ -1100,7 +1145,8 @@ impl<'t> Simulator<'t> {
     }
 
     /// Whether steps index tables by bit extracts (on processors where
-    /// that is fast) rather than by reading each parent.
+    /// that is fast, unless `RELPLAN_TABLE_INDEX=gather` is set) rather
+    /// than by reading each parent.
     pub fn bit_index(&self) -> bool {
         self.bit_index
     }
