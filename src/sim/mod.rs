@@ -128,6 +128,9 @@ struct Lookup {
     /// The table's parents (tables), for reading them one by one.
     parents: ParentsPtr,
     n_parents: u32,
+    /// The table's segments (tables), for tables over several words.
+    segs: SegsPtr,
+    n_segs: u32,
     word: u32,
     /// The value slot written (interm and next kernels).
     dest: u32,
@@ -162,6 +165,13 @@ struct ParentsPtr(*const u32);
 unsafe impl Send for ParentsPtr {}
 unsafe impl Sync for ParentsPtr {}
 
+/// A pointer to a kernel's segments, owned and kept as [`TablePtr`]'s entries.
+#[derive(Clone, Copy)]
+struct SegsPtr(*const Seg);
+// SAFETY: as for `TablePtr`.
+unsafe impl Send for SegsPtr {}
+unsafe impl Sync for SegsPtr {}
+
 /// The entry of a single-word table of the plan for the packed values.
 ///
 /// # Safety
@@ -183,6 +193,23 @@ unsafe fn plan_entry(l: &Lookup, bits: &[u64]) -> f64 {
 #[cfg(not(target_arch = "x86_64"))]
 unsafe fn plan_entry(_: &Lookup, _: &[u64]) -> f64 {
     unreachable!("the bit-extract path is for x86-64 only")
+}
+
+/// [`extract_index`], where it exists.
+///
+/// # Safety
+/// As for [`extract_index`].
+#[inline(always)]
+unsafe fn plan_extract_index(segs: &[Seg], bits: &[u64]) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        unsafe { extract_index(segs, bits) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (segs, bits);
+        unreachable!("the bit-extract path is for x86-64 only")
+    }
 }
 
 /// The segments of sorted parents.
@@ -686,6 +713,8 @@ impl<'t> Simulator<'t> {
             table: TablePtr(std::ptr::null()),
             parents: ParentsPtr(std::ptr::null()),
             n_parents: 0,
+            segs: SegsPtr(std::ptr::null()),
+            n_segs: 0,
             word: 0,
             dest: dest as u32,
             kernel: k as u32,
@@ -701,6 +730,8 @@ impl<'t> Simulator<'t> {
             l.table = TablePtr(table.as_ptr());
             l.parents = ParentsPtr(parents.as_ptr());
             l.n_parents = parents.len() as u32;
+            l.segs = SegsPtr(segs.as_ptr());
+            l.n_segs = segs.len() as u32;
             l.flags |= L_TABLE | if *bernoulli { L_BERNOULLI } else { 0 };
             match &segs[..] {
                 [seg] => {
@@ -1020,16 +1051,19 @@ impl<'t> Simulator<'t> {
         rng: &mut R,
         mode: Mode,
     ) -> Result<f64, SimError> {
-        let inline = if EXTRACT { L_SINGLE } else { L_TABLE };
-        if l.flags & inline == 0 {
+        if l.flags & L_TABLE == 0 {
             return self.plan_kernel::<EXTRACT, R>(l.kernel, rng, mode);
         }
-        // SAFETY: `Simulator::lookup` took the table, parents and word from
-        // kernel `l.kernel` of this simulator, which owns and never changes
-        // them; `plan_entry` needs BMI2, which EXTRACT implies.
+        // SAFETY: `Simulator::lookup` took the table, parents, segments and
+        // word from kernel `l.kernel` of this simulator, which owns and never
+        // changes them; `plan_entry` and `extract_index` need BMI2, which
+        // EXTRACT implies.
         let v = unsafe {
-            if EXTRACT {
+            if EXTRACT && l.flags & L_SINGLE != 0 {
                 plan_entry(l, &self.bits)
+            } else if EXTRACT {
+                let segs = std::slice::from_raw_parts(l.segs.0, l.n_segs as usize);
+                *l.table.0.add(plan_extract_index(segs, &self.bits))
             } else {
                 let parents = std::slice::from_raw_parts(l.parents.0, l.n_parents as usize);
                 let idx = gather_index(parents, &self.vals);
