@@ -570,23 +570,32 @@ instance v1 { domain = v; non-fluents = vnf; max-nondef-actions = 1; horizon = 1
 #[test]
 fn both_table_indices_give_the_same_steps() {
     use rand::RngExt;
-    if !Simulator::new(&corpus_task("sysadmin_inst_mdp__1", "2011")).set_bit_index(true) {
-        eprintln!("skipped: this processor has no BMI2, so steps read each parent");
-        return;
+    let extracts = Simulator::new(&corpus_task("sysadmin_inst_mdp__1", "2011")).set_bit_index(true);
+    if !extracts {
+        eprintln!("this processor has no BMI2: only the parent-by-parent index is checked");
     }
     let same = |a: &[f64], b: &[f64]| {
         a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
     };
     let mut n = 0;
+    let mut corpus = 0;
     let mut violations = 0;
-    for set in relplan::lint::collect_sets(&[shared().join("corpus/rddl")]).unwrap() {
+    // The corpus, and our own domains, whose interm fluents the corpus lacks.
+    let roots = [
+        shared().join("corpus/rddl"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("domains"),
+    ];
+    for set in relplan::lint::collect_sets(&roots).unwrap() {
         let r = check_files(&set, &CheckOptions::default()).unwrap();
         for i in 0..r.model.instances.len() {
             let task = ground::ground(&r.model, i).unwrap();
+            if set[0].starts_with(&roots[0]) {
+                corpus += 1;
+            }
             let mut gather = Simulator::new(&task);
             let mut extract = Simulator::new(&task);
             gather.set_bit_index(false);
-            assert!(extract.set_bit_index(true));
+            assert_eq!(extract.set_bit_index(true), extracts);
             let mut policy = RandomBool::new();
             let mut pick = rng(7 + n as u64);
             let mut state = task.init.clone();
@@ -668,7 +677,8 @@ fn both_table_indices_give_the_same_steps() {
             n += 1;
         }
     }
-    assert_eq!(n, 320);
+    assert_eq!(corpus, 320);
+    assert!(n > corpus);
     // The runs reach both kinds of step.
     assert!(violations > 0);
 }

@@ -303,6 +303,9 @@ pub struct Simulator<'t> {
     /// A packed mirror of `vals` (bit `p % 64` of word `p / 64` is whether
     /// `vals[p]` is nonzero), kept only during a step on the bit-extract path.
     bits: Vec<u64>,
+    /// The same as one byte per value (0 or 1), for the parent-by-parent
+    /// path: a byte is read with one load, where a value needs a compare.
+    bytes: Vec<u8>,
     /// Whether steps index tables by extracting bits from `bits` (on
     /// processors where that is fast) instead of reading each parent.
     bit_index: bool,
@@ -487,6 +490,27 @@ fn gather_index(parents: &[u32], vals: &[f64]) -> usize {
     idx
 }
 
+/// A table index read parent by parent from the byte mirror of the values.
+#[inline(always)]
+fn byte_index(parents: &[u32], bytes: &[u8]) -> usize {
+    debug_assert!(parents.iter().all(|&p| (p as usize) < bytes.len()));
+    // SAFETY: `Simulator::kernel` builds tables only with parents inside the
+    // value buffer, and the byte mirror is as long.
+    let bit = |p: u32| unsafe { *bytes.get_unchecked(p as usize) as usize };
+    let mut idx = 0usize;
+    let mut shift = 0;
+    let mut quads = parents.chunks_exact(4);
+    for q in &mut quads {
+        idx |= (bit(q[0]) | bit(q[1]) << 1 | bit(q[2]) << 2 | bit(q[3]) << 3) << shift;
+        shift += 4;
+    }
+    for &p in quads.remainder() {
+        idx |= bit(p) << shift;
+        shift += 1;
+    }
+    idx
+}
+
 /// A table's value at an index: the entry, or a draw from it for a
 /// Bernoulli table.
 #[inline(always)]
@@ -601,6 +625,7 @@ impl<'t> Simulator<'t> {
             noop: task.noop(),
             vals: vec![0.0; 2 * ns + na + ni],
             bits: vec![0; (2 * ns + na + ni).div_ceil(64)],
+            bytes: vec![0; 2 * ns + na + ni],
             bit_index: fast_bit_extract()
                 && std::env::var_os("RELPLAN_TABLE_INDEX").is_none_or(|v| v != "gather"),
             watched: vec![0; (2 * ns + na + ni).div_ceil(64)],
@@ -945,7 +970,17 @@ impl<'t> Simulator<'t> {
             // SAFETY: `bit_index` is set only where BMI2 and AVX2 were detected.
             return unsafe { self.step_loaded_extract(rng, mode) };
         }
+        self.pack_bytes();
         self.plan_body::<false, R>(rng, mode)
+    }
+
+    /// Copies the truth of the loaded state and actions into `bytes`.
+    #[inline(always)]
+    fn pack_bytes(&mut self) {
+        let n = self.lay.interm;
+        for (b, &v) in self.bytes[..n].iter_mut().zip(&self.vals[..n]) {
+            *b = (v != 0.0) as u8;
+        }
     }
 
     /// [`Self::step_loaded`] with tables indexed by bit extracts from the
@@ -1024,8 +1059,12 @@ impl<'t> Simulator<'t> {
             let v = self.plan_value::<EXTRACT, R>(&l, rng, mode)?;
             let p = l.dest as usize;
             self.vals[p] = v;
-            if EXTRACT && l.flags & L_WATCHED != 0 {
-                self.bits[p / 64] |= ((v != 0.0) as u64) << (p % 64);
+            if l.flags & L_WATCHED != 0 {
+                if EXTRACT {
+                    self.bits[p / 64] |= ((v != 0.0) as u64) << (p % 64);
+                } else {
+                    self.bytes[p] = (v != 0.0) as u8;
+                }
             }
         }
         for (j, k) in self.observ_k.clone().enumerate() {
@@ -1066,7 +1105,7 @@ impl<'t> Simulator<'t> {
                 *l.table.0.add(plan_extract_index(segs, &self.bits))
             } else {
                 let parents = std::slice::from_raw_parts(l.parents.0, l.n_parents as usize);
-                let idx = gather_index(parents, &self.vals);
+                let idx = byte_index(parents, &self.bytes);
                 *l.table.0.add(idx)
             }
         };
