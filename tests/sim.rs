@@ -639,37 +639,35 @@ fn both_table_indices_give_the_same_steps() {
                     }
                     _ => panic!("{}: step {step}: {a:?} against {b:?}", task.instance),
                 }
-                // The determinization and the unchecked step as well.
+                // The determinization and the unchecked step as well, and the
+                // kernel-by-kernel walk that steps with given interm values
+                // take, here with none given: each pair the same reward and
+                // next state.
+                let agree = |x: Option<f64>, y: Option<f64>, a: &[f64], b: &[f64]| {
+                    x.map(f64::to_bits) == y.map(f64::to_bits) && same(a, b)
+                };
                 let x = gather.step_most_likely(&state, &actions).ok();
                 let y = extract.step_most_likely(&state, &actions).ok();
-                assert_eq!(
-                    x.map(f64::to_bits),
-                    y.map(f64::to_bits),
+                assert!(
+                    agree(x, y, &gather.next, &extract.next),
                     "{}",
                     task.instance
                 );
-                assert!(same(&gather.next, &extract.next), "{}", task.instance);
                 let x = gather.step(&state, &actions, &mut rng(seed)).ok();
                 let y = extract.step(&state, &actions, &mut rng(seed)).ok();
-                assert_eq!(
-                    x.map(f64::to_bits),
-                    y.map(f64::to_bits),
+                assert!(
+                    agree(x, y, &gather.next, &extract.next),
                     "{}",
                     task.instance
                 );
-                assert!(same(&gather.next, &extract.next), "{}", task.instance);
-                // And the kernel-by-kernel walk that steps with given interm
-                // values take, here with none given.
                 let z = gather
                     .step_with_interms(&state, &actions, &[], &mut rng(seed))
                     .ok();
-                assert_eq!(
-                    x.map(f64::to_bits),
-                    z.map(f64::to_bits),
+                assert!(
+                    agree(x, z, &gather.next, &extract.next),
                     "{}",
                     task.instance
                 );
-                assert!(same(&gather.next, &extract.next), "{}", task.instance);
                 if a.is_ok() {
                     state.copy_from_slice(&extract.next);
                 }

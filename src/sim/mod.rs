@@ -471,32 +471,25 @@ fn table_value<R: Rng + ?Sized>(
 /// A table index read parent by parent from the value buffer.
 #[inline(always)]
 fn gather_index(parents: &[u32], vals: &[f64]) -> usize {
-    debug_assert!(parents.iter().all(|&p| (p as usize) < vals.len()));
-    // SAFETY: `Simulator::kernel` builds tables only with parents inside the
-    // value buffer (checked there, once), and the buffer never shrinks.
-    let bit = |p: u32| unsafe { (*vals.get_unchecked(p as usize) != 0.0) as usize };
-    // Four parents at a time: independent loads and compares.
-    let mut idx = 0usize;
-    let mut shift = 0;
-    let mut quads = parents.chunks_exact(4);
-    for q in &mut quads {
-        idx |= (bit(q[0]) | bit(q[1]) << 1 | bit(q[2]) << 2 | bit(q[3]) << 3) << shift;
-        shift += 4;
-    }
-    for &p in quads.remainder() {
-        idx |= bit(p) << shift;
-        shift += 1;
-    }
-    idx
+    parent_index(parents, vals, |v| (v != 0.0) as usize)
 }
 
 /// A table index read parent by parent from the byte mirror of the values.
 #[inline(always)]
 fn byte_index(parents: &[u32], bytes: &[u8]) -> usize {
-    debug_assert!(parents.iter().all(|&p| (p as usize) < bytes.len()));
+    parent_index(parents, bytes, |b| b as usize)
+}
+
+/// A table index from each parent's truth in `vals`, where bit `j` is
+/// `parents[j]`'s.
+#[inline(always)]
+fn parent_index<T: Copy>(parents: &[u32], vals: &[T], truth: impl Fn(T) -> usize) -> usize {
+    debug_assert!(parents.iter().all(|&p| (p as usize) < vals.len()));
     // SAFETY: `Simulator::kernel` builds tables only with parents inside the
-    // value buffer, and the byte mirror is as long.
-    let bit = |p: u32| unsafe { *bytes.get_unchecked(p as usize) as usize };
+    // value buffer (checked there, once), the buffer never shrinks, and its
+    // byte mirror is as long.
+    let bit = |p: u32| truth(unsafe { *vals.get_unchecked(p as usize) });
+    // Four parents at a time: independent loads.
     let mut idx = 0usize;
     let mut shift = 0;
     let mut quads = parents.chunks_exact(4);
