@@ -116,9 +116,9 @@ struct Seg {
     mask: u64,
 }
 
-/// One kernel of a step on the bit-extract path, flattened so that the
-/// common case (a table whose parents sit in one word of the packed
-/// mirror) is a few instructions: extract, look up, maybe draw, store.
+/// One kernel of a step, flattened so that a table is a few instructions
+/// (its index from a mirror of the values, the lookup, maybe a draw, the
+/// store) and only other kernels go through the kernel itself.
 #[derive(Clone, Copy)]
 struct Lookup {
     /// The parents' mask on word `word` (single-word tables).
@@ -145,7 +145,7 @@ const L_SINGLE: u8 = 1;
 const L_TABLE: u8 = 8;
 /// A Bernoulli table: the entry is a probability to draw from.
 const L_BERNOULLI: u8 = 2;
-/// Some table reads the slot written, so its bit is mirrored.
+/// Some table reads the slot written, so the value is mirrored.
 const L_WATCHED: u8 = 4;
 
 /// A pointer to a kernel's table entries, which the simulator owns and
@@ -313,8 +313,11 @@ pub struct Simulator<'t> {
     /// only those are mirrored as a step computes them (a store to a word
     /// the next table reads would chain every lookup to the one before).
     watched: Vec<u64>,
-    /// The interm, next and reward kernels as the bit-extract path runs
-    /// them: interms in level order, then next values in `next_order`.
+    /// The interm, next and reward kernels as a step runs them: interms in
+    /// level order, then next values in `next_order`. The plan points into
+    /// `kernels`' tables, which are built in `new` and never change after;
+    /// so a simulator must not be `Clone` (a copy's plan would point into
+    /// the original's tables).
     plan_values: Vec<Lookup>,
     plan_reward: Vec<Lookup>,
     /// Whether the action preconditions read only the state and actions,
