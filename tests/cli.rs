@@ -210,6 +210,32 @@ fn simulate_prints_json_with_the_documented_fields() {
     }
     assert_eq!(v["policy"], "random");
     assert_eq!(v["rounds"], 50);
+    assert!(
+        ["bit-extract", "parent-by-parent"].contains(&v["table_index"].as_str().unwrap()),
+        "{}",
+        v["table_index"]
+    );
+    // The parent-by-parent index asked for, and the same run.
+    let gather = Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args([
+            "simulate",
+            p(&dom),
+            "--instance",
+            "triangle_tireworld_1",
+            "--policy",
+            "random",
+            "--rounds",
+            "50",
+            "--seed",
+            "3",
+            "--json",
+        ])
+        .env("RELPLAN_TABLE_INDEX", "gather")
+        .output()
+        .unwrap();
+    let g: serde_json::Value = serde_json::from_slice(&gather.stdout).unwrap();
+    assert_eq!(g["table_index"], "parent-by-parent");
+    assert_eq!(g["returns"], v["returns"]);
     // The same seed gives the same run.
     let again = relplan(&[
         "simulate",

@@ -1332,6 +1332,12 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
             "returns": stats.returns,
             "steps": stats.steps,
             "steps_per_second": stats.steps_per_second,
+            // How the simulator indexed its tables, for comparing speeds.
+            "table_index": if relplan::sim::Simulator::new(&task).bit_index() {
+                "bit-extract"
+            } else {
+                "parent-by-parent"
+            },
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
