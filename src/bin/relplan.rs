@@ -2101,6 +2101,11 @@ fn plan(args: PlanArgs) -> Result<i32> {
             "steps": stats.steps,
             "seconds": stats.seconds,
             "search": search,
+            "table_index": if relplan::sim::Simulator::new(&task).bit_index() {
+                "bit-extract"
+            } else {
+                "parent-by-parent"
+            },
         });
         let mut v = v;
         if let Some(r) = &regret {
