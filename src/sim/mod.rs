@@ -229,6 +229,16 @@ fn segments(parents: &[u32]) -> Box<[Seg]> {
     segs.into_boxed_slice()
 }
 
+/// Whether steps index tables by bit extracts unless told otherwise: where
+/// the processor does them fast, and `RELPLAN_TABLE_INDEX` is not `gather`.
+/// Asked once per process (`cpuid` traps to the hypervisor in a guest).
+fn default_bit_index() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        fast_bit_extract() && std::env::var_os("RELPLAN_TABLE_INDEX").is_none_or(|v| v != "gather")
+    })
+}
+
 /// Whether this processor extracts bits (BMI2's `pext`) in a few cycles:
 /// every x86-64 with BMI2 but AMD's before Zen 3 (family 0x19), where
 /// `pext` is microcoded and slower than reading the parents one by one.
@@ -622,8 +632,7 @@ impl<'t> Simulator<'t> {
             vals: vec![0.0; 2 * ns + na + ni],
             bits: vec![0; (2 * ns + na + ni).div_ceil(64)],
             bytes: vec![0; 2 * ns + na + ni],
-            bit_index: fast_bit_extract()
-                && std::env::var_os("RELPLAN_TABLE_INDEX").is_none_or(|v| v != "gather"),
+            bit_index: default_bit_index(),
             watched: vec![0; (2 * ns + na + ni).div_ceil(64)],
             plan_values: Vec::new(),
             plan_reward: Vec::new(),
