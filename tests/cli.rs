@@ -177,7 +177,7 @@ fn ground_writes_a_task_file_and_dbn_draws_dot() {
 #[test]
 fn simulate_prints_json_with_the_documented_fields() {
     let dom = Path::new(env!("CARGO_MANIFEST_DIR")).join("domains/triangle-tireworld");
-    let o = relplan(&[
+    let args = [
         "simulate",
         p(&dom),
         "--instance",
@@ -189,7 +189,8 @@ fn simulate_prints_json_with_the_documented_fields() {
         "--seed",
         "3",
         "--json",
-    ]);
+    ];
+    let o = relplan(&args);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -217,19 +218,7 @@ fn simulate_prints_json_with_the_documented_fields() {
     );
     // The parent-by-parent index asked for, and the same run.
     let gather = Command::new(env!("CARGO_BIN_EXE_relplan"))
-        .args([
-            "simulate",
-            p(&dom),
-            "--instance",
-            "triangle_tireworld_1",
-            "--policy",
-            "random",
-            "--rounds",
-            "50",
-            "--seed",
-            "3",
-            "--json",
-        ])
+        .args(args)
         .env("RELPLAN_TABLE_INDEX", "gather")
         .output()
         .unwrap();
@@ -237,19 +226,7 @@ fn simulate_prints_json_with_the_documented_fields() {
     assert_eq!(g["table_index"], "parent-by-parent");
     assert_eq!(g["returns"], v["returns"]);
     // The same seed gives the same run.
-    let again = relplan(&[
-        "simulate",
-        p(&dom),
-        "--instance",
-        "triangle_tireworld_1",
-        "--policy",
-        "random",
-        "--rounds",
-        "50",
-        "--seed",
-        "3",
-        "--json",
-    ]);
+    let again = relplan(&args);
     let w: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(v["returns"], w["returns"]);
     // Errors: an unknown policy, files with errors, an ambiguous instance.

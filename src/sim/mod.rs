@@ -735,7 +735,9 @@ impl<'t> Simulator<'t> {
         sim
     }
 
-    /// Kernel `k` as the bit-extract path runs it, writing slot `dest`.
+    /// Kernel `k` as a step's plan runs it, writing slot `dest` (reward
+    /// groups write none, and pass 0, which no table reads as an interm or
+    /// next value, so it is never mirrored).
     fn lookup(&self, k: usize, dest: usize) -> Lookup {
         let watched = (self.watched[dest / 64] >> (dest % 64)) & 1 != 0;
         let mut l = Lookup {
@@ -853,9 +855,9 @@ impl<'t> Simulator<'t> {
         }
         self.table_entries += table.len();
         // What `table_value` and `extract_index` rely on to index without
-        // bounds checks.
+        // bounds checks (a parent inside the buffer has its word in the
+        // mirror).
         assert!(parents.iter().all(|&p| (p as usize) < self.vals.len()));
-        assert!(parents.len() <= self.bits.len() * 64);
         assert_eq!(table.len(), 1 << parents.len());
         Kernel::Table {
             segs: segments(&parents),
