@@ -254,6 +254,58 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
 /// legal and the goal is reached. It never plans a forbidden action, and
 /// where the goal is lost (the block the goal stacks on is destroyed)
 /// it finds nothing.
+/// Value iteration takes a reward now rather than later when both are
+/// worth the same. With γ = 1 and every step costing 1 whether the agent
+/// acts or not, waiting one step and then acting is worth as much as
+/// acting at once while the horizon leaves room; an agent that read the
+/// empty plan as "doing nothing is best" stopped in a state where its own
+/// values promised R_max from rules it did not know yet.
+#[test]
+fn value_iteration_acts_on_a_reward_it_can_take_now() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let vocab = rl::Vocab::new(&task).unwrap();
+    let goal = Some(fluent(&task, "goal-reward-received"));
+    let mut vi = rl::vi::RuleVi::new(&task, &rules("tireworld-load-anywhere.rules"), goal).unwrap();
+    // A flat tire at l-1-2, where no spare lies; spares lie at l-2-1,
+    // l-2-2 and l-3-1.
+    let mut flat = task.init.clone();
+    flat[fluent(&task, "vehicle-at(l-1-1)")] = 0.0;
+    flat[fluent(&task, "vehicle-at(l-1-2)")] = 1.0;
+    flat[fluent(&task, "not-flattire")] = 0.0;
+    // R_max = 100 on each step of the rule the agent does not know
+    // (rule 2, load-tire).
+    let bonus = |cover: Option<usize>, _a: usize| if cover == Some(2) { 100.0 } else { 0.0 };
+    let c = vi.plan(&flat, 15, 1.0, &[], &bonus, &vocab).unwrap();
+    // Three loads, one per spare, each worth 100, and 15 steps at -1
+    // each, whatever is done: 285, by acting now or after waiting.
+    assert!((c.value - 285.0).abs() < 1e-6, "worth {}", c.value);
+    assert!(
+        (c.nothing - 285.0).abs() < 1e-6,
+        "waiting first is worth {}",
+        c.nothing
+    );
+    let first = c.first.expect("a load now, not waiting for it");
+    let name = &task.actions[first].name;
+    assert!(
+        ["load-tire(l-2-1)", "load-tire(l-2-2)", "load-tire(l-3-1)"].contains(&name.as_str()),
+        "plans {name}"
+    );
+    // With the horizon too short for all three, waiting loses one: the
+    // plan acts, as before.
+    let c = vi.plan(&flat, 3, 1.0, &[], &bonus, &vocab).unwrap();
+    assert!((c.value - 297.0).abs() < 1e-6, "worth {}", c.value);
+    assert!(
+        (c.nothing - 197.0).abs() < 1e-6,
+        "waiting first is worth {}",
+        c.nothing
+    );
+    assert!(c.first.is_some());
+    // No bonus: nothing can be gained, and the plan is to do nothing.
+    let c = vi.plan(&flat, 15, 1.0, &[], &|_, _| 0.0, &vocab).unwrap();
+    assert_eq!(c.first, None);
+    assert!((c.value + 15.0).abs() < 1e-6, "worth {}", c.value);
+}
+
 #[test]
 fn the_determinized_search_finds_the_way_to_five_blocks() {
     let task = load(

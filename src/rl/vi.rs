@@ -34,6 +34,10 @@ struct Step {
     outcomes: Vec<(f64, u32)>,
 }
 
+/// How much less a reward a step later counts when plans of the same
+/// value are compared, in [`RuleVi::plan`].
+pub const EARLIER: f64 = 1e-6;
+
 /// The agent's planning answer: the best first action (None: doing
 /// nothing is best), its value and that of doing nothing.
 #[derive(Clone, Debug, PartialEq)]
@@ -181,6 +185,14 @@ impl<'t> RuleVi<'t> {
     /// `discount`), never `forbidden` first; `bonus(cover, action)` is the
     /// extra reward of a step (R_max for what the agent does not know).
     /// `Err` when the states reached are too many.
+    ///
+    /// Of plans worth the same, the one whose rewards come sooner is
+    /// chosen: each state's best action is picked by its value under
+    /// γ·(1 − [`EARLIER`]), and valued under γ. Without this, doing
+    /// nothing first ties with acting whenever the horizon leaves room to
+    /// act later (γ = 1 and every step costs the same), and the caller,
+    /// which reads an empty plan as "doing nothing is best", stops short
+    /// of rewards its own values promise.
     pub fn plan(
         &mut self,
         s0: &[f64],
@@ -211,34 +223,36 @@ impl<'t> RuleVi<'t> {
             }
             layers.push(next);
         }
-        // v[d]: values with horizon - d steps to go, by state.
-        let mut after: FxHashMap<u32, f64> = FxHashMap::default();
-        let mut root_q: Vec<(Option<usize>, f64)> = Vec::new();
+        // By state, with horizon - d steps to go: (the value under
+        // γ·(1 − EARLIER), which picks the action; its value under γ).
+        let early = discount * (1.0 - EARLIER);
+        let mut after: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
+        let mut root_q: Vec<(Option<usize>, f64, f64)> = Vec::new();
         for d in (0..layers.len()).rev() {
-            let mut now: FxHashMap<u32, f64> = FxHashMap::default();
+            let mut now: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
             for i in 0..layers[d].len() {
                 let s = layers[d][i];
-                let mut best = f64::NEG_INFINITY;
+                let mut best = (f64::NEG_INFINITY, f64::NEG_INFINITY);
                 for a in std::iter::once(None).chain((0..n_actions).map(Some)) {
                     self.step(s, a, vocab)?;
                     let st = &self.steps[&(s, a.map_or(0, |a| a as u32 + 1))];
-                    let future: f64 = if d + 1 < horizon {
-                        st.outcomes
-                            .iter()
-                            .map(|&(p, j)| p * after.get(&j).copied().unwrap_or(0.0))
-                            .sum()
-                    } else {
-                        0.0
-                    };
-                    let b = a.map_or(0.0, |a| bonus(st.cover, a));
-                    let q = st.reward + b + discount * future;
+                    let (mut fe, mut fx) = (0.0, 0.0);
+                    if d + 1 < horizon {
+                        for &(p, j) in &st.outcomes {
+                            let (e, x) = after.get(&j).copied().unwrap_or((0.0, 0.0));
+                            fe += p * e;
+                            fx += p * x;
+                        }
+                    }
+                    let r = st.reward + a.map_or(0.0, |a| bonus(st.cover, a));
+                    let q = (r + early * fe, r + discount * fx);
                     if d == 0 {
-                        root_q.push((a, q));
+                        root_q.push((a, q.0, q.1));
                     }
                     if d == 0 && a.is_some_and(|a| forbidden.contains(&a)) {
                         continue;
                     }
-                    if q > best {
+                    if q.0 > best.0 {
                         best = q;
                     }
                 }
@@ -246,19 +260,21 @@ impl<'t> RuleVi<'t> {
             }
             after = now;
         }
-        let nothing = root_q.first().map_or(0.0, |q| q.1);
+        let (_, mut best, nothing) = root_q.first().copied().unwrap_or((None, 0.0, 0.0));
         let mut choice = Choice {
             first: None,
             value: nothing,
             nothing,
         };
-        for &(a, q) in &root_q[1..] {
+        for &(a, e, x) in &root_q[1..] {
             let a = a.expect("actions after noop");
             if forbidden.contains(&a) {
                 continue;
             }
-            if q > choice.value + 1e-9 {
-                choice.value = q;
+            // Sooner by at least EARLIER's share of a reward of 10⁻³.
+            if e > best + 1e-9 {
+                best = e;
+                choice.value = x;
                 choice.first = Some(a);
             }
         }
