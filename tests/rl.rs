@@ -510,6 +510,48 @@ fn v_min_learns_the_safe_road_with_few_demonstrations() {
     }
 }
 
+/// The same experiment with rules that name no objects in their contexts
+/// (`--no-constants`): the agent still asks for the road with spares, and
+/// then keeps to it. Before value iteration preferred taking a reward now
+/// to waiting for it, this agent stopped at its first flat tire, where its
+/// values promised R_max from loading a spare somewhere else, never asked,
+/// and ended on the safe road in 60-70% of the last episodes. The thesis:
+/// about 4 demonstrations and the safe road in nearly every run; we hold
+/// two runs to success in each of the last five episodes, with 1 to 5
+/// demonstrations and none in the last five.
+#[test]
+fn v_min_without_constants_keeps_to_the_safe_road() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
+    let cfg = Config {
+        algo: Algo::VMin,
+        episodes: 20,
+        zeta: 3,
+        samples: 500,
+        horizon: 15,
+        seed: 1,
+        vmin: 85.0,
+        rmax: 100.0,
+        constants: false,
+        ..Default::default()
+    };
+    let mut teacher = AutoTeacher::new(&task).unwrap();
+    for run in 1..3 {
+        let eps = rl::run(&task, &cfg, run, &mut teacher).unwrap();
+        assert_eq!(eps.len(), 20);
+        assert!(eps[15..].iter().all(|e| e.success), "run {run}: {eps:?}");
+        let asked: usize = eps.iter().map(|e| e.demonstrations).sum();
+        assert!(
+            (1..=5).contains(&asked),
+            "run {run}: {asked} demonstrations"
+        );
+        let late: usize = eps[15..].iter().map(|e| e.demonstrations).sum();
+        assert_eq!(
+            late, 0,
+            "run {run}: {late} demonstrations in episodes 16-20"
+        );
+    }
+}
+
 /// `constants: false` keeps objects out of the learned contexts (Pasula's
 /// learner otherwise names them: on Triangle Tireworld, a location), and
 /// `vi_states` bounds value iteration on the rules.

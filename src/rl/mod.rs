@@ -1233,9 +1233,14 @@ pub fn run_changing(
                     let k = agent.k(&ns, a);
                     if k < cfg.zeta {
                         tracing::debug!(
-                            "rl: run {run} episode {} step {step}: explores {} (known {k} times)",
+                            "rl: run {run} episode {} step {step}: explores {} (known {k} times){}",
                             ep + 1,
-                            task.actions[a].name
+                            task.actions[a].name,
+                            if legal.is_empty() {
+                                "; nothing is legal"
+                            } else {
+                                ""
+                            }
                         );
                         e.exploratory += 1;
                     }
