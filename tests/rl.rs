@@ -553,8 +553,9 @@ fn v_min_without_constants_keeps_to_the_safe_road() {
 }
 
 /// `constants: false` keeps objects out of the learned contexts (Pasula's
-/// learner otherwise names them: on Triangle Tireworld, a location), and
-/// `vi_states` bounds value iteration on the rules.
+/// learner, scoring them as any other literal, otherwise names them: on
+/// Triangle Tireworld, a location), so does a high enough
+/// `constant_cost`, and `vi_states` bounds value iteration on the rules.
 #[test]
 fn the_learner_and_planner_limits_reach_the_loop() {
     let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
@@ -564,6 +565,7 @@ fn the_learner_and_planner_limits_reach_the_loop() {
         samples: 200,
         horizon: 8,
         seed: 2,
+        constant_cost: 1.0,
         ..Default::default()
     };
     let has_constant = |rules: &relplan::ndr::RuleFile| {
@@ -584,6 +586,12 @@ fn the_learner_and_planner_limits_reach_the_loop() {
         ..cfg.clone()
     };
     let r = rl::run_full(&task, &without, 0, &mut teacher).unwrap();
+    assert!(!has_constant(&r.rules), "{:?}", r.rules.rules);
+    let costly = Config {
+        constant_cost: 10.0,
+        ..cfg.clone()
+    };
+    let r = rl::run_full(&task, &costly, 0, &mut teacher).unwrap();
     assert!(!has_constant(&r.rules), "{:?}", r.rules.rules);
     // Value iteration alone, allowed one state: it cannot plan, and says so.
     let tiny = Config {
@@ -636,13 +644,15 @@ fn v_min_follows_its_schedule_and_the_teacher() {
 }
 
 /// After a dead end (a flat tire and no spare), dead-end avoidance keeps
-/// the literal an excuse would have changed, the flat tire, as dangerous.
+/// the literal an excuse would have changed, the flat tire, as dangerous,
+/// from the end of that episode on. (An excuse needs rules that know a
+/// flat tire stops the car; the first dead end may come before them.)
 #[test]
 fn dead_ends_make_the_flat_tire_dangerous() {
     let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
     let cfg = Config {
         algo: Algo::RexD,
-        episodes: 6,
+        episodes: 10,
         samples: 200,
         horizon: 8,
         seed: 2,
@@ -651,15 +661,18 @@ fn dead_ends_make_the_flat_tire_dangerous() {
     };
     let mut teacher = AutoTeacher::new(&task).unwrap();
     let eps = rl::run(&task, &cfg, 0, &mut teacher).unwrap();
-    assert!(eps.iter().any(|e| e.dead_end), "no dead end met: {eps:?}");
-    let first = eps.iter().position(|e| e.dead_end).unwrap();
-    let lib = &eps[first].dangerous;
+    let flat = |e: &rl::Episode| e.dangerous.iter().any(|(l, _)| l == "-not-flattire");
+    let Some(k) = eps.iter().position(flat) else {
+        panic!("the flat tire never became dangerous: {eps:?}");
+    };
     assert!(
-        lib.iter().any(|(l, _)| l == "-not-flattire"),
-        "after the dead end of episode {}: {lib:?}",
-        first + 1
+        eps[k].dead_end,
+        "it became dangerous in episode {}, no dead end",
+        k + 1
     );
+    assert!(eps[k..].iter().all(flat), "{eps:?}");
     // Nothing is dangerous before the first dead end.
+    let first = eps.iter().position(|e| e.dead_end).unwrap();
     assert!(eps[..first].iter().all(|e| e.dangerous.is_empty()));
 }
 

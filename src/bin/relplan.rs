@@ -344,6 +344,10 @@ struct RlArgs {
     /// action's arguments and deictic variables).
     #[arg(long)]
     no_constants: bool,
+    /// What a context literal naming an object costs in Pasula's score, in
+    /// units of α (1 is Pasula's own score).
+    #[arg(long, default_value_t = relplan::rl::DEFAULT_CONSTANT_COST)]
+    constant_cost: f64,
     /// Runs in parallel (default: every core).
     #[arg(long)]
     jobs: Option<usize>,
@@ -1478,6 +1482,13 @@ fn rl(args: RlArgs) -> Result<i32> {
             }
         }
     }
+    if !(args.constant_cost.is_finite() && args.constant_cost >= 0.0) {
+        eprintln!(
+            "error: --constant-cost must be a number of at least 0 (got {}); 1 is Pasula's own score",
+            args.constant_cost
+        );
+        return Ok(lint::EXIT_USAGE);
+    }
     changes.sort_by_key(|c| c.0);
     let tasks: Vec<(usize, &relplan::ground::GroundTask)> = std::iter::once((1, &task))
         .chain(changes.iter().map(|(e, t)| (*e, t)))
@@ -1508,6 +1519,7 @@ fn rl(args: RlArgs) -> Result<i32> {
         zeta: args.zeta,
         vi_states: args.vi_states,
         constants: !args.no_constants,
+        constant_cost: args.constant_cost,
         max_actions: args.max_actions,
         samples: args.samples,
         horizon: args.horizon,

@@ -45,6 +45,11 @@ pub struct Params {
     pub max_deictic: usize,
     /// Whether contexts may name objects (one-place predicates only).
     pub constants: bool,
+    /// What a context literal that names an object costs in the score's
+    /// penalty, in units of α (1: Pasula's score, where every literal costs
+    /// α). Above 1, a rule about one object must explain that much more
+    /// of the data than a rule about any object.
+    pub constant_cost: f64,
 }
 
 impl Default for Params {
@@ -56,6 +61,7 @@ impl Default for Params {
             max_steps: 10_000,
             max_deictic: 2,
             constants: true,
+            constant_cost: 1.0,
         }
     }
 }
@@ -361,11 +367,17 @@ impl Learner {
     }
 
     fn penalty(&self, rules: &[Rule]) -> f64 {
-        self.params.alpha
-            * rules
+        let mut literals = 0usize;
+        let mut naming = 0usize;
+        for r in rules {
+            literals += r.context.len() + r.outcomes.iter().map(|(_, o)| o.len()).sum::<usize>();
+            naming += r
+                .context
                 .iter()
-                .map(|r| r.context.len() + r.outcomes.iter().map(|(_, o)| o.len()).sum::<usize>())
-                .sum::<usize>() as f64
+                .filter(|(_, _, args)| args.iter().any(|&v| v >= CONST))
+                .count();
+        }
+        self.params.alpha * (literals as f64 + (self.params.constant_cost - 1.0) * naming as f64)
     }
 
     /// S(R), with the default rule recomputed for the experiences no rule

@@ -131,6 +131,9 @@ pub enum Learner {
     Thesis(std::sync::Arc<thesis::Setup>),
 }
 
+/// [`Config::constant_cost`]'s default.
+pub const DEFAULT_CONSTANT_COST: f64 = 1.5;
+
 #[derive(Clone, Debug)]
 pub struct Config {
     pub algo: Algo,
@@ -169,6 +172,11 @@ pub struct Config {
     /// Whether Pasula's learner may name objects in contexts
     /// ([`crate::learn::pasula::Params::constants`]).
     pub constants: bool,
+    /// What such a literal costs, in units of α
+    /// ([`crate::learn::pasula::Params::constant_cost`]); 1.5 by default,
+    /// against Pasula's 1: an agent that has seen few states otherwise
+    /// learns rules about the objects it happened to meet.
+    pub constant_cost: f64,
 }
 
 impl Default for Config {
@@ -193,6 +201,7 @@ impl Default for Config {
             alpha: 0.5,
             vi_states: vi::DEFAULT_MAX_STATES,
             constants: true,
+            constant_cost: DEFAULT_CONSTANT_COST,
         }
     }
 }
@@ -403,6 +412,7 @@ impl<'t> Agent<'t> {
             params: crate::learn::pasula::Params {
                 alpha: cfg.alpha,
                 constants: cfg.constants,
+                constant_cost: cfg.constant_cost,
                 ..Default::default()
             },
         })
