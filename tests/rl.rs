@@ -561,7 +561,7 @@ fn the_learner_and_planner_limits_reach_the_loop() {
     let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
     let cfg = Config {
         algo: Algo::RexD,
-        episodes: 4,
+        episodes: 8,
         samples: 200,
         horizon: 8,
         seed: 2,
@@ -601,6 +601,50 @@ fn the_learner_and_planner_limits_reach_the_loop() {
     };
     let err = rl::run(&task, &tiny, 0, &mut teacher).unwrap_err();
     assert!(err.contains("more than 1 states"), "{err}");
+}
+
+/// Where nothing is legal (a flat tire, no spare loaded and none where
+/// the car is), the agent tries at most `dead_end_tries` actions before
+/// the episode ends. Each try there is an experience from such a state;
+/// consecutive ones belong to one dead end.
+#[test]
+fn a_dead_end_allows_as_many_tries_as_configured() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
+    let stuck = |e: &relplan::learn::experience::Experience| {
+        let has = |l: &str| e.state.iter().any(|x| x == l);
+        let at = e
+            .state
+            .iter()
+            .find_map(|x| x.strip_prefix("vehicle-at("))
+            .expect("the car is somewhere")
+            .trim_end_matches(')')
+            .to_string();
+        !has("not-flattire") && !has("has-spare") && !has(&format!("spare-in({at})"))
+    };
+    let mut longest = Vec::new();
+    for tries in [1usize, 3] {
+        let cfg = Config {
+            episodes: 12,
+            dead_end_tries: tries,
+            ..vmin_cfg(85.0)
+        };
+        let mut teacher = AutoTeacher::new(&task).unwrap();
+        let r = rl::run_full(&task, &cfg, 0, &mut teacher).unwrap();
+        let (mut run, mut most) = (0usize, 0usize);
+        for e in &r.experiences {
+            run = if stuck(e) { run + 1 } else { 0 };
+            most = most.max(run);
+        }
+        assert!(
+            most <= tries,
+            "{most} tries in one dead end, {tries} allowed"
+        );
+        longest.push(most);
+    }
+    assert!(
+        longest[1] > 1,
+        "no dead end took more than one try: {longest:?}"
+    );
 }
 
 /// V_min changes online: by the schedule, and by the teacher.

@@ -332,6 +332,10 @@ struct RlArgs {
     zeta: usize,
     #[arg(long, default_value_t = 100)]
     max_actions: usize,
+    /// Actions the agent may still try where nothing is legal (a dead end)
+    /// before the episode ends.
+    #[arg(long, default_value_t = 1)]
+    dead_end_tries: usize,
     /// PRADA's samples on the learned rules.
     #[arg(long, default_value_t = 1000)]
     samples: usize,
@@ -1521,6 +1525,7 @@ fn rl(args: RlArgs) -> Result<i32> {
         constants: !args.no_constants,
         constant_cost: args.constant_cost,
         max_actions: args.max_actions,
+        dead_end_tries: args.dead_end_tries,
         samples: args.samples,
         horizon: args.horizon,
         seed: args.seed,

@@ -31,8 +31,9 @@
 //!
 //! An episode starts from the instance's initial state and ends at the
 //! goal (when `goal-reward-received` is or surely becomes true), at a dead
-//! end (no legal action, or the teacher says so, or shows doing nothing
-//! where nothing changes), or after `max_actions`.
+//! end (no legal action, after `dead_end_tries` more attempts; or the
+//! teacher says so, or shows doing nothing where nothing changes), or
+//! after `max_actions`.
 //!
 //! Invariants: a run is a function of (config, run index, the teacher's
 //! answers); the agent sees only its experiences, the task's reward and
@@ -143,6 +144,11 @@ pub struct Config {
     /// An action is known in a state when its rule covers ζ experiences.
     pub zeta: usize,
     pub max_actions: usize,
+    /// How many actions the agent may still try where nothing is legal
+    /// (a dead end) before the episode ends: it learns from the failure
+    /// of what it planned, and further tries there only count as
+    /// exploration.
+    pub dead_end_tries: usize,
     /// PRADA's samples and horizon on the learned rules.
     pub samples: usize,
     pub horizon: usize,
@@ -188,6 +194,7 @@ impl Default for Config {
             episodes: 10,
             zeta: 2,
             max_actions: 100,
+            dead_end_tries: 1,
             samples: 1000,
             horizon: 10,
             discount: None,
@@ -1146,8 +1153,8 @@ pub fn run_changing(
                 .collect();
             let steps_left = (cfg.max_actions - step) as u64;
             // With nothing legal the agent may still try what it planned
-            // (and learn from the failure), but not forever.
-            if legal.is_empty() && stuck >= 3 {
+            // (and learn from the failure), `dead_end_tries` times.
+            if legal.is_empty() && stuck >= cfg.dead_end_tries {
                 tracing::debug!(
                     "rl: run {run} episode {}: a dead end after {step} actions",
                     ep + 1
