@@ -480,8 +480,12 @@ fn v_min_asks_only_when_no_plan_is_worth_v_min() {
 /// every episode.
 #[test]
 fn v_min_learns_the_safe_road_with_few_demonstrations() {
-    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
-    let cfg = Config {
+    keeps_to_the_safe_road(&thesis_v_min(), 0..2, 17, 10, 1);
+}
+
+/// The thesis's V-MIN setting on Triangle Tireworld problem 1.
+fn thesis_v_min() -> Config {
+    Config {
         algo: Algo::VMin,
         episodes: 20,
         zeta: 3,
@@ -491,22 +495,29 @@ fn v_min_learns_the_safe_road_with_few_demonstrations() {
         vmin: 85.0,
         rmax: 100.0,
         ..Default::default()
-    };
+    }
+}
+
+/// Each of `runs` of `cfg` succeeds in every episode from index `from`
+/// on, with 1 to `asked` demonstrations in all and at most `late` in the
+/// last five episodes.
+fn keeps_to_the_safe_road(
+    cfg: &Config,
+    runs: std::ops::Range<usize>,
+    from: usize,
+    asked: usize,
+    late: usize,
+) {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
     let mut teacher = AutoTeacher::new(&task).unwrap();
-    for run in 0..2 {
-        let eps = rl::run(&task, &cfg, run, &mut teacher).unwrap();
+    for run in runs {
+        let eps = rl::run(&task, cfg, run, &mut teacher).unwrap();
         assert_eq!(eps.len(), 20);
-        assert!(eps[17..].iter().all(|e| e.success), "run {run}: {eps:?}");
-        let asked: usize = eps.iter().map(|e| e.demonstrations).sum();
-        assert!(
-            (1..=10).contains(&asked),
-            "run {run}: {asked} demonstrations"
-        );
-        let late: usize = eps[15..].iter().map(|e| e.demonstrations).sum();
-        assert!(
-            late <= 1,
-            "run {run}: {late} demonstrations in episodes 16-20"
-        );
+        assert!(eps[from..].iter().all(|e| e.success), "run {run}: {eps:?}");
+        let n: usize = eps.iter().map(|e| e.demonstrations).sum();
+        assert!((1..=asked).contains(&n), "run {run}: {n} demonstrations");
+        let n: usize = eps[15..].iter().map(|e| e.demonstrations).sum();
+        assert!(n <= late, "run {run}: {n} demonstrations in episodes 16-20");
     }
 }
 
@@ -521,35 +532,11 @@ fn v_min_learns_the_safe_road_with_few_demonstrations() {
 /// demonstrations and none in the last five.
 #[test]
 fn v_min_without_constants_keeps_to_the_safe_road() {
-    let task = load("domains/triangle-tireworld", "triangle_tireworld_vmin_1");
     let cfg = Config {
-        algo: Algo::VMin,
-        episodes: 20,
-        zeta: 3,
-        samples: 500,
-        horizon: 15,
-        seed: 1,
-        vmin: 85.0,
-        rmax: 100.0,
         constants: false,
-        ..Default::default()
+        ..thesis_v_min()
     };
-    let mut teacher = AutoTeacher::new(&task).unwrap();
-    for run in 1..3 {
-        let eps = rl::run(&task, &cfg, run, &mut teacher).unwrap();
-        assert_eq!(eps.len(), 20);
-        assert!(eps[15..].iter().all(|e| e.success), "run {run}: {eps:?}");
-        let asked: usize = eps.iter().map(|e| e.demonstrations).sum();
-        assert!(
-            (1..=5).contains(&asked),
-            "run {run}: {asked} demonstrations"
-        );
-        let late: usize = eps[15..].iter().map(|e| e.demonstrations).sum();
-        assert_eq!(
-            late, 0,
-            "run {run}: {late} demonstrations in episodes 16-20"
-        );
-    }
+    keeps_to_the_safe_road(&cfg, 1..3, 15, 5, 0);
 }
 
 /// `constants: false` keeps objects out of the learned contexts (Pasula's
