@@ -126,6 +126,17 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     let exps = relplan::learn::experience::read(&dir.join("run-0.jsonl")).unwrap();
     assert_eq!(exps.len(), run0_actions);
     relplan::ndr::read_checked(&dir.join("run-0.rules")).unwrap();
+    // What was run: every setting, as given.
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
+    assert_eq!(c["tasks"][0]["instance"], "triangle_tireworld_1");
+    assert_eq!(c["runs"], 2);
+    assert_eq!(c["seed"], 8);
+    assert_eq!(c["samples"], 300);
+    assert_eq!(c["episodes"], 4);
+    assert_eq!(c["algo"], "rex-d");
+    assert_eq!(c["constant_cost"], cfg.constant_cost);
+    assert_eq!(c["dead_end_tries"], cfg.dead_end_tries);
     let b = rl::experiment(&task, &cfg, 2, 1, &dir, &|| {}).unwrap();
     assert_eq!(
         a.iter()

@@ -1595,7 +1595,7 @@ fn rl(args: RlArgs) -> Result<i32> {
         );
     }
     println!(
-        "wrote {}/episodes.csv, summary.csv, guidance.csv, rl.svg and each run's experiences and rules",
+        "wrote {}/config.json, episodes.csv, summary.csv, guidance.csv, rl.svg and each run's experiences and rules",
         args.output.display()
     );
     Ok(0)

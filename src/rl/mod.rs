@@ -185,6 +185,46 @@ pub struct Config {
     pub constant_cost: f64,
 }
 
+impl Config {
+    /// Every setting of a run of `tasks` (instance names, from the
+    /// episode on which each applies), `runs` times, as JSON: what
+    /// `experiment` writes as `config.json`.
+    pub fn record(&self, tasks: &[(usize, &GroundTask)], runs: usize) -> serde_json::Value {
+        serde_json::json!({
+            "relplan": env!("CARGO_PKG_VERSION"),
+            "tasks": tasks
+                .iter()
+                .map(|(e, t)| serde_json::json!({ "from_episode": e, "instance": t.instance }))
+                .collect::<Vec<_>>(),
+            "runs": runs,
+            "algo": self.algo.name(),
+            "learner": match self.learner {
+                Learner::Pasula => "pasula",
+                Learner::Thesis(_) => "thesis",
+            },
+            "planner": self.planner,
+            "episodes": self.episodes,
+            "zeta": self.zeta,
+            "max_actions": self.max_actions,
+            "dead_end_tries": self.dead_end_tries,
+            "samples": self.samples,
+            "horizon": self.horizon,
+            "discount": self.discount,
+            "seed": self.seed,
+            "vmin": self.vmin,
+            "vmin_at": self.vmin_at,
+            "rmax": self.rmax,
+            "excuses": self.excuses,
+            "dead_ends": self.dead_ends,
+            "subgoals": self.subgoals,
+            "alpha": self.alpha,
+            "vi_states": self.vi_states,
+            "constants": self.constants,
+            "constant_cost": self.constant_cost,
+        })
+    }
+}
+
 impl Default for Config {
     fn default() -> Config {
         Config {
@@ -1466,6 +1506,10 @@ pub fn experiment_with<'t>(
         .build()
         .map_err(|e| e.to_string())?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    // What is run, on disk before it runs.
+    let p = out.join("config.json");
+    let text = serde_json::to_string_pretty(&cfg.record(tasks, runs)).map_err(|e| e.to_string())?;
+    std::fs::write(&p, text + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
     let results: Vec<Result<Vec<Episode>, String>> = pool.install(|| {
         (0..runs)
             .into_par_iter()
