@@ -189,7 +189,7 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
             };
             if !index_shown {
                 index_shown = true;
-                let how = if crate::sim::Simulator::new(&task).bit_index() {
+                let how = if crate::sim::default_table_index() == "bit-extract" {
                     "bit extracts from a packed mirror of the values (BMI2)"
                 } else {
                     "each parent read in turn (no fast bit extract here, or RELPLAN_TABLE_INDEX=gather)"

@@ -1341,11 +1341,7 @@ fn simulate(args: SimulateArgs) -> Result<i32> {
             "steps": stats.steps,
             "steps_per_second": stats.steps_per_second,
             // How the simulator indexed its tables, for comparing speeds.
-            "table_index": if relplan::sim::Simulator::new(&task).bit_index() {
-                "bit-extract"
-            } else {
-                "parent-by-parent"
-            },
+            "table_index": relplan::sim::default_table_index(),
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -2118,11 +2114,7 @@ fn plan(args: PlanArgs) -> Result<i32> {
             "steps": stats.steps,
             "seconds": stats.seconds,
             "search": search,
-            "table_index": if relplan::sim::Simulator::new(&task).bit_index() {
-                "bit-extract"
-            } else {
-                "parent-by-parent"
-            },
+            "table_index": relplan::sim::default_table_index(),
         });
         let mut v = v;
         if let Some(r) = &regret {

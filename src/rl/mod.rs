@@ -190,6 +190,30 @@ impl Config {
     /// episode on which each applies), `runs` times, as JSON: what
     /// `experiment` writes as `config.json`.
     pub fn record(&self, tasks: &[(usize, &GroundTask)], runs: usize) -> serde_json::Value {
+        // Every field by name, so that a new setting cannot be left out.
+        let Config {
+            algo,
+            learner,
+            planner,
+            episodes,
+            zeta,
+            max_actions,
+            dead_end_tries,
+            samples,
+            horizon,
+            discount,
+            seed,
+            vmin,
+            vmin_at,
+            rmax,
+            excuses,
+            dead_ends,
+            subgoals,
+            alpha,
+            vi_states,
+            constants,
+            constant_cost,
+        } = self;
         serde_json::json!({
             "relplan": env!("CARGO_PKG_VERSION"),
             "tasks": tasks
@@ -197,30 +221,30 @@ impl Config {
                 .map(|(e, t)| serde_json::json!({ "from_episode": e, "instance": t.instance }))
                 .collect::<Vec<_>>(),
             "runs": runs,
-            "algo": self.algo.name(),
-            "learner": match self.learner {
+            "algo": algo.name(),
+            "learner": match learner {
                 Learner::Pasula => "pasula",
                 Learner::Thesis(_) => "thesis",
             },
-            "planner": self.planner,
-            "episodes": self.episodes,
-            "zeta": self.zeta,
-            "max_actions": self.max_actions,
-            "dead_end_tries": self.dead_end_tries,
-            "samples": self.samples,
-            "horizon": self.horizon,
-            "discount": self.discount,
-            "seed": self.seed,
-            "vmin": self.vmin,
-            "vmin_at": self.vmin_at,
-            "rmax": self.rmax,
-            "excuses": self.excuses,
-            "dead_ends": self.dead_ends,
-            "subgoals": self.subgoals,
-            "alpha": self.alpha,
-            "vi_states": self.vi_states,
-            "constants": self.constants,
-            "constant_cost": self.constant_cost,
+            "planner": planner,
+            "episodes": episodes,
+            "zeta": zeta,
+            "max_actions": max_actions,
+            "dead_end_tries": dead_end_tries,
+            "samples": samples,
+            "horizon": horizon,
+            "discount": discount,
+            "seed": seed,
+            "vmin": vmin,
+            "vmin_at": vmin_at,
+            "rmax": rmax,
+            "excuses": excuses,
+            "dead_ends": dead_ends,
+            "subgoals": subgoals,
+            "alpha": alpha,
+            "vi_states": vi_states,
+            "constants": constants,
+            "constant_cost": constant_cost,
         })
     }
 }

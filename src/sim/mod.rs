@@ -239,6 +239,16 @@ fn default_bit_index() -> bool {
     })
 }
 
+/// How a new simulator indexes its tables, as `simulate --json`, `plan
+/// --json` and `bench sim` report it: "bit-extract" or "parent-by-parent".
+pub fn default_table_index() -> &'static str {
+    if default_bit_index() {
+        "bit-extract"
+    } else {
+        "parent-by-parent"
+    }
+}
+
 /// Whether this processor extracts bits (BMI2's `pext`) in a few cycles:
 /// every x86-64 with BMI2 but AMD's before Zen 3 (family 0x19), where
 /// `pext` is microcoded and slower than reading the parents one by one.
