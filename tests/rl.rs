@@ -192,7 +192,7 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
     ] {
         for h in [1usize, 3, 6, 10] {
             let c = vi
-                .plan(state, h, task.discount, &[], &|_, _| 0.0, &vocab)
+                .plan(state, h, task.discount, &[], &|_, _, _| 0.0, &vocab)
                 .unwrap();
             let v = exact.value(state, h as u32).unwrap();
             assert!(
@@ -214,7 +214,7 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
             h,
             task.discount,
             &[],
-            &|_, _| 0.0,
+            &|_, _, _| 0.0,
             &vocab,
             20_000,
             &mut rng,
@@ -230,7 +230,7 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
     // With a flat tire and no spare nothing helps: doing nothing is best,
     // and neither planner has a plan.
     let c = vi
-        .plan(&flat, 10, task.discount, &[], &|_, _| 0.0, &vocab)
+        .plan(&flat, 10, task.discount, &[], &|_, _, _| 0.0, &vocab)
         .unwrap();
     assert_eq!(c.first, None);
     let u = vi
@@ -239,7 +239,7 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
             10,
             task.discount,
             &[],
-            &|_, _| 0.0,
+            &|_, _, _| 0.0,
             &vocab,
             2_000,
             &mut rng,
@@ -248,11 +248,11 @@ fn value_iteration_on_the_true_rules_is_the_tasks_optimum() {
     assert_eq!(u.first, None, "UCT plans {:?} from a dead end", u.first);
     // Forbidding the best first move makes the plan worse, never better.
     let best = vi
-        .plan(&task.init, 10, task.discount, &[], &|_, _| 0.0, &vocab)
+        .plan(&task.init, 10, task.discount, &[], &|_, _, _| 0.0, &vocab)
         .unwrap();
     let a = best.first.expect("a move");
     let other = vi
-        .plan(&task.init, 10, task.discount, &[a], &|_, _| 0.0, &vocab)
+        .plan(&task.init, 10, task.discount, &[a], &|_, _, _| 0.0, &vocab)
         .unwrap();
     assert_ne!(other.first, Some(a));
     assert!(other.value <= best.value + 1e-9);
@@ -286,7 +286,7 @@ fn value_iteration_acts_on_a_reward_it_can_take_now() {
     // R_max = 100 on each step of the rule the agent does not know
     // (rule 2, load-tire).
     use relplan::ndr::semantics::Part;
-    let bonus = |cover: &[Part], _a: usize| {
+    let bonus = |cover: &[Part], _a: usize, _here: bool| {
         if cover == [Part::Rule(2)] {
             100.0
         } else {
@@ -319,9 +319,141 @@ fn value_iteration_acts_on_a_reward_it_can_take_now() {
     );
     assert!(c.first.is_some());
     // No bonus: nothing can be gained, and the plan is to do nothing.
-    let c = vi.plan(&flat, 15, 1.0, &[], &|_, _| 0.0, &vocab).unwrap();
+    let c = vi
+        .plan(&flat, 15, 1.0, &[], &|_, _, _| 0.0, &vocab)
+        .unwrap();
     assert_eq!(c.first, None);
     assert!((c.value + 15.0).abs() < 1e-6, "worth {}", c.value);
+}
+
+/// Tireworld pays the goal's reward on the step *from* the goal, so a
+/// move onto the goal on the horizon's last step earns nothing within the
+/// horizon. With `settle` (the episode goes on after the horizon) the
+/// state a plan ends in is valued by one more step of doing nothing, and
+/// the move is worth the goal. At the goal the episode ends: the R_max a
+/// step after it would earn does not count, only that step's reward.
+#[test]
+fn planning_values_where_the_horizon_ends_and_stops_at_the_goal() {
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let vocab = rl::Vocab::new(&task).unwrap();
+    let goal = Some(fluent(&task, "goal-reward-received"));
+    // One move from the goal (l-1-3), tire whole.
+    let mut near = task.init.clone();
+    near[fluent(&task, "vehicle-at(l-1-1)")] = 0.0;
+    near[fluent(&task, "vehicle-at(l-1-2)")] = 1.0;
+    let to_goal = |c: &rl::vi::Choice| c.first.map(|a| task.actions[a].name.clone());
+    let none = |_: &[relplan::ndr::semantics::Part], _: usize, _: bool| 0.0;
+    // Horizon 1 without settle: moving and waiting both cost 1.
+    let mut vi = rl::vi::RuleVi::new(&task, &rules("tireworld.rules"), goal).unwrap();
+    let c = vi.plan(&near, 1, 1.0, &[], &none, &vocab).unwrap();
+    assert!((c.value + 1.0).abs() < 1e-9, "worth {}", c.value);
+    assert_eq!(c.first, None);
+    let plan = vi
+        .determinized(&near, 1, 1.0, &[], None, &none, &vocab)
+        .unwrap();
+    assert_eq!(plan, None);
+    // With settle: -1 for the move, then 100 at the goal.
+    vi.settle = true;
+    let c = vi.plan(&near, 1, 1.0, &[], &none, &vocab).unwrap();
+    assert!((c.value - 99.0).abs() < 1e-9, "worth {}", c.value);
+    assert_eq!(to_goal(&c).as_deref(), Some("move-car(l-1-2, l-1-3)"));
+    // The determinized search sees the same.
+    let plan = vi
+        .determinized(&near, 1, 1.0, &[], None, &none, &vocab)
+        .unwrap();
+    assert_eq!(plan.as_deref().map(|p| p.len()), Some(1), "{plan:?}");
+    vi.settle = false;
+    // R_max = 50 on every step of an action. Over two steps the move
+    // earns it, then the episode ends at the goal (its 100) and the step
+    // from there earns no bonus: -1 + 50 + 100, where planning on past
+    // the goal would add 50.
+    let all = |_: &[relplan::ndr::semantics::Part], _: usize, _: bool| 50.0;
+    let c = vi.plan(&near, 2, 1.0, &[], &all, &vocab).unwrap();
+    assert!((c.value - 149.0).abs() < 1e-9, "worth {}", c.value);
+    assert_eq!(to_goal(&c).as_deref(), Some("move-car(l-1-2, l-1-3)"));
+    // From the goal itself only its reward counts, whatever the horizon.
+    let mut at_goal = near.clone();
+    at_goal[fluent(&task, "vehicle-at(l-1-2)")] = 0.0;
+    at_goal[fluent(&task, "vehicle-at(l-1-3)")] = 1.0;
+    for h in [1usize, 3] {
+        let c = vi.plan(&at_goal, h, 1.0, &[], &all, &vocab).unwrap();
+        assert!(
+            (c.value - 100.0).abs() < 1e-9,
+            "horizon {h}: worth {}",
+            c.value
+        );
+        assert_eq!(c.first, None);
+    }
+    // UCT on the same model agrees (a descent that moves first ends at
+    // the goal after it).
+    let mut rng = relplan::sim::rng(7);
+    let u = vi
+        .uct(&near, 2, 1.0, &[], &all, &vocab, 3_000, &mut rng)
+        .unwrap();
+    assert_eq!(to_goal(&u).as_deref(), Some("move-car(l-1-2, l-1-3)"));
+    assert!((u.value - 149.0).abs() < 1e-9, "UCT: worth {}", u.value);
+    // The bonus is told which steps are taken where the agent is: the
+    // first only.
+    let first_only = |_: &[relplan::ndr::semantics::Part], _: usize, here: bool| {
+        if here {
+            50.0
+        } else {
+            0.0
+        }
+    };
+    // A flat tire and no spare: three steps at -1 whatever is done, and
+    // one bonus.
+    let mut flat = near.clone();
+    flat[fluent(&task, "not-flattire")] = 0.0;
+    let c = vi.plan(&flat, 3, 1.0, &[], &first_only, &vocab).unwrap();
+    assert!((c.value - 47.0).abs() < 1e-9, "worth {}", c.value);
+}
+
+/// PRADA's model of the learned rules: a default rule's bonus (no
+/// learned rule covers the step) is earned on the first step only, and a
+/// step from where the episode has ended (the goal) earns no bonus.
+#[test]
+fn prada_pays_a_default_rules_bonus_where_the_agent_is_and_none_past_the_goal() {
+    use relplan::plan::prada::{BeliefModel, RuleModel};
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let marker = fluent(&task, "goal-reward-received");
+    let mut m = RuleModel::with_all_actions(&task, &rules("tireworld.rules")).unwrap();
+    m.set_known_fluents(&[marker]);
+    m.set_episode_end(Some(marker));
+    let action = |name: &str| {
+        task.actions
+            .iter()
+            .position(|a| a.name == name)
+            .unwrap_or_else(|| panic!("no action {name}"))
+    };
+    // change-tire without a spare: no learned rule covers it.
+    let change = action("change-tire");
+    m.set_bonus(&|_| 0.0, &|_| 7.0).unwrap();
+    let b = m.belief_of(&task.init);
+    m.set_start(&b).unwrap();
+    let r1 = m.advance(Some(change)).unwrap();
+    let r2 = m.advance(Some(change)).unwrap();
+    assert!((r1 - 6.0).abs() < 1e-9, "first step: {r1}");
+    assert!((r2 + 1.0).abs() < 1e-9, "second step: {r2}");
+    m.restart();
+    let r = m.advance(Some(change)).unwrap();
+    assert!((r - 6.0).abs() < 1e-9, "first step again: {r}");
+    // At the goal, its 100 and no bonus; one step before it, the bonus.
+    let mut at_goal = task.init.clone();
+    at_goal[fluent(&task, "vehicle-at(l-1-1)")] = 0.0;
+    at_goal[fluent(&task, "vehicle-at(l-1-3)")] = 1.0;
+    let b = m.belief_of(&at_goal);
+    m.set_start(&b).unwrap();
+    let r = m.advance(Some(change)).unwrap();
+    assert!((r - 100.0).abs() < 1e-9, "at the goal: {r}");
+    // Without the episode's end, the same step earns the bonus too.
+    m.set_episode_end(None);
+    m.set_start(&b).unwrap();
+    let r = m.advance(Some(change)).unwrap();
+    assert!(
+        (r - 107.0).abs() < 1e-9,
+        "at the goal, the episode going on: {r}"
+    );
 }
 
 #[test]
@@ -337,7 +469,7 @@ fn the_determinized_search_finds_the_way_to_five_blocks() {
         .expect("a conjunctive goal");
     let rules = rules("exploding-blocksworld.rules");
     let mut vi = rl::vi::RuleVi::new(&task, &rules, Some(g)).unwrap();
-    let none = |_: &[relplan::ndr::semantics::Part], _: usize| 0.0;
+    let none = |_: &[relplan::ndr::semantics::Part], _: usize, _: bool| 0.0;
     assert!(
         vi.plan(&task.init, 10, 1.0, &[], &none, &vocab).is_err(),
         "value iteration should give up on five blocks"

@@ -64,6 +64,12 @@ pub struct Params {
     pub rules_path: Option<String>,
     /// Plan for this goal instead of the task's reward.
     pub goal: Option<Vec<GoalLiteral>>,
+    /// Value the state a sequence ends in by one more step of doing
+    /// nothing, for when the episode goes on after the horizon: a reward
+    /// that reads the state (the goal's, a break's) charges an action's
+    /// consequences a step later, and without this an action on the
+    /// horizon's last step is valued without them.
+    pub settle: bool,
 }
 
 impl Default for Params {
@@ -78,6 +84,7 @@ impl Default for Params {
             rules: None,
             rules_path: None,
             goal: None,
+            settle: false,
         }
     }
 }
@@ -284,6 +291,12 @@ pub struct RuleModel<'t> {
     forbidden: Vec<bool>,
     /// State fluents that follow the task's own cpfs instead of the rules.
     known: Vec<usize>,
+    /// The known fluent whose next value says the episode has ended (see
+    /// [`RuleModel::set_episode_end`]).
+    ends_at: Option<usize>,
+    /// Steps advanced since the start belief (default rules earn their
+    /// bonus on the first only).
+    depth: usize,
 }
 
 /// A belief with every rule's cover probabilities and every action's weight.
@@ -390,6 +403,8 @@ impl<'t> RuleModel<'t> {
             default_bonus: Vec::new(),
             forbidden: Vec::new(),
             known: Vec::new(),
+            ends_at: None,
+            depth: 0,
         };
         let mut model_action: FxHashMap<usize, usize> = FxHashMap::default();
         if all_actions {
@@ -645,8 +660,9 @@ impl<'t> RuleModel<'t> {
     /// (thesis Alg. 6, V-MIN; and REX's R-MAX variant): applying a ground
     /// rule of abstract rule `i` earns `per_rule(i)` more (weighted by the
     /// probability that it is the unique cover), and doing an action whose
-    /// rules' contexts do not hold (its default rule) earns
-    /// `per_action_default(task action)` more, weighted by 1 − Σ φ_r (not
+    /// rules' contexts do not hold (its default rule) as the first step of
+    /// a plan earns `per_action_default(task action)` more, weighted by
+    /// 1 − Σ φ_r (not
     /// by 1 − Σ u_r: complementary contexts over an uncertain variable
     /// would leave mass on the default rule that no state has). An action
     /// with a bonus is sampled by PRADA even when it changes nothing.
@@ -668,6 +684,16 @@ impl<'t> RuleModel<'t> {
     /// planner is given, not with the dynamics it learns.
     pub fn set_known_fluents(&mut self, fluents: &[usize]) {
         self.known = fluents.iter().copied().filter(|&v| v < self.ns).collect();
+        self.ends_at = self.ends_at.filter(|v| self.known.contains(v));
+    }
+
+    /// The episode ends where known fluent `v` (the goal's marker, set the
+    /// step after the goal holds) is set next: a step's bonus counts only
+    /// as likely as the episode has not ended before it, so that unknown
+    /// rules planned after the goal earn nothing (they would never be
+    /// tried). `v` must be a known fluent ([`Self::set_known_fluents`]).
+    pub fn set_episode_end(&mut self, v: Option<usize>) {
+        self.ends_at = v.filter(|v| self.known.contains(v));
     }
 
     /// Keeps the planner from choosing these model actions (all others
@@ -729,9 +755,17 @@ impl<'t> RuleModel<'t> {
                 None => each.push((g, self.cur.phi[r], self.cur.u[r] * self.bonus[r])),
             }
         }
-        let own = x + (1.0 - covered).max(0.0) * self.default_bonus[a];
+        // A default rule (no learned rule covers the step) earns its bonus
+        // in the start belief only, where the agent is and knows what it
+        // can do; later, no rule says the step would do anything.
+        let default = if self.depth == 0 {
+            self.default_bonus[a]
+        } else {
+            0.0
+        };
+        let own = x + (1.0 - covered).max(0.0) * default;
         each.iter()
-            .map(|&(_, c, x)| x + (1.0 - c).max(0.0) * self.default_bonus[a])
+            .map(|&(_, c, x)| x + (1.0 - c).max(0.0) * default)
             .fold(own, f64::max)
     }
 
@@ -842,6 +876,7 @@ impl BeliefModel for RuleModel<'_> {
             self.recover(a, false);
         }
         self.start = self.cur.clone();
+        self.depth = 0;
         for &v in &self.touched_vars {
             self.var_mark[v] = false;
         }
@@ -857,6 +892,7 @@ impl BeliefModel for RuleModel<'_> {
         Ok(())
     }
     fn restart(&mut self) {
+        self.depth = 0;
         for &v in &self.touched_vars {
             self.cur.b[v] = self.start.b[v];
             self.var_mark[v] = false;
@@ -884,7 +920,8 @@ impl BeliefModel for RuleModel<'_> {
         // The new values of the variables the action's rules touch, all
         // from the old belief.
         self.changed.clear();
-        let bonus = action.map_or(0.0, |a| self.bonus_of(a));
+        let mut bonus = action.map_or(0.0, |a| self.bonus_of(a));
+        self.depth += 1;
         if let Some(a) = action {
             for &r in &self.by_action[a] {
                 let u = self.cur.u[r];
@@ -919,6 +956,10 @@ impl BeliefModel for RuleModel<'_> {
                         return Err(e);
                     }
                 };
+                if self.ends_at == Some(v) {
+                    // Set next: the episode had ended by this step.
+                    bonus *= 1.0 - p;
+                }
                 let d = p - self.cur.b[v];
                 self.changed.retain(|e| e.0 != v);
                 self.changed.push((v, d));
@@ -1227,8 +1268,11 @@ pub fn prada(
     let r0 = model.advance(None)?;
     let mut do_nothing = 0.0;
     let mut g = 1.0;
-    let mut discounts = Vec::with_capacity(horizon + 1);
-    for t in 0..horizon {
+    // Steps valued: the horizon's actions, then one of doing nothing when
+    // the episode goes on (`Params::settle`).
+    let steps = horizon + params.settle as usize;
+    let mut discounts = Vec::with_capacity(steps + 1);
+    for t in 0..steps {
         discounts.push(g);
         do_nothing += g * if t == 0 || stationary {
             r0
@@ -1238,8 +1282,8 @@ pub fn prada(
         g *= params.discount;
     }
     // tail[t]: the discount mass of steps t.. (padding with doing nothing).
-    let mut tail = vec![0.0; horizon + 1];
-    for t in (0..horizon).rev() {
+    let mut tail = vec![0.0; steps + 1];
+    for t in (0..steps).rev() {
         tail[t] = tail[t + 1] + discounts[t];
     }
     let mut best: Option<(f64, Vec<usize>)> = None;
@@ -1276,7 +1320,7 @@ pub fn prada(
             t += 1;
         }
         if stationary {
-            if t < horizon {
+            if t < steps {
                 // Doing nothing for the rest: the belief stays as it is.
                 value += tail[t] * model.advance(None)?;
             }

@@ -377,6 +377,17 @@ impl Counts {
             .min()
             .unwrap_or(0)
     }
+
+    /// [`Counts::get`] over the parts a learned rule gives, leaving out
+    /// default ones (`usize::MAX` when there are none).
+    fn get_rules(&self, parts: &[Part], symbol: &str) -> usize {
+        parts
+            .iter()
+            .filter(|p| matches!(p, Part::Rule(_)))
+            .map(|&p| self.part(p, symbol))
+            .min()
+            .unwrap_or(usize::MAX)
+    }
 }
 
 /// The sum of log-probabilities of the experiences under `rules`, each
@@ -580,6 +591,7 @@ impl<'t> Agent<'t> {
             let mut m =
                 RuleModel::with_all_actions(self.task, &self.rules).map_err(|e| e.to_string())?;
             m.set_known_fluents(&self.goal.into_iter().collect::<Vec<_>>());
+            m.set_episode_end(self.goal);
             self.model = Some(m);
         }
         Ok(self.model.as_mut().expect("just built"))
@@ -609,9 +621,22 @@ impl<'t> Agent<'t> {
 
     /// The extra reward of a step of action `a` whose effect `parts` give
     /// ([`parts`]): R_max when planning is optimistic and one of their
-    /// rules is known fewer than ζ times.
-    fn bonus(&self, parts: &[Part], a: usize) -> f64 {
-        if self.optimistic && self.count.get(parts, &self.v.atoms[a].0) < self.cfg.zeta {
+    /// rules is known fewer than ζ times. A default part (no learned rule
+    /// covers the step, or one of its objects) counts only `here`, in the
+    /// state the agent is in: elsewhere no rule says the step would do
+    /// anything, and in states the rules only imagine (after a break, the
+    /// objects gone) the agent would never be able to try it.
+    fn bonus(&self, parts: &[Part], a: usize, here: bool) -> f64 {
+        if !self.optimistic {
+            return 0.0;
+        }
+        let symbol = &self.v.atoms[a].0;
+        let k = if here {
+            self.count.get(parts, symbol)
+        } else {
+            self.count.get_rules(parts, symbol)
+        };
+        if k < self.cfg.zeta {
             self.cfg.rmax
         } else {
             0.0
@@ -635,7 +660,7 @@ impl<'t> Agent<'t> {
         if !self.prada_plans() {
             return Ok(());
         }
-        let one = |p: Part, a: usize| self.bonus(&[p], a);
+        let one = |p: Part, a: usize| self.bonus(&[p], a, true);
         let per_rule: Vec<f64> = (0..self.rules.rules.len())
             .map(|i| one(Part::Rule(i), 0))
             .collect();
@@ -658,12 +683,16 @@ impl<'t> Agent<'t> {
         forbidden: &[usize],
         rng: &mut SimRng,
     ) -> Result<(Vec<usize>, f64, f64), String> {
+        let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
+        // The episode goes on after the horizon: value the states plans
+        // end in (what an action on the horizon's last step leads to).
+        let settle = (horizon as u64) < steps_left;
         let params = crate::plan::prada::Params {
             samples: self.cfg.samples,
             discount: self.cfg.discount.unwrap_or(self.task.discount),
+            settle,
             ..Default::default()
         };
-        let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
         if let Learner::Thesis(_) = self.cfg.learner {
             let s = &belief[..self.task.state.len()];
             let Some(m) = self.thesis.as_mut() else {
@@ -695,7 +724,7 @@ impl<'t> Agent<'t> {
             };
         }
         if !self.prada_plans() {
-            match self.plan_vi(belief, horizon, params.discount, forbidden, rng) {
+            match self.plan_vi(belief, horizon, settle, params.discount, forbidden, rng) {
                 Ok(c) => return Ok((c.first.into_iter().collect(), c.value, c.nothing)),
                 Err(e) if self.cfg.planner == Planner::Auto => {
                     tracing::debug!(
@@ -716,11 +745,11 @@ impl<'t> Agent<'t> {
             // PRADA's random sequences miss long ways (five blocks): a plan
             // of the determinization, judged by PRADA's own value.
             if let Some(seq) =
-                self.plan_determinized(belief, horizon, params.discount, forbidden)?
+                self.plan_determinized(belief, horizon, settle, params.discount, forbidden)?
             {
                 let m = self.model()?;
-                let value =
-                    crate::plan::prada::evaluate(m, belief, &seq, horizon, params.discount)?;
+                let steps = horizon + settle as usize;
+                let value = crate::plan::prada::evaluate(m, belief, &seq, steps, params.discount)?;
                 tracing::debug!(
                     "rl: no PRADA plan; the determinization's {seq:?} is worth {value:.3} (nothing {:.3}; {} states)",
                     p.do_nothing,
@@ -750,6 +779,7 @@ impl<'t> Agent<'t> {
         &mut self,
         belief: &[f64],
         horizon: usize,
+        settle: bool,
         discount: f64,
         forbidden: &[usize],
     ) -> Result<Option<Vec<usize>>, String> {
@@ -757,8 +787,9 @@ impl<'t> Agent<'t> {
             self.det = Some(self.rule_vi()?);
         }
         let mut det = self.det.take().expect("just built");
+        det.settle = settle;
         let this = &*self;
-        let bonus = |parts: &[Part], a: usize| this.bonus(parts, a);
+        let bonus = |parts: &[Part], a: usize, here: bool| this.bonus(parts, a, here);
         let s = &belief[..self.task.state.len()];
         let goal = self.goal_lits.as_deref();
         let plan = det.determinized(s, horizon, discount, forbidden, goal, &bonus, &self.v);
@@ -779,6 +810,7 @@ impl<'t> Agent<'t> {
         &mut self,
         belief: &[f64],
         horizon: usize,
+        settle: bool,
         discount: f64,
         forbidden: &[usize],
         rng: &mut SimRng,
@@ -787,8 +819,9 @@ impl<'t> Agent<'t> {
             self.vi = Some(self.rule_vi()?);
         }
         let mut vi = self.vi.take().expect("just built");
+        vi.settle = settle;
         let this = &*self;
-        let bonus = |parts: &[Part], a: usize| this.bonus(parts, a);
+        let bonus = |parts: &[Part], a: usize, here: bool| this.bonus(parts, a, here);
         let s = &belief[..self.task.state.len()];
         let choice = if self.cfg.planner == Planner::Uct {
             vi.uct(
@@ -888,7 +921,7 @@ impl<'t> Agent<'t> {
         };
         vi.max_states = self.cfg.vi_states;
         let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
-        let choice = vi.plan(s, horizon, 1.0, &[], &|_, _| 0.0, &self.v);
+        let choice = vi.plan(s, horizon, 1.0, &[], &|_, _, _| 0.0, &self.v);
         self.sub_vi = Some((sub.clone(), vi));
         match choice {
             Ok(c) if c.value > c.nothing + 1e-9 => Ok(c.first.map(|a| (a, sub))),
@@ -1707,4 +1740,27 @@ pub fn experiment_with<'t>(
     )
     .map_err(|e| format!("{}: {e}", svg.display()))?;
     Ok(means)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Where the agent is, a default part (no learned rule covers the
+    /// step, or an object's) counts as what it has seen of it; away from
+    /// it, only the parts learned rules give count.
+    #[test]
+    fn away_from_the_agent_only_learned_rules_count() {
+        let mut c = Counts::default();
+        c.per_rule.insert(1, 5);
+        c.per_rule.insert(2, 2);
+        c.each_default_per_action.insert("carry".into(), 1);
+        let own_and_each = [Part::Rule(1), Part::EachDefault];
+        assert_eq!(c.get(&own_and_each, "carry"), 1);
+        assert_eq!(c.get_rules(&own_and_each, "carry"), 5);
+        assert_eq!(c.get(&[Part::Rule(1), Part::Rule(2)], "carry"), 2);
+        assert_eq!(c.get_rules(&[Part::Rule(1), Part::Rule(2)], "carry"), 2);
+        assert_eq!(c.get(&[Part::Default], "carry"), 0);
+        assert_eq!(c.get_rules(&[Part::Default], "carry"), usize::MAX);
+    }
 }

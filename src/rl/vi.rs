@@ -67,6 +67,10 @@ pub struct RuleVi<'t> {
     /// Plan to reach these literals instead of for the task's reward.
     subgoal: Option<Vec<Lit>>,
     pub max_states: usize,
+    /// Value the states a plan ends in by one more step of doing nothing
+    /// (see [`crate::plan::prada::Params::settle`]): for when the episode
+    /// goes on after the horizon.
+    pub settle: bool,
 }
 
 /// How many states value iteration on the rules reaches before it gives up,
@@ -94,6 +98,7 @@ impl<'t> RuleVi<'t> {
             nstates: FxHashMap::default(),
             subgoal: None,
             max_states: DEFAULT_MAX_STATES,
+            settle: false,
         })
     }
 
@@ -186,6 +191,28 @@ impl<'t> RuleVi<'t> {
         Ok(())
     }
 
+    /// Whether the episode has ended in state `s`: the task's goal marker
+    /// is set, or is set next whatever happens (as the agent's episodes
+    /// end). From such a state only one step of doing nothing counts (its
+    /// reward reads the state: the goal's reward, a break's cost), and no
+    /// bonus: an unknown rule tried after the goal would never be tried.
+    /// Toward a subgoal nothing ends.
+    fn ended(&mut self, s: u32, vocab: &Vocab) -> Result<bool, String> {
+        let (Some(g), None) = (self.goal, &self.subgoal) else {
+            return Ok(false);
+        };
+        // Also what the caller reads of a state that has ended.
+        self.step(s, None, vocab)?;
+        if self.states[s as usize][g] >= 0.5 {
+            return Ok(true);
+        }
+        let st = &self.steps[&(s, 0)];
+        Ok(st
+            .outcomes
+            .iter()
+            .all(|&(_, j)| self.states[j as usize][g] >= 0.5))
+    }
+
     /// The best first action from `s0` over `horizon` steps (γ =
     /// `discount`), never `forbidden` first; `bonus(parts, action)` is the
     /// extra reward of a step (R_max for what the agent does not know).
@@ -204,18 +231,23 @@ impl<'t> RuleVi<'t> {
         horizon: usize,
         discount: f64,
         forbidden: &[usize],
-        bonus: &dyn Fn(&[Part], usize) -> f64,
+        bonus: &dyn Fn(&[Part], usize, bool) -> f64,
         vocab: &Vocab,
     ) -> Result<Choice, String> {
         let n_actions = self.task.actions.len();
         let root = self.id(s0)?;
-        // Layers of states by depth, then values backwards.
+        // Layers of states by depth, then values backwards; with `settle`,
+        // the states after the horizon's last step too.
+        let settle = self.settle && self.subgoal.is_none();
         let mut layers: Vec<Vec<u32>> = vec![vec![root]];
         let mut seen: FxHashMap<(u32, usize), ()> = FxHashMap::default();
-        for d in 0..horizon.saturating_sub(1) {
+        for d in 0..(horizon + settle as usize).saturating_sub(1) {
             let mut next: Vec<u32> = Vec::new();
             for i in 0..layers[d].len() {
                 let s = layers[d][i];
+                if self.ended(s, vocab)? {
+                    continue;
+                }
                 for a in std::iter::once(None).chain((0..n_actions).map(Some)) {
                     self.step(s, a, vocab)?;
                     let key = (s, a.map_or(0, |a| a as u32 + 1));
@@ -232,24 +264,42 @@ impl<'t> RuleVi<'t> {
         // γ·(1 − EARLIER), which picks the action; its value under γ).
         let early = discount * (1.0 - EARLIER);
         let mut after: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
+        if settle && horizon > 0 {
+            // The value of a state past the horizon: one step of doing
+            // nothing there.
+            for i in 0..layers[horizon].len() {
+                let s = layers[horizon][i];
+                self.step(s, None, vocab)?;
+                let r = self.steps[&(s, 0)].reward;
+                after.insert(s, (r, r));
+            }
+        }
         let mut root_q: Vec<(Option<usize>, f64, f64)> = Vec::new();
-        for d in (0..layers.len()).rev() {
+        for d in (0..layers.len().min(horizon.max(1))).rev() {
             let mut now: FxHashMap<u32, (f64, f64)> = FxHashMap::default();
             for i in 0..layers[d].len() {
                 let s = layers[d][i];
+                if self.ended(s, vocab)? {
+                    let r = self.steps[&(s, 0)].reward;
+                    if d == 0 {
+                        root_q.push((None, r, r));
+                    }
+                    now.insert(s, (r, r));
+                    continue;
+                }
                 let mut best = (f64::NEG_INFINITY, f64::NEG_INFINITY);
                 for a in std::iter::once(None).chain((0..n_actions).map(Some)) {
                     self.step(s, a, vocab)?;
                     let st = &self.steps[&(s, a.map_or(0, |a| a as u32 + 1))];
                     let (mut fe, mut fx) = (0.0, 0.0);
-                    if d + 1 < horizon {
+                    if d + 1 < horizon || settle {
                         for &(p, j) in &st.outcomes {
                             let (e, x) = after.get(&j).copied().unwrap_or((0.0, 0.0));
                             fe += p * e;
                             fx += p * x;
                         }
                     }
-                    let r = st.reward + a.map_or(0.0, |a| bonus(&st.cover, a));
+                    let r = st.reward + a.map_or(0.0, |a| bonus(&st.cover, a, d == 0));
                     let q = (r + early * fe, r + discount * fx);
                     if d == 0 {
                         root_q.push((a, q.0, q.1));
@@ -311,26 +361,28 @@ impl<'t> RuleVi<'t> {
         discount: f64,
         forbidden: &[usize],
         goal: Option<&[Lit]>,
-        bonus: &dyn Fn(&[Part], usize) -> f64,
+        bonus: &dyn Fn(&[Part], usize, bool) -> f64,
         vocab: &Vocab,
     ) -> Result<Option<Vec<usize>>, String> {
         use std::cmp::Reverse;
         use std::collections::BinaryHeap;
         let n_actions = self.task.actions.len();
-        // disc[t] = γ^t; tail[t]: the discount mass of steps t..horizon.
-        let mut disc = vec![1.0; horizon];
-        for t in 1..horizon {
+        // disc[t] = γ^t; tail[t]: the discount mass of steps t..steps (the
+        // horizon, and one step of doing nothing after it with `settle`).
+        let steps = horizon + (self.settle && self.subgoal.is_none()) as usize;
+        let mut disc = vec![1.0; steps];
+        for t in 1..steps {
             disc[t] = disc[t - 1] * discount;
         }
-        let mut tail = vec![0.0; horizon + 1];
-        for t in (0..horizon).rev() {
+        let mut tail = vec![0.0; steps + 1];
+        for t in (0..steps).rev() {
             tail[t] = tail[t + 1] + disc[t];
         }
         // Doing nothing from depth `d` on: step by step until the state
         // stays as it is (the goal marker may change once).
         let stop_value =
             |this: &mut Self, mut s: u32, d: usize, mut v: f64| -> Result<f64, String> {
-                for t in d..horizon {
+                for t in d..steps {
                     this.step(s, None, vocab)?;
                     let st = &this.steps[&(s, 0)];
                     let j = st.outcomes.first().map_or(s, |o| o.1);
@@ -372,6 +424,11 @@ impl<'t> RuleVi<'t> {
             if d == horizon {
                 continue;
             }
+            match self.ended(s, vocab) {
+                Ok(true) => continue, // the goal: doing nothing is all that counts
+                Ok(false) => {}
+                Err(_) => break 'search,
+            }
             for a in 0..n_actions {
                 if forbidden.contains(&a) {
                     continue;
@@ -387,7 +444,7 @@ impl<'t> RuleVi<'t> {
                 else {
                     continue;
                 };
-                let w = v + disc[d] * (st.reward + bonus(&st.cover, a));
+                let w = v + disc[d] * (st.reward + bonus(&st.cover, a, d == 0));
                 if !seen.insert(j) {
                     continue;
                 }
@@ -424,7 +481,7 @@ impl<'t> RuleVi<'t> {
         horizon: usize,
         discount: f64,
         forbidden: &[usize],
-        bonus: &dyn Fn(&[Part], usize) -> f64,
+        bonus: &dyn Fn(&[Part], usize, bool) -> f64,
         vocab: &Vocab,
         iterations: usize,
         rng: &mut crate::sim::SimRng,
@@ -443,7 +500,15 @@ impl<'t> RuleVi<'t> {
             for _ in 0..iterations.max(1) {
                 path.clear();
                 let mut s = root;
+                // What the descent's last state is worth past its steps:
+                // at the goal, or past the horizon with `settle`, one step
+                // of doing nothing.
+                let mut last = 0.0;
                 for d in 0..horizon {
+                    if d > 0 && self.ended(s, vocab)? {
+                        last = self.steps[&(s, 0)].reward;
+                        break;
+                    }
                     let key = (s, d as u32);
                     let node = tree
                         .entry(key)
@@ -469,7 +534,7 @@ impl<'t> RuleVi<'t> {
                     let a = pick.checked_sub(1);
                     self.step(s, a, vocab)?;
                     let st = &self.steps[&(s, pick as u32)];
-                    let r = st.reward + a.map_or(0.0, |a| bonus(&st.cover, a));
+                    let r = st.reward + a.map_or(0.0, |a| bonus(&st.cover, a, d == 0));
                     let mut x = rng.random::<f64>();
                     let mut next = st.outcomes.last().map_or(s, |o| o.1);
                     for &(p, j) in &st.outcomes {
@@ -481,8 +546,12 @@ impl<'t> RuleVi<'t> {
                     }
                     path.push((key, pick, r));
                     s = next;
+                    if d + 1 == horizon && self.settle && self.subgoal.is_none() {
+                        self.step(s, None, vocab)?;
+                        last = self.steps[&(s, 0)].reward;
+                    }
                 }
-                let mut ret = 0.0;
+                let mut ret = last;
                 for &(key, pick, r) in path.iter().rev() {
                     ret = r + discount * ret;
                     ret_lo = ret_lo.min(ret);
