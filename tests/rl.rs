@@ -318,12 +318,22 @@ fn value_iteration_acts_on_a_reward_it_can_take_now() {
         c.nothing
     );
     assert!(c.first.is_some());
+    // Doing nothing throughout is worth -3 whatever the bonus; acting now
+    // is the plan.
+    assert!((c.idle + 3.0).abs() < 1e-6, "idle: {}", c.idle);
+    let (_, acting) = c.acting.expect("the best action");
+    assert!((acting - 297.0).abs() < 1e-6, "acting: {acting}");
     // No bonus: nothing can be gained, and the plan is to do nothing.
     let c = vi
         .plan(&flat, 15, 1.0, &[], &|_, _, _| 0.0, &vocab)
         .unwrap();
     assert_eq!(c.first, None);
     assert!((c.value + 15.0).abs() < 1e-6, "worth {}", c.value);
+    assert!((c.idle + 15.0).abs() < 1e-6, "idle: {}", c.idle);
+    // Acting is worth the same; waiting is worth no more than never
+    // acting, so V-MIN does not take it for a deferred plan.
+    let (_, acting) = c.acting.expect("the best action");
+    assert!((acting + 15.0).abs() < 1e-6, "acting: {acting}");
 }
 
 /// Tireworld pays the goal's reward on the step *from* the goal, so a

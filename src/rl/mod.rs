@@ -725,7 +725,15 @@ impl<'t> Agent<'t> {
         }
         if !self.prada_plans() {
             match self.plan_vi(belief, horizon, settle, params.discount, forbidden, rng) {
-                Ok(c) => return Ok((c.first.into_iter().collect(), c.value, c.nothing)),
+                Ok(c) => {
+                    let (mut first, mut value) = (c.first, c.value);
+                    if self.cfg.algo == Algo::VMin {
+                        if let Some((a, x)) = deferred(&c) {
+                            (first, value) = (Some(a), x);
+                        }
+                    }
+                    return Ok((first.into_iter().collect(), value, c.nothing));
+                }
                 Err(e) if self.cfg.planner == Planner::Auto => {
                     tracing::debug!(
                         "rl: value iteration gave up ({e}); PRADA until {} experiences",
@@ -1500,6 +1508,15 @@ pub fn run_changing(
     })
 }
 
+/// The plan a choice of doing nothing first only defers, if it does: V-MIN
+/// reads an empty plan worth V_min as "stop here", but when waiting is
+/// worth more than never acting and no more than the best action now, it
+/// is a plan to act later, and acting now is as good.
+fn deferred(c: &vi::Choice) -> Option<(usize, f64)> {
+    let (a, x) = c.acting?;
+    (c.first.is_none() && x >= c.value - 1e-9 && c.value > c.idle + 1e-9).then_some((a, x))
+}
+
 /// The goal holds in `s`: its marker is set, or is set next whatever
 /// happens (our domains set `goal-reward-received` one step after the goal
 /// holds; the world tells the agent it has arrived).
@@ -1762,5 +1779,24 @@ mod tests {
         assert_eq!(c.get_rules(&[Part::Rule(1), Part::Rule(2)], "carry"), 2);
         assert_eq!(c.get(&[Part::Default], "carry"), 0);
         assert_eq!(c.get_rules(&[Part::Default], "carry"), usize::MAX);
+    }
+
+    /// Waiting that is worth more than never acting, and no more than
+    /// acting now, defers a plan (V-MIN then acts); waiting worth no more
+    /// than never acting (a dead end), or worth more than acting, does not.
+    #[test]
+    fn waiting_that_only_defers_a_plan_is_not_a_stop() {
+        let c = |first, value, acting, idle| vi::Choice {
+            first,
+            value,
+            nothing: value,
+            acting,
+            idle,
+        };
+        assert_eq!(deferred(&c(None, 2.5, Some((3, 2.5)), 0.0)), Some((3, 2.5)));
+        assert_eq!(deferred(&c(None, 2.5, Some((3, 2.4)), 0.0)), None);
+        assert_eq!(deferred(&c(None, -15.0, Some((3, -15.0)), -15.0)), None);
+        assert_eq!(deferred(&c(Some(1), 2.5, Some((1, 2.5)), 0.0)), None);
+        assert_eq!(deferred(&c(None, 2.5, None, 0.0)), None);
     }
 }

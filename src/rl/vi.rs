@@ -44,12 +44,17 @@ pub const MIN_EACH_PROB: f64 = 1e-3;
 pub const EARLIER: f64 = 1e-6;
 
 /// The agent's planning answer: the best first action (None: doing
-/// nothing is best), its value and that of doing nothing.
+/// nothing is best), its value and that of doing nothing first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Choice {
     pub first: Option<usize>,
     pub value: f64,
     pub nothing: f64,
+    /// The best first action that is not doing nothing, with its value
+    /// (value iteration only).
+    pub acting: Option<(usize, f64)>,
+    /// The value of doing nothing at every step of the horizon.
+    pub idle: f64,
 }
 
 pub struct RuleVi<'t> {
@@ -315,16 +320,44 @@ impl<'t> RuleVi<'t> {
             }
             after = now;
         }
+        if tracing::enabled!(tracing::Level::TRACE) {
+            for &(a, e, x) in &root_q {
+                let name = a.map_or("(nothing)", |a| self.task.actions[a].name.as_str());
+                tracing::trace!("vi: first {name}: {x:.9} (picked by {e:.9})");
+            }
+        }
         let (_, mut best, nothing) = root_q.first().copied().unwrap_or((None, 0.0, 0.0));
+        // Doing nothing throughout: the state stays as it is but for the
+        // goal marker (which ends the episode).
+        let mut idle = 0.0;
+        let (mut s, mut g) = (root, 1.0);
+        for _ in 0..horizon + settle as usize {
+            let ended = self.ended(s, vocab)?;
+            self.step(s, None, vocab)?;
+            let st = &self.steps[&(s, 0)];
+            idle += g * st.reward;
+            if ended {
+                break;
+            }
+            s = st.outcomes.first().map_or(s, |o| o.1);
+            g *= discount;
+        }
         let mut choice = Choice {
             first: None,
             value: nothing,
             nothing,
+            acting: None,
+            idle,
         };
+        let mut acting = f64::NEG_INFINITY;
         for &(a, e, x) in &root_q[1..] {
             let a = a.expect("actions after noop");
             if forbidden.contains(&a) {
                 continue;
+            }
+            if e > acting {
+                acting = e;
+                choice.acting = Some((a, x));
             }
             // Sooner by at least EARLIER's share of a reward of 10⁻³.
             if e > best + 1e-9 {
@@ -582,6 +615,8 @@ impl<'t> RuleVi<'t> {
                 first: best.checked_sub(1).filter(|_| value > nothing + 1e-9),
                 value,
                 nothing,
+                acting: None,
+                idle: nothing,
             })
         })();
         self.max_states = cap;
