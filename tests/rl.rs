@@ -402,6 +402,9 @@ fn planning_values_where_the_horizon_ends_and_stops_at_the_goal() {
         .unwrap();
     assert_eq!(to_goal(&u).as_deref(), Some("move-car(l-1-2, l-1-3)"));
     assert!((u.value - 149.0).abs() < 1e-9, "UCT: worth {}", u.value);
+    // Doing nothing throughout: two steps at -1.
+    assert!((u.idle + 2.0).abs() < 1e-9, "UCT: idle {}", u.idle);
+    assert!((c.idle + 2.0).abs() < 1e-9, "idle {}", c.idle);
     // The bonus is told which steps are taken where the agent is: the
     // first only.
     let first_only = |_: &[relplan::ndr::semantics::Part], _: usize, here: bool| {

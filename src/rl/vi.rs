@@ -51,10 +51,24 @@ pub struct Choice {
     pub value: f64,
     pub nothing: f64,
     /// The best first action that is not doing nothing, with its value
-    /// (value iteration only).
+    /// (value iteration only; UCT leaves it out).
     pub acting: Option<(usize, f64)>,
     /// The value of doing nothing at every step of the horizon.
     pub idle: f64,
+}
+
+/// `disc[t]` = γ^t for `steps` steps, and `tail[t]` = Σ_{k ≥ t} disc[k]
+/// (one longer, ending in 0).
+fn discounts(steps: usize, discount: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut disc = vec![1.0; steps];
+    for t in 1..steps {
+        disc[t] = disc[t - 1] * discount;
+    }
+    let mut tail = vec![0.0; steps + 1];
+    for t in (0..steps).rev() {
+        tail[t] = tail[t + 1] + disc[t];
+    }
+    (disc, tail)
 }
 
 pub struct RuleVi<'t> {
@@ -196,6 +210,40 @@ impl<'t> RuleVi<'t> {
         Ok(())
     }
 
+    /// Whether plans end with a step of doing nothing past the horizon
+    /// (`settle`; never toward a subgoal).
+    fn settles(&self) -> bool {
+        self.settle && self.subgoal.is_none()
+    }
+
+    /// Doing nothing from state `s` at depth `d` to depth `disc.len()`,
+    /// added to `v` (`disc[t]` = γ^t, `tail[t]` = Σ_{k ≥ t} disc[k]):
+    /// step by step until the state stays as it is (the goal marker may
+    /// change once) or the episode has ended.
+    fn stop_value(
+        &mut self,
+        mut s: u32,
+        d: usize,
+        mut v: f64,
+        (disc, tail): (&[f64], &[f64]),
+        vocab: &Vocab,
+    ) -> Result<f64, String> {
+        for t in d..disc.len() {
+            let ended = self.ended(s, vocab)?;
+            let st = &self.steps[&(s, 0)];
+            let j = st.outcomes.first().map_or(s, |o| o.1);
+            if j == s {
+                return Ok(v + tail[t] * st.reward);
+            }
+            v += disc[t] * st.reward;
+            if ended {
+                break;
+            }
+            s = j;
+        }
+        Ok(v)
+    }
+
     /// Whether the episode has ended in state `s`: the task's goal marker
     /// is set, or is set next whatever happens (as the agent's episodes
     /// end). From such a state only one step of doing nothing counts (its
@@ -243,7 +291,7 @@ impl<'t> RuleVi<'t> {
         let root = self.id(s0)?;
         // Layers of states by depth, then values backwards; with `settle`,
         // the states after the horizon's last step too.
-        let settle = self.settle && self.subgoal.is_none();
+        let settle = self.settles();
         let mut layers: Vec<Vec<u32>> = vec![vec![root]];
         let mut seen: FxHashMap<(u32, usize), ()> = FxHashMap::default();
         for d in 0..(horizon + settle as usize).saturating_sub(1) {
@@ -327,21 +375,8 @@ impl<'t> RuleVi<'t> {
             }
         }
         let (_, mut best, nothing) = root_q.first().copied().unwrap_or((None, 0.0, 0.0));
-        // Doing nothing throughout: the state stays as it is but for the
-        // goal marker (which ends the episode).
-        let mut idle = 0.0;
-        let (mut s, mut g) = (root, 1.0);
-        for _ in 0..horizon + settle as usize {
-            let ended = self.ended(s, vocab)?;
-            self.step(s, None, vocab)?;
-            let st = &self.steps[&(s, 0)];
-            idle += g * st.reward;
-            if ended {
-                break;
-            }
-            s = st.outcomes.first().map_or(s, |o| o.1);
-            g *= discount;
-        }
+        let (disc, tail) = discounts(horizon + settle as usize, discount);
+        let idle = self.stop_value(root, 0, 0.0, (&disc, &tail), vocab)?;
         let mut choice = Choice {
             first: None,
             value: nothing,
@@ -400,33 +435,10 @@ impl<'t> RuleVi<'t> {
         use std::cmp::Reverse;
         use std::collections::BinaryHeap;
         let n_actions = self.task.actions.len();
-        // disc[t] = γ^t; tail[t]: the discount mass of steps t..steps (the
-        // horizon, and one step of doing nothing after it with `settle`).
-        let steps = horizon + (self.settle && self.subgoal.is_none()) as usize;
-        let mut disc = vec![1.0; steps];
-        for t in 1..steps {
-            disc[t] = disc[t - 1] * discount;
-        }
-        let mut tail = vec![0.0; steps + 1];
-        for t in (0..steps).rev() {
-            tail[t] = tail[t + 1] + disc[t];
-        }
-        // Doing nothing from depth `d` on: step by step until the state
-        // stays as it is (the goal marker may change once).
-        let stop_value =
-            |this: &mut Self, mut s: u32, d: usize, mut v: f64| -> Result<f64, String> {
-                for t in d..steps {
-                    this.step(s, None, vocab)?;
-                    let st = &this.steps[&(s, 0)];
-                    let j = st.outcomes.first().map_or(s, |o| o.1);
-                    if j == s {
-                        return Ok(v + tail[t] * st.reward);
-                    }
-                    v += disc[t] * st.reward;
-                    s = j;
-                }
-                Ok(v)
-            };
+        // The horizon, and one step of doing nothing after it with
+        // `settle`.
+        let (disc, tail) = discounts(horizon + self.settles() as usize, discount);
+        let dt = (disc.as_slice(), tail.as_slice());
         let unmet = |this: &Self, s: u32| -> usize {
             goal.map_or(0, |g| {
                 let st = &this.states[s as usize];
@@ -434,7 +446,7 @@ impl<'t> RuleVi<'t> {
             })
         };
         let root = self.id(s0)?;
-        let nothing = stop_value(self, root, 0, 0.0)?;
+        let nothing = self.stop_value(root, 0, 0.0, dt, vocab)?;
         // Nodes: (state, parent node, action, value so far); the queue holds
         // (goal literals unmet, depth, node).
         let mut nodes: Vec<(u32, u32, u32, f64)> = vec![(root, 0, 0, 0.0)];
@@ -446,7 +458,7 @@ impl<'t> RuleVi<'t> {
         'search: while let Some(Reverse((_, d, n))) = open.pop() {
             let (s, _, _, v) = nodes[n as usize];
             if d > 0 {
-                let Ok(x) = stop_value(self, s, d, v) else {
+                let Ok(x) = self.stop_value(s, d, v, dt, vocab) else {
                     break 'search;
                 };
                 if x > nothing + 1e-9 {
@@ -579,7 +591,7 @@ impl<'t> RuleVi<'t> {
                     }
                     path.push((key, pick, r));
                     s = next;
-                    if d + 1 == horizon && self.settle && self.subgoal.is_none() {
+                    if d + 1 == horizon && self.settles() {
                         self.step(s, None, vocab)?;
                         last = self.steps[&(s, 0)].reward;
                     }
@@ -611,12 +623,14 @@ impl<'t> RuleVi<'t> {
             // nothing: when no descent found anything better (every return
             // the same, say, because none reached the goal), there is none.
             let value = node.1[best].1;
+            let (disc, tail) = discounts(horizon + self.settles() as usize, discount);
+            let idle = self.stop_value(root, 0, 0.0, (&disc, &tail), vocab)?;
             Ok(Choice {
                 first: best.checked_sub(1).filter(|_| value > nothing + 1e-9),
                 value,
                 nothing,
                 acting: None,
-                idle: nothing,
+                idle,
             })
         })();
         self.max_states = cap;
