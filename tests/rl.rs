@@ -577,6 +577,68 @@ fn the_determinized_search_finds_the_way_to_five_blocks() {
     );
 }
 
+/// Five blocks, b4 put on b2 (where b1 belongs), b1 in the hand: the way
+/// to the goal first undoes (b1 down, b4 off b2 and down: three steps, the
+/// goal no nearer), then puts b1 onto b2 and b3 onto b4. The search's bound
+/// counts only the states it reaches, not the less likely outcomes it
+/// never follows (put-down's explosions, kept in the model): within 50 it
+/// finds the way. Counting every outcome, it needed 70 (measured).
+#[test]
+fn the_determinized_search_counts_only_the_states_it_reaches() {
+    let task = load(
+        "domains/exploding-blocksworld",
+        "exploding_blocksworld_5_s1",
+    );
+    let vocab = rl::Vocab::new(&task).unwrap();
+    let g = fluent(&task, "goal-reward-received");
+    let goal = rl::excuse::goal_literals(&task, g)
+        .unwrap()
+        .expect("a conjunctive goal");
+    let rules = rules("exploding-blocksworld.rules");
+    let action = |n: &str| {
+        task.actions
+            .iter()
+            .position(|a| a.name == n)
+            .unwrap_or_else(|| panic!("no action {n}"))
+    };
+    let mut sim = relplan::sim::Simulator::new(&task);
+    let mut run = |s: &[f64], plan: &[usize]| -> Vec<f64> {
+        let mut s = s.to_vec();
+        for &a in plan {
+            let mut act = task.noop();
+            act[a] = 1.0;
+            sim.check_actions(&s, &act)
+                .unwrap_or_else(|v| panic!("{} is illegal: {v}", task.actions[a].name));
+            sim.step_most_likely(&s, &act).unwrap();
+            s = sim.next.clone();
+        }
+        s
+    };
+    let there = ["pick-up(b4, b1)", "put-on-block(b4, b2)", "pick-up(b1, b3)"].map(action);
+    let plateau = run(&task.init, &there);
+    let none = |_: &[relplan::ndr::semantics::Part], _: usize, _: bool| 0.0;
+    let mut vi = rl::vi::RuleVi::new(&task, &rules, Some(g)).unwrap();
+    vi.max_states = 50;
+    let plan = vi
+        .determinized(&plateau, 10, 1.0, &[], Some(&goal), &none, &vocab)
+        .unwrap()
+        .expect("a plan within 50 states");
+    let names: Vec<&str> = plan
+        .iter()
+        .map(|&a| task.actions[a].name.as_str())
+        .collect();
+    let end = run(&plateau, &plan);
+    assert!(
+        end[g] == 1.0 || rl::excuse::holds(&end, &goal),
+        "{names:?} does not reach the goal"
+    );
+    // Seven actions at least: b1 away, b4 off b2 and down, b1 onto b2, b3
+    // onto b4 (two each for the last two).
+    assert!((7..=10).contains(&plan.len()), "{names:?}");
+    // The model holds more states than the search may reach.
+    assert!(vi.states_len() > 50, "{}", vi.states_len());
+}
+
 /// With a flat tire, a spare and rules that believe changing tires does
 /// nothing, there is no plan; the excuse is a good tire, which the move
 /// rule requires, and the guidance says so.

@@ -341,6 +341,12 @@ struct RlArgs {
     /// before the episode ends.
     #[arg(long, default_value_t = 1)]
     dead_end_tries: usize,
+    /// REX and rex-rmax (no teacher): steps in a row with no plan, to the
+    /// goal or (REX) to where the rules are not known, acted at random,
+    /// before the agent takes the state for a dead end and ends the
+    /// episode (0: never)
+    #[arg(long, default_value_t = 0)]
+    give_up: usize,
     /// PRADA's samples on the learned rules.
     #[arg(long, default_value_t = 1000)]
     samples: usize,
@@ -1533,6 +1539,7 @@ fn rl(args: RlArgs) -> Result<i32> {
         per_object: args.per_object,
         max_actions: args.max_actions,
         dead_end_tries: args.dead_end_tries,
+        give_up: args.give_up,
         samples: args.samples,
         horizon: args.horizon,
         seed: args.seed,

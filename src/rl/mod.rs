@@ -149,6 +149,11 @@ pub struct Config {
     /// of what it planned, and further tries there only count as
     /// exploration.
     pub dead_end_tries: usize,
+    /// REX without a teacher (E³ and R-MAX): how many steps in a row the
+    /// agent may find no plan, neither to the goal nor (E³) to where its
+    /// rules are not known, and act at random, before it takes the state
+    /// for a dead end and ends the episode (0: never).
+    pub give_up: usize,
     /// PRADA's samples and horizon on the learned rules.
     pub samples: usize,
     pub horizon: usize,
@@ -203,6 +208,7 @@ impl Config {
             zeta,
             max_actions,
             dead_end_tries,
+            give_up,
             samples,
             horizon,
             discount,
@@ -236,6 +242,7 @@ impl Config {
             "zeta": zeta,
             "max_actions": max_actions,
             "dead_end_tries": dead_end_tries,
+            "give_up": give_up,
             "samples": samples,
             "horizon": horizon,
             "discount": discount,
@@ -265,6 +272,7 @@ impl Default for Config {
             zeta: 2,
             max_actions: 100,
             dead_end_tries: 1,
+            give_up: 0,
             samples: 1000,
             horizon: 10,
             discount: None,
@@ -877,14 +885,11 @@ impl<'t> Agent<'t> {
         let s = &belief[..self.task.state.len()];
         let goal = self.goal_lits.as_deref();
         let plan = det.determinized(s, horizon, discount, forbidden, goal, &bonus, &self.v);
-        // Full: the next search starts afresh (each is bounded by the limit).
-        if det.states_len() < det.max_states {
+        // Each search is bounded by the limit; the model it fills, with the
+        // outcomes the searches did not follow, is kept up to ten times
+        // that, then the next search starts afresh.
+        if det.states_len() < det.max_states.saturating_mul(10) {
             self.det = Some(det);
-        } else {
-            tracing::debug!(
-                "rl: the determinized search passed {} states",
-                det.max_states
-            );
         }
         plan
     }
@@ -1306,6 +1311,8 @@ pub fn run_changing(
         }
         let mut s = task.init.clone();
         let mut stuck = 0;
+        // Steps in a row with no plan at all (REX without a teacher).
+        let mut lost = 0;
         let mut e = Episode {
             instance: task.instance.clone(),
             run,
@@ -1379,6 +1386,7 @@ pub fn run_changing(
                 }
                 if !pool.is_empty() {
                     e.exploratory += 1;
+                    lost = 0;
                     choice = Some(pool[rng.random_range(0..pool.len() as u64) as usize]);
                 }
             }
@@ -1462,7 +1470,41 @@ pub fn run_changing(
                         break;
                     }
                     e.exploratory += 1;
-                    choice = Some(legal[rng.random_range(0..legal.len() as u64) as usize]);
+                    // E³'s planned exploration: with no plan to the goal,
+                    // a plan to where the rules are not known yet (R_max
+                    // for them, as R-MAX pays); a random action only when
+                    // there is none.
+                    let mut explore = None;
+                    if cfg.algo == Algo::Rex {
+                        agent.set_bonus(true)?;
+                        let (plan, value, _) = agent.plan(&b, steps_left, &[], &mut rng)?;
+                        agent.set_bonus(false)?;
+                        tracing::debug!(
+                            "rl: run {run} episode {} step {step}: exploration plan {:?} worth {value:.2}",
+                            ep + 1,
+                            plan.iter().map(|&a| task.actions[a].name.as_str()).collect::<Vec<_>>()
+                        );
+                        explore = plan.first().copied();
+                    }
+                    if explore.is_none() {
+                        lost += 1;
+                        if cfg.give_up > 0 && lost > cfg.give_up {
+                            tracing::debug!(
+                                "rl: run {run} episode {}: no plan {} steps in a row; the agent gives up",
+                                ep + 1,
+                                lost - 1
+                            );
+                            agent.dead_end(&mut e, &s, steps_left, &mut rng)?;
+                            break;
+                        }
+                    } else {
+                        lost = 0;
+                    }
+                    choice = Some(explore.unwrap_or_else(|| {
+                        legal[rng.random_range(0..legal.len() as u64) as usize]
+                    }));
+                } else if choice.is_some() {
+                    lost = 0;
                 }
             }
             if ask {

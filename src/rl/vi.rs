@@ -473,8 +473,11 @@ impl<'t> RuleVi<'t> {
     /// literals unmet first, shallower first among equals (breadth-first
     /// without a goal), each state once. It returns the first plan found
     /// that beats doing nothing from `s0`; `None` when there is none within
-    /// the horizon, or when the states reached pass [`Self::max_states`]
-    /// first.
+    /// the horizon, or when the states the search reaches pass
+    /// [`Self::max_states`] first. Only the states it reaches count: an
+    /// action's less likely outcomes, which the search never follows, are
+    /// kept in the model (up to `max_states` × 50, as for UCT) but do not
+    /// use up the search's bound.
     ///
     /// The plan is a candidate only: its value here is that of a world in
     /// which nothing unlikely happens, so the caller judges it on the
@@ -490,6 +493,27 @@ impl<'t> RuleVi<'t> {
         goal: Option<&[Lit]>,
         bonus: &dyn Fn(&[Part], usize, bool) -> f64,
         vocab: &Vocab,
+    ) -> Result<Option<Vec<usize>>, String> {
+        let cap = self.max_states;
+        self.max_states = cap.saturating_mul(50);
+        let plan =
+            self.determinized_within(s0, horizon, discount, forbidden, goal, bonus, vocab, cap);
+        self.max_states = cap;
+        plan
+    }
+
+    /// [`Self::determinized`] over at most `cap` states reached.
+    #[allow(clippy::too_many_arguments)]
+    fn determinized_within(
+        &mut self,
+        s0: &[f64],
+        horizon: usize,
+        discount: f64,
+        forbidden: &[usize],
+        goal: Option<&[Lit]>,
+        bonus: &dyn Fn(&[Part], usize, bool) -> f64,
+        vocab: &Vocab,
+        cap: usize,
     ) -> Result<Option<Vec<usize>>, String> {
         use std::cmp::Reverse;
         use std::collections::BinaryHeap;
@@ -551,6 +575,10 @@ impl<'t> RuleVi<'t> {
                 let w = v + disc[d] * st.with_bonus(Some(a), d == 0, bonus);
                 if !seen.insert(j) {
                     continue;
+                }
+                if seen.len() > cap {
+                    tracing::debug!("rl: the determinized search passed {cap} states");
+                    break 'search;
                 }
                 nodes.push((j, n, a as u32, w));
                 let h = unmet(self, j);
