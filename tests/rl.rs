@@ -577,6 +577,64 @@ fn the_determinized_search_finds_the_way_to_five_blocks() {
     );
 }
 
+/// REX with no teacher in a dead end where actions are still legal: three
+/// blocks, b2 in the hand and exploded, the table destroyed, so b2 can
+/// never be on the table as the goal needs. Told to give up after 3
+/// steps in a row with no plan (to the goal or to an unknown rule), the
+/// agent ends the episode as a dead end once it has explored what it can
+/// here; by default it acts at random to the last of its 40 actions.
+#[test]
+fn rex_gives_up_in_a_dead_end_only_when_told_to() {
+    let mut task = load(
+        "domains/exploding-blocksworld",
+        "exploding_blocksworld_3_s1",
+    );
+    let mut s = vec![0.0; task.state.len()];
+    for f in 0..task.state.len() {
+        if task.state[f].name.starts_with("GOAL") {
+            s[f] = task.init[f];
+        }
+    }
+    for n in [
+        "on(b3, b1)",
+        "on-table(b1)",
+        "clear(b2)",
+        "clear(b3)",
+        "holding(b2)",
+        "detonated(b2)",
+        "table-destroyed",
+    ] {
+        s[fluent(&task, n)] = 1.0;
+    }
+    task.init = s;
+    let cfg = Config {
+        algo: Algo::Rex,
+        episodes: 1,
+        samples: 200,
+        seed: 1,
+        give_up: 3,
+        max_actions: 40,
+        ..Default::default()
+    };
+    let mut teacher = AutoTeacher::new(&task).unwrap();
+    let eps = rl::run(&task, &cfg, 0, &mut teacher).unwrap();
+    let e = &eps[0];
+    assert!(e.dead_end && !e.success, "{e:?}");
+    assert!(e.actions < 40, "{e:?}");
+    let eps = rl::run(
+        &task,
+        &Config {
+            give_up: 0,
+            ..cfg.clone()
+        },
+        0,
+        &mut teacher,
+    )
+    .unwrap();
+    let e = &eps[0];
+    assert!(!e.dead_end && !e.success && e.actions == 40, "{e:?}");
+}
+
 /// Five blocks, b4 put on b2 (where b1 belongs), b1 in the hand: the way
 /// to the goal first undoes (b1 down, b4 off b2 and down: three steps, the
 /// goal no nearer), then puts b1 onto b2 and b3 onto b4. The search's bound

@@ -754,6 +754,25 @@ impl<'t> Agent<'t> {
         })
     }
 
+    /// E³'s planned exploration (REX with no plan to the goal): a plan
+    /// from `belief` on the learned rules with R_max for each rule known
+    /// fewer than ζ times (and, where the agent is, each default rule), as
+    /// R-MAX plans; and its value. Empty when no unknown rule is worth
+    /// reaching. The agent is back to its own bonus afterwards.
+    fn exploration_plan(
+        &mut self,
+        belief: &[f64],
+        steps_left: u64,
+        rng: &mut SimRng,
+    ) -> Result<(Vec<usize>, f64), String> {
+        let was = self.optimistic;
+        self.set_bonus(true)?;
+        let planned = self.plan(belief, steps_left, &[], rng);
+        self.set_bonus(was)?;
+        let (plan, value, _) = planned?;
+        Ok((plan, value))
+    }
+
     /// PRADA on the learned rules from `s`, never choosing `forbidden`:
     /// the plan (task actions, which are model actions) and its value, and
     /// the value of doing nothing.
@@ -1476,9 +1495,7 @@ pub fn run_changing(
                     // there is none.
                     let mut explore = None;
                     if cfg.algo == Algo::Rex {
-                        agent.set_bonus(true)?;
-                        let (plan, value, _) = agent.plan(&b, steps_left, &[], &mut rng)?;
-                        agent.set_bonus(false)?;
+                        let (plan, value) = agent.exploration_plan(&b, steps_left, &mut rng)?;
                         tracing::debug!(
                             "rl: run {run} episode {} step {step}: exploration plan {:?} worth {value:.2}",
                             ep + 1,
@@ -1949,6 +1966,93 @@ mod tests {
         assert!(agent.refused_at(&task.init).is_empty());
         let other = act("load-tire(l-1-1)");
         assert!(agent.k(&ns, other) >= 3, "k = {}", agent.k(&ns, other));
+    }
+
+    /// E³'s planned exploration. The agent believes every move flattens
+    /// the tire and changing it does nothing (both known), so the goal, two
+    /// moves away, is out of reach: no plan. It has never loaded a spare,
+    /// so that rule is unknown, and a spare lies one move away at l-2-1 (none
+    /// at l-1-2): the exploration plan drives there and loads it. Where
+    /// the agent is, every action is known (the default rule too).
+    #[test]
+    fn rex_plans_its_way_to_a_rule_it_does_not_know() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let task = crate::load::load(
+            &[root.join("domains/triangle-tireworld")],
+            Some("triangle_tireworld_1"),
+        )
+        .unwrap_or_else(|e| panic!("{}", e.message));
+        let cfg = Config {
+            algo: Algo::Rex,
+            horizon: 6,
+            ..Default::default()
+        };
+        let mut agent = Agent::new(&task, &cfg).unwrap();
+        let path = std::env::temp_dir().join(format!("explore-{}.rules", std::process::id()));
+        std::fs::write(
+            &path,
+            "ACTION:\n  default()\nCONTEXT:\n  --\nOUTCOMES:\n  1.0 <no-change>\n\n\
+             ACTION:\n  move-car(X Y)\nCONTEXT:\n  vehicle-at(X) ROAD(X Y) not-flattire()\nOUTCOMES:\n  1.0 -vehicle-at(X) vehicle-at(Y) -not-flattire()\n\n\
+             ACTION:\n  load-tire(X)\nCONTEXT:\n  vehicle-at(X) spare-in(X)\nOUTCOMES:\n  1.0 -spare-in(X) has-spare()\n\n\
+             ACTION:\n  change-tire()\nCONTEXT:\n  --\nOUTCOMES:\n  1.0 <no-change>\n",
+        )
+        .unwrap();
+        let rules = crate::ndr::read_checked(&path).unwrap();
+        std::fs::remove_file(&path).ok();
+        let start: Vec<String> = agent.v.codec.literals(&task.init);
+        let x = |action: &str, next: Option<Vec<String>>| Experience {
+            state: start.clone(),
+            action: action.into(),
+            next: next.unwrap_or_else(|| start.clone()),
+            reward: Some(-1.0),
+            refused: false,
+        };
+        let mut moved = start.clone();
+        moved.retain(|l| l != "vehicle-at(l-1-1)" && l != "not-flattire");
+        moved.push("vehicle-at(l-1-2)".into());
+        for _ in 0..2 {
+            agent
+                .exps
+                .push(x("move-car(l-1-1, l-1-2)", Some(moved.clone())));
+            agent.exps.push(x("change-tire", None));
+            // No road, no spare: the default rule, where the agent is.
+            agent.exps.push(x("move-car(l-1-1, l-1-3)", None));
+            agent.exps.push(x("load-tire(l-1-1)", None));
+        }
+        agent.counted = agent.exps.len();
+        agent.set_rules(rules);
+        let act = |name: &str| task.actions.iter().position(|a| a.name == name).unwrap();
+        let ns = nstate(&agent.v.codec.literals(&task.init));
+        for a in 0..task.actions.len() {
+            assert!(
+                agent.k(&ns, a) >= 2,
+                "{} known {}",
+                task.actions[a].name,
+                agent.k(&ns, a)
+            );
+        }
+        let mut rng = crate::sim::rng(1);
+        let b = agent.model().unwrap().belief_of(&task.init);
+        let (plan, _, _) = agent.plan(&b, 40, &[], &mut rng).unwrap();
+        assert!(plan.is_empty(), "a plan to the goal: {plan:?}");
+        let (plan, value) = agent.exploration_plan(&b, 40, &mut rng).unwrap();
+        let names: Vec<&str> = plan
+            .iter()
+            .map(|&a| task.actions[a].name.as_str())
+            .collect();
+        // Value iteration gives the first step of its policy.
+        assert_eq!(
+            plan.first(),
+            Some(&act("move-car(l-1-1, l-2-1)")),
+            "{names:?}"
+        );
+        // R_max one step on; every step away from the goal costs 1, the
+        // horizon's 6 and one of doing nothing after it (γ = 1).
+        assert!((value - (cfg.rmax - 7.0)).abs() < 1e-6, "{value}");
+        // The bonus is gone again: still no plan to the goal.
+        assert!(!agent.optimistic);
+        let (plan, _, _) = agent.plan(&b, 40, &[], &mut rng).unwrap();
+        assert!(plan.is_empty(), "{plan:?}");
     }
 
     /// A refused experience counts ζ times toward a rule that says the
