@@ -13,7 +13,11 @@
 //!   learned rules and the task's reward and does the plan's first action.
 //!   With no plan, REX-D looks for an excuse, tries a rule alternative if
 //!   one explains the data as well and gives a plan, and otherwise asks the
-//!   teacher, with the excuse's guidance; REX explores a random action.
+//!   teacher, with the excuse's guidance. REX, with no teacher, plans
+//!   its exploration (E³): a plan toward the rules it does not know yet,
+//!   R_max for each; a random legal action only when there is none
+//!   either, and after `give_up` such steps in a row (if set) it takes
+//!   the state for a dead end and ends the episode.
 //! - **REX (R-MAX) and V-MIN:** plan with rules the agent does not know
 //!   yet (fewer than ζ experiences) paying R_max, so that planning itself
 //!   explores. V-MIN plans in T_vmin, the learned model plus a
@@ -32,8 +36,8 @@
 //! An episode starts from the instance's initial state and ends at the
 //! goal (when `goal-reward-received` is or surely becomes true), at a dead
 //! end (no legal action, after `dead_end_tries` more attempts; or the
-//! teacher says so, or shows doing nothing where nothing changes), or
-//! after `max_actions`.
+//! teacher says so, or shows doing nothing where nothing changes; or REX
+//! gives up, with `give_up`), or after `max_actions`.
 //!
 //! Invariants: a run is a function of (config, run index, the teacher's
 //! answers); the agent sees only its experiences, the task's reward and
