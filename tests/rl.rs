@@ -621,6 +621,8 @@ fn rex_gives_up_in_a_dead_end_only_when_told_to() {
     let e = &eps[0];
     assert!(e.dead_end && !e.success, "{e:?}");
     assert!(e.actions < 40, "{e:?}");
+    // Giving up is not an action: every exploratory one was taken.
+    assert!(e.exploratory <= e.actions, "{e:?}");
     let eps = rl::run(
         &task,
         &Config {

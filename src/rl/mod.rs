@@ -1492,7 +1492,6 @@ pub fn run_changing(
                         agent.dead_end(&mut e, &s, steps_left, &mut rng)?;
                         break;
                     }
-                    e.exploratory += 1;
                     // E³'s planned exploration: with no plan to the goal,
                     // a plan to where the rules are not known yet (R_max
                     // for them, as R-MAX pays); a random action only when
@@ -1521,6 +1520,7 @@ pub fn run_changing(
                     } else {
                         lost = 0;
                     }
+                    e.exploratory += 1;
                     choice = Some(explore.unwrap_or_else(|| {
                         legal[rng.random_range(0..legal.len() as u64) as usize]
                     }));
