@@ -497,18 +497,45 @@ fn prada_never_starts_with_a_refused_action() {
     assert_eq!(m.weights().unwrap()[onto_goal], 1.0);
 }
 
-#[test]
-fn the_determinized_search_finds_the_way_to_five_blocks() {
+/// Exploding Blocksworld with 5 blocks, its goal marker and goal
+/// literals, and the domain's true rules.
+fn five_blocks() -> (
+    GroundTask,
+    usize,
+    Vec<rl::excuse::Lit>,
+    relplan::ndr::RuleFile,
+) {
     let task = load(
         "domains/exploding-blocksworld",
         "exploding_blocksworld_5_s1",
     );
-    let vocab = rl::Vocab::new(&task).unwrap();
     let g = fluent(&task, "goal-reward-received");
     let goal = rl::excuse::goal_literals(&task, g)
         .unwrap()
         .expect("a conjunctive goal");
-    let rules = rules("exploding-blocksworld.rules");
+    (task, g, goal, rules("exploding-blocksworld.rules"))
+}
+
+/// Where `plan` leads from `s` in the world when every action takes its
+/// most likely outcome; panics on an illegal action.
+fn most_likely(task: &GroundTask, s: &[f64], plan: &[usize]) -> Vec<f64> {
+    let mut sim = relplan::sim::Simulator::new(task);
+    let mut s = s.to_vec();
+    for &a in plan {
+        let mut act = task.noop();
+        act[a] = 1.0;
+        sim.check_actions(&s, &act)
+            .unwrap_or_else(|v| panic!("{} is illegal: {v}", task.actions[a].name));
+        sim.step_most_likely(&s, &act).unwrap();
+        s = sim.next.clone();
+    }
+    s
+}
+
+#[test]
+fn the_determinized_search_finds_the_way_to_five_blocks() {
+    let (task, g, goal, rules) = five_blocks();
+    let vocab = rl::Vocab::new(&task).unwrap();
     let mut vi = rl::vi::RuleVi::new(&task, &rules, Some(g)).unwrap();
     let none = |_: &[relplan::ndr::semantics::Part], _: usize, _: bool| 0.0;
     assert!(
@@ -517,16 +544,7 @@ fn the_determinized_search_finds_the_way_to_five_blocks() {
     );
     let mut vi = rl::vi::RuleVi::new(&task, &rules, Some(g)).unwrap();
     let follow = |plan: &[usize]| -> bool {
-        let mut sim = relplan::sim::Simulator::new(&task);
-        let mut s = task.init.clone();
-        for &a in plan {
-            let mut act = task.noop();
-            act[a] = 1.0;
-            sim.check_actions(&s, &act)
-                .unwrap_or_else(|v| panic!("{} is illegal: {v}", task.actions[a].name));
-            sim.step_most_likely(&s, &act).unwrap();
-            s = sim.next.clone();
-        }
+        let s = most_likely(&task, &task.init, plan);
         s[g] == 1.0 || rl::excuse::holds(&s, &goal)
     };
     let plan = vi
@@ -645,37 +663,16 @@ fn rex_gives_up_in_a_dead_end_only_when_told_to() {
 /// finds the way. Counting every outcome, it needed 70 (measured).
 #[test]
 fn the_determinized_search_counts_only_the_states_it_reaches() {
-    let task = load(
-        "domains/exploding-blocksworld",
-        "exploding_blocksworld_5_s1",
-    );
+    let (task, g, goal, rules) = five_blocks();
     let vocab = rl::Vocab::new(&task).unwrap();
-    let g = fluent(&task, "goal-reward-received");
-    let goal = rl::excuse::goal_literals(&task, g)
-        .unwrap()
-        .expect("a conjunctive goal");
-    let rules = rules("exploding-blocksworld.rules");
     let action = |n: &str| {
         task.actions
             .iter()
             .position(|a| a.name == n)
             .unwrap_or_else(|| panic!("no action {n}"))
     };
-    let mut sim = relplan::sim::Simulator::new(&task);
-    let mut run = |s: &[f64], plan: &[usize]| -> Vec<f64> {
-        let mut s = s.to_vec();
-        for &a in plan {
-            let mut act = task.noop();
-            act[a] = 1.0;
-            sim.check_actions(&s, &act)
-                .unwrap_or_else(|v| panic!("{} is illegal: {v}", task.actions[a].name));
-            sim.step_most_likely(&s, &act).unwrap();
-            s = sim.next.clone();
-        }
-        s
-    };
     let there = ["pick-up(b4, b1)", "put-on-block(b4, b2)", "pick-up(b1, b3)"].map(action);
-    let plateau = run(&task.init, &there);
+    let plateau = most_likely(&task, &task.init, &there);
     let none = |_: &[relplan::ndr::semantics::Part], _: usize, _: bool| 0.0;
     let mut vi = rl::vi::RuleVi::new(&task, &rules, Some(g)).unwrap();
     vi.max_states = 50;
@@ -687,7 +684,7 @@ fn the_determinized_search_counts_only_the_states_it_reaches() {
         .iter()
         .map(|&a| task.actions[a].name.as_str())
         .collect();
-    let end = run(&plateau, &plan);
+    let end = most_likely(&task, &plateau, &plan);
     assert!(
         end[g] == 1.0 || rl::excuse::holds(&end, &goal),
         "{names:?} does not reach the goal"

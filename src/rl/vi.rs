@@ -496,106 +496,91 @@ impl<'t> RuleVi<'t> {
     ) -> Result<Option<Vec<usize>>, String> {
         let cap = self.max_states;
         self.max_states = cap.saturating_mul(50);
-        let plan =
-            self.determinized_within(s0, horizon, discount, forbidden, goal, bonus, vocab, cap);
+        let result = (|| {
+            use std::cmp::Reverse;
+            use std::collections::BinaryHeap;
+            let n_actions = self.task.actions.len();
+            // The horizon, and one step of doing nothing after it with
+            // `settle`.
+            let (disc, tail) = discounts(horizon + self.settles() as usize, discount);
+            let dt = (disc.as_slice(), tail.as_slice());
+            let unmet = |this: &Self, s: u32| -> usize {
+                goal.map_or(0, |g| {
+                    let st = &this.states[s as usize];
+                    g.iter().filter(|&&(v, x)| (st[v] >= 0.5) != x).count()
+                })
+            };
+            let root = self.id(s0)?;
+            let nothing = self.stop_value(root, 0, 0.0, dt, vocab)?;
+            // Nodes: (state, parent node, action, value so far); the queue holds
+            // (goal literals unmet, depth, node).
+            let mut nodes: Vec<(u32, u32, u32, f64)> = vec![(root, 0, 0, 0.0)];
+            let mut seen: FxHashSet<u32> = FxHashSet::default();
+            seen.insert(root);
+            let mut open = BinaryHeap::new();
+            open.push(Reverse((unmet(self, root), 0usize, 0u32)));
+            let mut found: Option<usize> = None;
+            'search: while let Some(Reverse((_, d, n))) = open.pop() {
+                let (s, _, _, v) = nodes[n as usize];
+                if d > 0 {
+                    let Ok(x) = self.stop_value(s, d, v, dt, vocab) else {
+                        break 'search;
+                    };
+                    if x > nothing + 1e-9 {
+                        found = Some(n as usize);
+                        break 'search;
+                    }
+                }
+                if d == horizon {
+                    continue;
+                }
+                match self.ended(s, vocab) {
+                    Ok(true) => continue, // the goal: doing nothing is all that counts
+                    Ok(false) => {}
+                    Err(_) => break 'search,
+                }
+                for a in 0..n_actions {
+                    if forbidden.contains(&a) {
+                        continue;
+                    }
+                    if self.step(s, Some(a), vocab).is_err() {
+                        break 'search;
+                    }
+                    let st = &self.steps[&(s, a as u32 + 1)];
+                    let Some(&(_, j)) = st
+                        .outcomes
+                        .iter()
+                        .reduce(|x, y| if y.0 > x.0 { y } else { x })
+                    else {
+                        continue;
+                    };
+                    let w = v + disc[d] * st.with_bonus(Some(a), d == 0, bonus);
+                    if !seen.insert(j) {
+                        continue;
+                    }
+                    if seen.len() > cap {
+                        tracing::debug!("rl: the determinized search passed {cap} states");
+                        break 'search;
+                    }
+                    nodes.push((j, n, a as u32, w));
+                    let h = unmet(self, j);
+                    open.push(Reverse((h, d + 1, nodes.len() as u32 - 1)));
+                }
+            }
+            let Some(mut n) = found else {
+                return Ok(None);
+            };
+            let mut plan = Vec::new();
+            while n != 0 {
+                let (_, parent, a, _) = nodes[n];
+                plan.push(a as usize);
+                n = parent as usize;
+            }
+            plan.reverse();
+            Ok(Some(plan))
+        })();
         self.max_states = cap;
-        plan
-    }
-
-    /// [`Self::determinized`] over at most `cap` states reached.
-    #[allow(clippy::too_many_arguments)]
-    fn determinized_within(
-        &mut self,
-        s0: &[f64],
-        horizon: usize,
-        discount: f64,
-        forbidden: &[usize],
-        goal: Option<&[Lit]>,
-        bonus: &dyn Fn(&[Part], usize, bool) -> f64,
-        vocab: &Vocab,
-        cap: usize,
-    ) -> Result<Option<Vec<usize>>, String> {
-        use std::cmp::Reverse;
-        use std::collections::BinaryHeap;
-        let n_actions = self.task.actions.len();
-        // The horizon, and one step of doing nothing after it with
-        // `settle`.
-        let (disc, tail) = discounts(horizon + self.settles() as usize, discount);
-        let dt = (disc.as_slice(), tail.as_slice());
-        let unmet = |this: &Self, s: u32| -> usize {
-            goal.map_or(0, |g| {
-                let st = &this.states[s as usize];
-                g.iter().filter(|&&(v, x)| (st[v] >= 0.5) != x).count()
-            })
-        };
-        let root = self.id(s0)?;
-        let nothing = self.stop_value(root, 0, 0.0, dt, vocab)?;
-        // Nodes: (state, parent node, action, value so far); the queue holds
-        // (goal literals unmet, depth, node).
-        let mut nodes: Vec<(u32, u32, u32, f64)> = vec![(root, 0, 0, 0.0)];
-        let mut seen: FxHashSet<u32> = FxHashSet::default();
-        seen.insert(root);
-        let mut open = BinaryHeap::new();
-        open.push(Reverse((unmet(self, root), 0usize, 0u32)));
-        let mut found: Option<usize> = None;
-        'search: while let Some(Reverse((_, d, n))) = open.pop() {
-            let (s, _, _, v) = nodes[n as usize];
-            if d > 0 {
-                let Ok(x) = self.stop_value(s, d, v, dt, vocab) else {
-                    break 'search;
-                };
-                if x > nothing + 1e-9 {
-                    found = Some(n as usize);
-                    break 'search;
-                }
-            }
-            if d == horizon {
-                continue;
-            }
-            match self.ended(s, vocab) {
-                Ok(true) => continue, // the goal: doing nothing is all that counts
-                Ok(false) => {}
-                Err(_) => break 'search,
-            }
-            for a in 0..n_actions {
-                if forbidden.contains(&a) {
-                    continue;
-                }
-                if self.step(s, Some(a), vocab).is_err() {
-                    break 'search;
-                }
-                let st = &self.steps[&(s, a as u32 + 1)];
-                let Some(&(_, j)) = st
-                    .outcomes
-                    .iter()
-                    .reduce(|x, y| if y.0 > x.0 { y } else { x })
-                else {
-                    continue;
-                };
-                let w = v + disc[d] * st.with_bonus(Some(a), d == 0, bonus);
-                if !seen.insert(j) {
-                    continue;
-                }
-                if seen.len() > cap {
-                    tracing::debug!("rl: the determinized search passed {cap} states");
-                    break 'search;
-                }
-                nodes.push((j, n, a as u32, w));
-                let h = unmet(self, j);
-                open.push(Reverse((h, d + 1, nodes.len() as u32 - 1)));
-            }
-        }
-        let Some(mut n) = found else {
-            return Ok(None);
-        };
-        let mut plan = Vec::new();
-        while n != 0 {
-            let (_, parent, a, _) = nodes[n];
-            plan.push(a as usize);
-            n = parent as usize;
-        }
-        plan.reverse();
-        Ok(Some(plan))
+        result
     }
 
     /// UCT on the same model (Kocsis & Szepesvári): `iterations`
