@@ -137,6 +137,7 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     assert_eq!(c["algo"], "rex-d");
     assert_eq!(c["constant_cost"], cfg.constant_cost);
     assert_eq!(c["dead_end_tries"], cfg.dead_end_tries);
+    assert_eq!(c["give_up"], cfg.give_up);
     let b = rl::experiment(&task, &cfg, 2, 1, &dir, &|| {}).unwrap();
     assert_eq!(
         a.iter()
