@@ -502,12 +502,13 @@ struct Agent<'t> {
     /// Dead-end avoidance's library: dangerous literal -> acceptable risk.
     dangerous: BTreeMap<Lit, f64>,
     /// What the world refused (preconditions that did not hold): states
-    /// and actions, in the order met, and as a set. A refusal is certain:
+    /// and actions, in the order met, and each state's actions. A refusal
+    /// is certain:
     /// planning takes the action in that state as doing nothing, with no
     /// R_max, and never as the first step there, so the agent never tries
     /// it there again.
     refusals: Vec<(Vec<f64>, usize)>,
-    refused: std::collections::HashSet<(Vec<u64>, usize)>,
+    refused: std::collections::HashMap<Vec<u64>, Vec<usize>>,
     /// The goal marker, which the planner computes from the task's cpf:
     /// it is part of the reward the agent is given.
     goal: Option<usize>,
@@ -635,7 +636,9 @@ impl<'t> Agent<'t> {
 
     /// The world refused action `a` in state `s`.
     fn refuse(&mut self, s: &[f64], a: usize) {
-        if self.refused.insert((bits(s), a)) {
+        let here = self.refused.entry(bits(s)).or_default();
+        if !here.contains(&a) {
+            here.push(a);
             self.refusals.push((s.to_vec(), a));
         }
     }
@@ -651,13 +654,11 @@ impl<'t> Agent<'t> {
     /// The actions the world refused in the state `belief` is sure of (a
     /// plan from it must not start with them).
     fn refused_at(&self, belief: &[f64]) -> Vec<usize> {
-        let Some(s) = belief.get(..self.task.state.len()) else {
-            return Vec::new();
-        };
-        let key = bits(s);
-        (0..self.task.actions.len())
-            .filter(|&a| self.refused.contains(&(key.clone(), a)))
-            .collect()
+        belief
+            .get(..self.task.state.len())
+            .and_then(|s| self.refused.get(&bits(s)))
+            .cloned()
+            .unwrap_or_default()
     }
 
     /// The planning model of the current rules (every task action is a
@@ -1389,6 +1390,9 @@ pub fn run_changing(
             let optimistic = cfg.algo.optimistic();
             agent.set_bonus(optimistic)?;
             let ns = nstate(&agent.v.codec.literals(&s));
+            // Steps with no plan in a row: this one is counted only if it
+            // ends up acting at random.
+            let lost_before = std::mem::take(&mut lost);
             // E³: explore the least known legal action (not a too risky one).
             let mut choice: Option<usize> = None;
             if !optimistic {
@@ -1409,7 +1413,6 @@ pub fn run_changing(
                 }
                 if !pool.is_empty() {
                     e.exploratory += 1;
-                    lost = 0;
                     choice = Some(pool[rng.random_range(0..pool.len() as u64) as usize]);
                 }
             }
@@ -1507,25 +1510,20 @@ pub fn run_changing(
                         explore = plan.first().copied();
                     }
                     if explore.is_none() {
-                        lost += 1;
-                        if cfg.give_up > 0 && lost > cfg.give_up {
+                        if cfg.give_up > 0 && lost_before >= cfg.give_up {
                             tracing::debug!(
-                                "rl: run {run} episode {}: no plan {} steps in a row; the agent gives up",
-                                ep + 1,
-                                lost - 1
+                                "rl: run {run} episode {}: no plan {lost_before} steps in a row; the agent gives up",
+                                ep + 1
                             );
                             agent.dead_end(&mut e, &s, steps_left, &mut rng)?;
                             break;
                         }
-                    } else {
-                        lost = 0;
+                        lost = lost_before + 1;
                     }
                     e.exploratory += 1;
                     choice = Some(explore.unwrap_or_else(|| {
                         legal[rng.random_range(0..legal.len() as u64) as usize]
                     }));
-                } else if choice.is_some() {
-                    lost = 0;
                 }
             }
             if ask {
