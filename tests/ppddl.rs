@@ -560,7 +560,7 @@ fn rddl_to_ppddl_matches_rddl_and_rddlsim() {
         .unwrap();
         let text = relplan::ppddl::from_rddl::translate(&task).unwrap();
         for line in text.lines() {
-            for w in line.split(|c: char| c == ' ' || c == '(' || c == ')') {
+            for w in line.split([' ', '(', ')']) {
                 if w.starts_with("0.") || w.starts_with("1.") {
                     assert!(w.len() <= 8, "{inst}: long decimal {w}");
                 }

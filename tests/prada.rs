@@ -130,7 +130,7 @@ fn a_prada_removes_an_action_that_undoes_progress() {
     };
     let p = a_prada(&mut m, &b0, 3, &params, &mut rng(4)).unwrap();
     assert!(p.value >= 1.75 - 1e-12, "{p:?}");
-    assert!(!p.actions.iter().any(|&a| a == x), "{p:?}");
+    assert!(!p.actions.contains(&x), "{p:?}");
     m.set_start(&b0).unwrap();
     assert!(m.surely_applies(p.actions[0]).unwrap());
 }

@@ -906,7 +906,7 @@ impl<'a> Grounder<'a> {
                 if *kind == ConstraintKind::StateInvariant {
                     continue;
                 }
-                let g: &G = &trees[first_constraint + c];
+                let g: &G = trees[first_constraint + c];
                 let conjuncts: Vec<&G> = match g {
                     G::Nary(Nary::All, items) => items.iter().collect(),
                     other => vec![other],

@@ -17,6 +17,7 @@
 //!   and rewards are 0.
 //! - PPDDL applies deletes before adds (an atom both added and deleted ends
 //!   true): a cpf tests the adds first.
+//!
 //! Doing nothing (every action false) is legal in the translation, as in
 //! any RDDL instance; PPDDL has no such action, so a planner that never
 //! chooses it sees exactly PPDDL's problem.
@@ -891,7 +892,7 @@ impl Tr<'_> {
             .map(|(i, (v, _))| (v.as_str(), i))
             .collect();
         let mut parent: Vec<usize> = (0..quantified.len()).collect();
-        fn find(p: &mut Vec<usize>, x: usize) -> usize {
+        fn find(p: &mut [usize], x: usize) -> usize {
             let mut r = x;
             while p[r] != r {
                 r = p[r];
@@ -1107,7 +1108,7 @@ impl Tr<'_> {
             cases.insert(0, format!("@none : {}", real(rest)));
             let _ = writeln!(c, "    {head} = Discrete(outcome, {});", cases.join(", "));
         }
-        let guard = goal_fluent.as_ref().map(|g| g.as_str());
+        let guard = goal_fluent.as_deref();
         for (p, pred) in m.preds.iter().enumerate() {
             if !self.dynamic[p] {
                 continue;

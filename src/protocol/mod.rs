@@ -460,7 +460,7 @@ pub fn parse_xml(bytes: &[u8]) -> Result<Element, DecodeError> {
                 // Entity references come as their own events.
                 let s: &str = t.as_ref();
                 if let Some(p) = stack.last_mut() {
-                    p.text.push_str(&s);
+                    p.text.push_str(s);
                 } else if !s.trim().is_empty() {
                     return Err(DecodeError::Xml("text outside the root element".into()));
                 }

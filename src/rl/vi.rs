@@ -214,14 +214,13 @@ impl<'t> RuleVi<'t> {
             return Ok(());
         }
         let state = self.states[s as usize].clone();
-        if !self.nstates.contains_key(&s) {
-            let ns: NState = codec
+        self.nstates.entry(s).or_insert_with(|| {
+            codec
                 .literals(&state)
                 .iter()
                 .map(|l| crate::learn::experience::literal_atom(l))
-                .collect();
-            self.nstates.insert(s, ns);
-        }
+                .collect()
+        });
         let ns = &self.nstates[&s];
         let mut act = self.task.noop();
         let refused = a.is_some_and(|a| self.refused(s, a));
