@@ -697,6 +697,109 @@ fn the_determinized_search_counts_only_the_states_it_reaches() {
     assert!(vi.states_len() > 50, "{}", vi.states_len());
 }
 
+/// The learned rules' domain transition graphs: a move joins two places
+/// with a road, labelled with the rest of its context (a good tire); a
+/// rule that loads a spare without naming `has-spare()` changes it from
+/// false. What the graphs reach from a state, along arcs whose label the
+/// rules' relaxed reach holds, is that relaxed reach.
+#[test]
+fn transition_graphs_follow_the_rules() {
+    use relplan::plan::prada::{BeliefModel, RuleModel};
+    use relplan::rl::excuse;
+    let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
+    let lit = |name: &str, val: bool| (fluent(&task, name), val);
+    let m = RuleModel::with_all_actions(&task, &rules("tireworld-load-anywhere.rules")).unwrap();
+    let dtgs = excuse::transition_graphs(&m);
+    let at = &dtgs["vehicle-at"];
+    let labels = at
+        .edge_weight(
+            lit("vehicle-at(l-1-1)", true),
+            lit("vehicle-at(l-1-2)", true),
+        )
+        .expect("the road from l-1-1 to l-1-2");
+    assert_eq!(labels, &vec![vec![lit("not-flattire", true)]]);
+    assert!(at.contains_edge(
+        lit("vehicle-at(l-1-1)", true),
+        lit("vehicle-at(l-1-1)", false)
+    ));
+    // No road from l-1-1 to l-1-3.
+    assert!(!at.contains_edge(
+        lit("vehicle-at(l-1-1)", true),
+        lit("vehicle-at(l-1-3)", true)
+    ));
+    let spare = &dtgs["has-spare"];
+    let labels = spare
+        .edge_weight(lit("has-spare", false), lit("has-spare", true))
+        .expect("loading a spare");
+    assert!(
+        labels.contains(&vec![lit("spare-in(l-2-1)", true)]),
+        "{labels:?}"
+    );
+    assert!(
+        !dtgs.contains_key("not-flattire")
+            || !dtgs["not-flattire"]
+                .contains_edge(lit("not-flattire", false), lit("not-flattire", true))
+    );
+
+    // With a good tire the car reaches the goal's place, and no rule puts a
+    // spare where there was none; with a flat tire it cannot move, but a
+    // spare loads anywhere there is one (or, on the other rules, where the
+    // car is), and no rule mends the tire.
+    let mut flat = task.init.clone();
+    flat[fluent(&task, "not-flattire")] = 0.0;
+    let mut flat_at_spare = flat.clone();
+    flat_at_spare[fluent(&task, "vehicle-at(l-1-1)")] = 0.0;
+    flat_at_spare[fluent(&task, "vehicle-at(l-2-1)")] = 1.0;
+    for (file, state, reached, unreached) in [
+        (
+            "tireworld-load-anywhere.rules",
+            task.init.clone(),
+            lit("vehicle-at(l-1-3)", true),
+            lit("spare-in(l-1-1)", true),
+        ),
+        (
+            "tireworld-load-anywhere.rules",
+            flat.clone(),
+            lit("has-spare", true),
+            lit("vehicle-at(l-1-2)", true),
+        ),
+        (
+            "tireworld-no-change.rules",
+            flat_at_spare,
+            lit("has-spare", true),
+            lit("not-flattire", true),
+        ),
+    ] {
+        let m = RuleModel::with_all_actions(&task, &rules(file)).unwrap();
+        let b = m.belief_of(&state);
+        let relaxed = excuse::reachable(&m, &b);
+        let reach = excuse::dtg_reach(&excuse::transition_graphs(&m), &b, &relaxed);
+        let holds = |l: &(usize, bool)| (b[l.0] >= 0.5) == l.1;
+        let changed = |set: &std::collections::BTreeSet<(usize, bool)>| {
+            set.iter()
+                .filter(|l| !holds(l))
+                .copied()
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(changed(&reach), changed(&relaxed), "{file}");
+        assert!(reach.contains(&reached), "{file}");
+        assert!(!reach.contains(&unreached), "{file}");
+    }
+    let task = load(
+        "domains/exploding-blocksworld",
+        "exploding_blocksworld_5_s1",
+    );
+    let m = RuleModel::with_all_actions(&task, &rules("exploding-blocksworld.rules")).unwrap();
+    let b = m.belief_of(&task.init);
+    let relaxed = excuse::reachable(&m, &b);
+    let reach = excuse::dtg_reach(&excuse::transition_graphs(&m), &b, &relaxed);
+    let changed = |set: &std::collections::BTreeSet<(usize, bool)>| {
+        set.iter().filter(|l| (b[l.0] >= 0.5) != l.1).count()
+    };
+    assert!(changed(&relaxed) > 10);
+    assert_eq!(changed(&reach), changed(&relaxed));
+}
+
 /// With a flat tire, a spare and rules that believe changing tires does
 /// nothing, there is no plan; the excuse is a good tire, which the move
 /// rule requires, and the guidance says so.

@@ -5,11 +5,16 @@
 //! - The causal graph (CG) of the learned rules (petgraph): an arc from a
 //!   predicate read in a rule's context to a predicate its outcomes
 //!   change. Outcomes below [`LOW_PROB`] are dropped first.
+//! - The domain transition graph G_l of each predicate l (petgraph): its
+//!   nodes are ground literals of l, with an arc u → v where a ground rule
+//!   whose context holds u gives v, labelled with the rest of that context
+//!   (a rule whose context names no literal of l changes v from the
+//!   atom's other value, labelled with its whole context).
 //! - Candidates: literals some ground rule's context needs that the
-//!   current state lacks, and that the rules cannot reach from the state
-//!   (a relaxed fixpoint over the ground rules: every literal the
-//!   reachable rules' effects give) or whose predicate lies on a CG cycle.
-//!   The unreachable ones come first.
+//!   current state lacks, and that are unreachable in their G_l from the
+//!   state (following only arcs with a label that the rules' relaxed
+//!   reach holds: every literal the reachable rules' effects give) or
+//!   whose predicate lies on a CG cycle. The unreachable ones come first.
 //! - Each candidate is tested with the planner from the changed state; the
 //!   excuse is the candidate with the best plan (the caller tests them,
 //!   with whichever planner it uses).
@@ -25,7 +30,7 @@
 use crate::ground::{GroundTask, Op};
 use crate::plan::prada::{BeliefModel, GroundRule, RuleModel};
 use petgraph::graphmap::DiGraphMap;
-use std::collections::{BTreeSet, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 /// Outcomes less likely than this are ignored when building the graphs.
 pub const LOW_PROB: f64 = 0.1;
@@ -147,6 +152,72 @@ pub fn causal_graph(model: &RuleModel) -> (Vec<String>, DiGraphMap<usize, ()>) {
     (names, g)
 }
 
+/// A domain transition graph: arcs between ground literals of one
+/// predicate, each with the labels (the rest of a rule's context) of the
+/// ground rules behind it.
+pub type Dtg = DiGraphMap<Lit, Vec<Vec<Lit>>>;
+
+/// The domain transition graph of every predicate the ground rules
+/// change, by predicate name (see the module's doc).
+pub fn transition_graphs(model: &RuleModel) -> BTreeMap<String, Dtg> {
+    let mut out: BTreeMap<String, Dtg> = BTreeMap::new();
+    for r in model.ground_rules() {
+        for v in effects(r) {
+            let p = pred(&model.var_name(v.0));
+            let g = out.entry(p.clone()).or_default();
+            let mut arc = |u: Lit, label: Vec<Lit>| {
+                if let Some(w) = g.edge_weight_mut(u, v) {
+                    if !w.contains(&label) {
+                        w.push(label);
+                    }
+                } else {
+                    g.add_edge(u, v, vec![label]);
+                }
+            };
+            let mut same = false;
+            for (k, &u) in r.context.iter().enumerate() {
+                if u != v && pred(&model.var_name(u.0)) == p {
+                    same = true;
+                    let mut label = r.context.clone();
+                    label.remove(k);
+                    arc(u, label);
+                }
+            }
+            if !same {
+                arc((v.0, !v.1), r.context.clone());
+            }
+        }
+    }
+    out
+}
+
+/// The literals reachable in their domain transition graphs from
+/// `belief` (a point state), along arcs with a label that `relaxed` holds.
+pub fn dtg_reach(
+    dtgs: &BTreeMap<String, Dtg>,
+    belief: &[f64],
+    relaxed: &BTreeSet<Lit>,
+) -> BTreeSet<Lit> {
+    let mut out = BTreeSet::new();
+    for g in dtgs.values() {
+        let mut queue: VecDeque<Lit> = g
+            .nodes()
+            .filter(|&(v, val)| belief.get(v).is_some_and(|&x| (x >= 0.5) == val))
+            .collect();
+        out.extend(queue.iter().copied());
+        while let Some(u) = queue.pop_front() {
+            for (_, v, labels) in g.edges(u) {
+                if !out.contains(&v) && labels.iter().any(|l| l.iter().all(|x| relaxed.contains(x)))
+                {
+                    out.insert(v);
+                    queue.push_back(v);
+                }
+            }
+        }
+    }
+    out
+}
+
 /// The literals reachable from `belief` (a point state) under the
 /// delete relaxation of the ground rules.
 pub fn reachable(model: &RuleModel, belief: &[f64]) -> BTreeSet<Lit> {
@@ -174,7 +245,8 @@ pub fn reachable(model: &RuleModel, belief: &[f64]) -> BTreeSet<Lit> {
 /// `limit`. The goal's literals (if known) are where the fixpoint starts:
 /// those that do not hold and that the rules cannot reach come first.
 pub fn candidates(model: &RuleModel, belief: &[f64], goal: &[Lit], limit: usize) -> Vec<Lit> {
-    let reach = reachable(model, belief);
+    let relaxed = reachable(model, belief);
+    let reach = dtg_reach(&transition_graphs(model), belief, &relaxed);
     let (names, cg) = causal_graph(model);
     let on_cycle: BTreeSet<usize> = petgraph::algo::tarjan_scc(&cg)
         .into_iter()
