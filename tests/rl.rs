@@ -706,6 +706,18 @@ fn the_determinized_search_counts_only_the_states_it_reaches() {
 fn transition_graphs_follow_the_rules() {
     use relplan::plan::prada::{BeliefModel, RuleModel};
     use relplan::rl::excuse;
+    /// The literals that do not hold in `b` which the graphs reach, and
+    /// those the relaxed reach holds.
+    fn both(m: &RuleModel, b: &[f64]) -> (Vec<excuse::Lit>, Vec<excuse::Lit>) {
+        let relaxed = excuse::reachable(m, b);
+        let reach = excuse::dtg_reach(&excuse::transition_graphs(m), b, &relaxed);
+        let changed = |set: std::collections::BTreeSet<excuse::Lit>| {
+            set.into_iter()
+                .filter(|l| (b[l.0] >= 0.5) != l.1)
+                .collect::<Vec<_>>()
+        };
+        (changed(reach), changed(relaxed))
+    }
     let task = load("domains/triangle-tireworld", "triangle_tireworld_1");
     let lit = |name: &str, val: bool| (fluent(&task, name), val);
     let m = RuleModel::with_all_actions(&task, &rules("tireworld-load-anywhere.rules")).unwrap();
@@ -771,17 +783,8 @@ fn transition_graphs_follow_the_rules() {
         ),
     ] {
         let m = RuleModel::with_all_actions(&task, &rules(file)).unwrap();
-        let b = m.belief_of(&state);
-        let relaxed = excuse::reachable(&m, &b);
-        let reach = excuse::dtg_reach(&excuse::transition_graphs(&m), &b, &relaxed);
-        let holds = |l: &(usize, bool)| (b[l.0] >= 0.5) == l.1;
-        let changed = |set: &std::collections::BTreeSet<(usize, bool)>| {
-            set.iter()
-                .filter(|l| !holds(l))
-                .copied()
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(changed(&reach), changed(&relaxed), "{file}");
+        let (reach, relaxed) = both(&m, &m.belief_of(&state));
+        assert_eq!(reach, relaxed, "{file}");
         assert!(reach.contains(&reached), "{file}");
         assert!(!reach.contains(&unreached), "{file}");
     }
@@ -790,14 +793,9 @@ fn transition_graphs_follow_the_rules() {
         "exploding_blocksworld_5_s1",
     );
     let m = RuleModel::with_all_actions(&task, &rules("exploding-blocksworld.rules")).unwrap();
-    let b = m.belief_of(&task.init);
-    let relaxed = excuse::reachable(&m, &b);
-    let reach = excuse::dtg_reach(&excuse::transition_graphs(&m), &b, &relaxed);
-    let changed = |set: &std::collections::BTreeSet<(usize, bool)>| {
-        set.iter().filter(|l| (b[l.0] >= 0.5) != l.1).count()
-    };
-    assert!(changed(&relaxed) > 10);
-    assert_eq!(changed(&reach), changed(&relaxed));
+    let (reach, relaxed) = both(&m, &m.belief_of(&task.init));
+    assert!(relaxed.len() > 10);
+    assert_eq!(reach, relaxed);
 }
 
 /// With a flat tire, a spare and rules that believe changing tires does

@@ -1915,6 +1915,22 @@ pub fn experiment_with<'t>(
 mod tests {
     use super::*;
 
+    /// A Triangle Tireworld instance of the bundled domain.
+    fn tireworld(instance: &str) -> GroundTask {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        crate::load::load(&[root.join("domains/triangle-tireworld")], Some(instance))
+            .unwrap_or_else(|e| panic!("{}", e.message))
+    }
+
+    /// Rules from their text, parsed and checked.
+    fn rules_from(text: &str) -> crate::ndr::RuleFile {
+        let mut diags = crate::diag::Diagnostics::new();
+        let f = crate::ndr::parse_file(crate::source::FileId(0), text, &mut diags);
+        crate::ndr::check::check(&f, &mut diags);
+        assert!(!diags.has_errors(), "{:?}", diags.items);
+        f
+    }
+
     /// A refusal is learned at once: the agent relearns, and the rule it
     /// learns says the action does nothing there, known after the one
     /// refusal, also for the action's other arguments in that state.
@@ -1922,12 +1938,7 @@ mod tests {
     /// cover the refusal once, and load-tire(l-1-2) would be unknown.
     #[test]
     fn a_refusal_is_learned_before_the_agent_acts_again() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let task = crate::load::load(
-            &[root.join("domains/triangle-tireworld")],
-            Some("triangle_tireworld_vmin_1"),
-        )
-        .unwrap_or_else(|e| panic!("{}", e.message));
+        let task = tireworld("triangle_tireworld_vmin_1");
         let cfg = Config {
             algo: Algo::VMin,
             zeta: 3,
@@ -1978,29 +1989,19 @@ mod tests {
     /// the agent is, every action is known (the default rule too).
     #[test]
     fn rex_plans_its_way_to_a_rule_it_does_not_know() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let task = crate::load::load(
-            &[root.join("domains/triangle-tireworld")],
-            Some("triangle_tireworld_1"),
-        )
-        .unwrap_or_else(|e| panic!("{}", e.message));
+        let task = tireworld("triangle_tireworld_1");
         let cfg = Config {
             algo: Algo::Rex,
             horizon: 6,
             ..Default::default()
         };
         let mut agent = Agent::new(&task, &cfg).unwrap();
-        let path = std::env::temp_dir().join(format!("explore-{}.rules", std::process::id()));
-        std::fs::write(
-            &path,
+        let rules = rules_from(
             "ACTION:\n  default()\nCONTEXT:\n  --\nOUTCOMES:\n  1.0 <no-change>\n\n\
              ACTION:\n  move-car(X Y)\nCONTEXT:\n  vehicle-at(X) ROAD(X Y) not-flattire()\nOUTCOMES:\n  1.0 -vehicle-at(X) vehicle-at(Y) -not-flattire()\n\n\
              ACTION:\n  load-tire(X)\nCONTEXT:\n  vehicle-at(X) spare-in(X)\nOUTCOMES:\n  1.0 -spare-in(X) has-spare()\n\n\
              ACTION:\n  change-tire()\nCONTEXT:\n  --\nOUTCOMES:\n  1.0 <no-change>\n",
-        )
-        .unwrap();
-        let rules = crate::ndr::read_checked(&path).unwrap();
-        std::fs::remove_file(&path).ok();
+        );
         let start: Vec<String> = agent.v.codec.literals(&task.init);
         let x = |action: &str, next: Option<Vec<String>>| Experience {
             state: start.clone(),
@@ -2061,15 +2062,10 @@ mod tests {
     /// action does nothing, once otherwise.
     #[test]
     fn a_refusal_settles_a_rule_that_does_nothing() {
-        let path = std::env::temp_dir().join(format!("refusal-{}.rules", std::process::id()));
-        std::fs::write(
-            &path,
+        let rules = rules_from(
             "ACTION:\n  load-tire(X)\nCONTEXT:\n  vehicle-at(X) spare-in(X)\nOUTCOMES:\n  1.0 -spare-in(X) has-spare()\n\n\
              ACTION:\n  load-tire(X)\nCONTEXT:\n  -spare-in(X)\nOUTCOMES:\n  1.0 <no-change>\n",
-        )
-        .unwrap();
-        let rules = crate::ndr::read_checked(&path).unwrap();
-        std::fs::remove_file(&path).ok();
+        );
         let nothing = (0..rules.rules.len())
             .find(|&i| does_nothing(&rules.rules[i]))
             .unwrap();
