@@ -3,15 +3,15 @@
 //! `../shared/reference/anchors.md` (the same report as `relplan bench frontend`).
 
 use criterion::{criterion_group, Criterion};
-use relplan::diag::Diagnostics;
-use relplan::lint::collect_sets;
-use relplan::model::{check, CheckOptions};
-use relplan::source::SourceMap;
-use relplan::syntax::parse_file;
+use relplan_front::diag::Diagnostics;
+use relplan_front::frontend::collect_sets;
+use relplan_front::model::{check, CheckOptions};
+use relplan_front::source::SourceMap;
+use relplan_front::syntax::parse_file;
 use std::path::Path;
 
 fn corpus() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/rddl")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/corpus/rddl")
 }
 
 fn frontend(c: &mut Criterion) {
@@ -45,7 +45,7 @@ criterion_group!(benches, frontend);
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
-    match relplan::bench::frontend(&corpus(), 5) {
+    match relplan_cli::bench::frontend(&corpus(), 5) {
         Ok(report) => print!("\n{report}"),
         Err(e) => eprintln!("no corpus for the ratio report: {e}"),
     }

@@ -2,17 +2,13 @@
 //! rddlsim's, or any other), reads the task from session-init (or from
 //! local files), grounds it, and plays every round with a planner chosen by
 //! name, budgeting time per turn from the time left and the turns to come.
-//!
-//! This file is also compiled into the `relplan` binary (for `relplan
-//! connect`), so it refers to the core library only by the name `relplan`.
 
-use relplan::ground::GroundTask;
-use relplan::plan::Config as SearchConfig;
-use relplan::protocol::task::{self as ptask, Names};
-use relplan::protocol::{ClientMessage, Frame, Framer, ServerMessage};
-use relplan::sim::{rng, Simulator};
-use std::io::{Read, Write};
-use std::net::TcpStream;
+use relplan_plan::Config as SearchConfig;
+use relplan_protocol::task::{self as ptask, Names};
+use relplan_protocol::{ClientMessage, ServerMessage};
+use relplan_task::ground::GroundTask;
+use relplan_task::sim::policy::Policy;
+use relplan_task::sim::{rng, Simulator};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -23,7 +19,7 @@ pub struct Config {
     pub port: u16,
     pub instance: String,
     pub client_name: String,
-    pub planner: String,
+    pub planner: relplan_plan::PlannerKind,
     pub search: SearchConfig,
     /// Read the task from these files instead of session-init's text.
     pub files: Option<Vec<PathBuf>>,
@@ -41,7 +37,7 @@ impl Default for Config {
             port: 2323,
             instance: String::new(),
             client_name: "relplan".into(),
-            planner: "uct".into(),
+            planner: relplan_plan::PlannerKind::Uct,
             search: SearchConfig::default(),
             files: None,
             seed: 0,
@@ -56,8 +52,8 @@ impl Default for Config {
 pub enum ClientError {
     #[error("connection: {0}")]
     Io(#[from] std::io::Error),
-    #[error("the server sent something unreadable: {0}")]
-    Decode(#[from] relplan::protocol::DecodeError),
+    #[error("{0}")]
+    Connection(#[from] ConnectionError),
     #[error("the server says: {0}")]
     Server(String),
     #[error("unexpected message from the server: {0}")]
@@ -65,7 +61,7 @@ pub enum ClientError {
     #[error("the task: {0}")]
     Task(String),
     #[error("the planner: {0}")]
-    Planner(#[from] relplan::plan::PlanError),
+    Planner(#[from] relplan_plan::PlanError),
 }
 
 /// The outcome of a session, as the server reported it.
@@ -82,58 +78,7 @@ pub struct SessionResult {
     pub unread_fluents: u64,
 }
 
-/// A connection speaking the framed protocol.
-pub struct Connection {
-    stream: TcpStream,
-    framer: Framer,
-    ready: std::collections::VecDeque<Frame>,
-    buf: Vec<u8>,
-}
-
-impl Connection {
-    pub fn open(host: &str, port: u16, read_timeout: Duration) -> std::io::Result<Connection> {
-        let stream = TcpStream::connect((host, port))?;
-        stream.set_nodelay(true)?;
-        stream.set_read_timeout(Some(read_timeout))?;
-        Ok(Connection {
-            stream,
-            framer: Framer::new(64 << 20),
-            ready: Default::default(),
-            buf: vec![0; 64 * 1024],
-        })
-    }
-
-    pub fn send(&mut self, m: &ClientMessage) -> std::io::Result<()> {
-        self.stream.write_all(&m.encode())
-    }
-
-    /// Sends raw bytes (tests send malformed messages with it).
-    pub fn send_raw(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        self.stream.write_all(bytes)
-    }
-
-    pub fn recv(&mut self) -> Result<ServerMessage, ClientError> {
-        loop {
-            if let Some(f) = self.ready.pop_front() {
-                return match f {
-                    Frame::Message(b) => Ok(ServerMessage::decode(&b)?),
-                    Frame::TooLarge { bytes } => Err(ClientError::Unexpected(format!(
-                        "a message of {bytes} bytes"
-                    ))),
-                };
-            }
-            let n = self.stream.read(&mut self.buf)?;
-            if n == 0 {
-                return Err(ClientError::Io(std::io::Error::new(
-                    std::io::ErrorKind::UnexpectedEof,
-                    "the server closed the connection",
-                )));
-            }
-            let frames = self.framer.push(&self.buf[..n]);
-            self.ready.extend(frames);
-        }
-    }
-}
+pub use relplan_protocol::connection::{Connection, ConnectionError};
 
 /// Records session-end in `result`; any other message is an error.
 fn finish(result: &mut SessionResult, m: ServerMessage) -> Result<(), ClientError> {
@@ -156,9 +101,9 @@ fn finish(result: &mut SessionResult, m: ServerMessage) -> Result<(), ClientErro
 
 /// Grounds the task named `instance` from session-init's text.
 pub fn task_from_text(text: &str, instance: &str) -> Result<GroundTask, ClientError> {
-    let report = relplan::lint::check_texts(
+    let report = relplan_front::frontend::check_texts(
         &[("session-init task", text)],
-        &relplan::model::CheckOptions { warnings: false },
+        &relplan_front::model::CheckOptions { warnings: false },
     );
     if report.diags.has_errors() {
         let first = report
@@ -166,7 +111,7 @@ pub fn task_from_text(text: &str, instance: &str) -> Result<GroundTask, ClientEr
             .items
             .iter()
             .find(|d| d.is_error())
-            .map(|d| relplan::diag::render(d, &report.sources, false))
+            .map(|d| relplan_front::diag::render(d, &report.sources, false))
             .unwrap_or_default();
         return Err(ClientError::Task(format!(
             "the server's task text has {} error(s):\n{first}",
@@ -184,7 +129,7 @@ pub fn task_from_text(text: &str, instance: &str) -> Result<GroundTask, ClientEr
             None
         })
         .ok_or_else(|| ClientError::Task(format!("no instance `{instance}` in the task text")))?;
-    relplan::ground::ground(&report.model, index)
+    relplan_task::ground::ground(&report.model, index)
         .map_err(|_| ClientError::Task("the task does not ground".into()))
 }
 
@@ -211,8 +156,8 @@ pub fn play(
         other => return Err(ClientError::Unexpected(format!("{other:?}"))),
     };
     let task = match &cfg.files {
-        Some(files) => relplan::load::load(files, Some(&cfg.instance))
-            .map_err(|e| ClientError::Task(e.message))?,
+        Some(files) => relplan_task::load::load(files, Some(&cfg.instance))
+            .map_err(|e| ClientError::Task(e.message()))?,
         None => {
             let text = ptask::decode_task(&task_b64)
                 .map_err(|e| ClientError::Task(format!("base64: {e}")))?;
@@ -224,12 +169,12 @@ pub fn play(
             "the instance is partially observable; relplan's planners need the state".into(),
         ));
     }
-    let mut policy = relplan::plan::by_name(&cfg.planner, &task, &cfg.search)?;
+    let mut policy = relplan_plan::build(cfg.planner, &task, &cfg.search)?;
     let names = Names::new(&task);
     let mut sim = Simulator::new(&task);
     let horizon = task
         .horizon
-        .unwrap_or(relplan::sim::run::UNBOUNDED_ROUND_CAP);
+        .unwrap_or(relplan_task::sim::run::UNBOUNDED_ROUND_CAP);
     let mut result = SessionResult {
         instance: cfg.instance.clone(),
         session_id,

@@ -3,14 +3,11 @@
 //! a session's faults (bad actions, malformed or oversized messages, a
 //! stalled or vanished peer) stay inside it. Every finished round is
 //! appended to a JSON-lines log and flushed before the next round begins.
-//!
-//! This file is also compiled into the `relplan` binary (for `relplan
-//! serve`), so it refers to the core library only by the name `relplan`.
 
-use relplan::ground::GroundTask;
-use relplan::protocol::task::{self as ptask, Names};
-use relplan::protocol::{ClientMessage, DecodeError, Frame, Framer, ServerMessage};
-use relplan::sim::{rng, SimRng, Simulator};
+use relplan_protocol::task::{self as ptask, Names};
+use relplan_protocol::{ClientMessage, DecodeError, Frame, Framer, ServerMessage};
+use relplan_task::ground::GroundTask;
+use relplan_task::sim::{rng, SimRng, Simulator};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -59,7 +56,7 @@ impl Default for Config {
             max_connections: 512,
             message_timeout: Duration::from_secs(10),
             idle_grace: Duration::from_secs(10),
-            max_message: relplan::protocol::DEFAULT_MAX_MESSAGE,
+            max_message: relplan_protocol::DEFAULT_MAX_MESSAGE,
             strict: false,
         }
     }
@@ -72,7 +69,7 @@ pub struct Entry {
     pub task_b64: String,
     /// The instance's exact optimum, when [`Catalog::solve_optima`] found
     /// it: every round's regret is then logged.
-    pub optimum: Option<relplan::plan::vi::Optimum>,
+    pub optimum: Option<relplan_plan::vi::Optimum>,
 }
 
 /// The instances of a directory, by name.
@@ -87,13 +84,13 @@ impl Catalog {
     /// problems through their RDDL translation. Problems are returned as
     /// messages; instances that ground are served regardless.
     pub fn load(dir: &Path) -> std::io::Result<(Catalog, Vec<String>)> {
-        let sets = relplan::lint::collect_sets(&[dir.to_path_buf()])?;
+        let sets = relplan_front::frontend::collect_sets(&[dir.to_path_buf()])?;
         let mut cat = Catalog::default();
         let mut problems = Vec::new();
         for files in sets {
-            let report = relplan::lint::check_files(
+            let report = relplan_front::frontend::check_files(
                 &files,
-                &relplan::model::CheckOptions { warnings: false },
+                &relplan_front::model::CheckOptions { warnings: false },
             )?;
             if report.diags.has_errors() {
                 problems.push(format!(
@@ -108,14 +105,15 @@ impl Catalog {
                 continue;
             }
             for (i, inst) in report.model.instances.iter().enumerate() {
-                let task = match relplan::ground::ground(&report.model, i) {
+                let task = match relplan_task::ground::ground(&report.model, i) {
                     Ok(t) => t,
                     Err(_) => {
                         problems.push(format!("{}: does not ground", inst.name));
                         continue;
                     }
                 };
-                let text = |span: relplan::source::Span| report.sources.get(span.file).text.clone();
+                let text =
+                    |span: relplan_front::source::Span| report.sources.get(span.file).text.clone();
                 let domain = inst
                     .domain
                     .map(|d| text(report.model.domains[d].ast.span))
@@ -141,15 +139,16 @@ impl Catalog {
             // task description sent to clients is that RDDL).
             for m in &report.ppddl.problems {
                 let name = m.problem.name.name.clone();
-                let opts = relplan::ppddl::to_rddl::Options::default();
-                let (tr, rddl) = match relplan::load::ppddl_to_rddl(m, &opts, &report.sources) {
+                let opts = relplan_front::ppddl::to_rddl::Options::default();
+                let (tr, rddl) = match relplan_task::load::ppddl_to_rddl(m, &opts, &report.sources)
+                {
                     Ok(x) => x,
                     Err(e) => {
-                        problems.push(format!("{name}: {}", e.message));
+                        problems.push(format!("{name}: {}", e.message()));
                         continue;
                     }
                 };
-                let Ok(task) = relplan::ground::ground(&rddl.model, 0) else {
+                let Ok(task) = relplan_task::ground::ground(&rddl.model, 0) else {
                     problems.push(format!("{name}: its RDDL translation does not ground"));
                     continue;
                 };
@@ -181,7 +180,7 @@ impl Catalog {
     pub fn solve_optima(
         &mut self,
         only: &[String],
-        limits: &relplan::plan::vi::Limits,
+        limits: &relplan_plan::vi::Limits,
     ) -> Vec<(String, Result<(), String>)> {
         let mut out = Vec::new();
         for name in only {
@@ -198,7 +197,7 @@ impl Catalog {
                 continue;
             };
             // Value iteration refuses a task without a finite horizon.
-            match relplan::plan::ValueIteration::solve(&e.task, limits) {
+            match relplan_plan::ValueIteration::solve(&e.task, limits) {
                 Ok(vi) => {
                     e.optimum = Some(vi.into_optimum());
                     out.push((name.clone(), Ok(())));
@@ -278,45 +277,6 @@ pub fn read_log(path: &Path) -> std::io::Result<(Vec<RoundRecord>, usize)> {
         }
     }
     Ok((out, bad))
-}
-
-/// A summary per client and instance: rounds, mean ± se, turns, errors.
-pub fn summarize(records: &[RoundRecord]) -> String {
-    let mut groups: BTreeMap<(String, String), Vec<&RoundRecord>> = BTreeMap::new();
-    for r in records {
-        groups
-            .entry((r.client.clone(), r.instance.clone()))
-            .or_default()
-            .push(r);
-    }
-    let mut out = format!(
-        "{:<20} {:<34} {:>6} {:>20} {:>8} {:>7} {:>20}\n",
-        "client", "instance", "rounds", "mean ± se", "turns", "errors", "regret ± se"
-    );
-    for ((client, instance), rs) in groups {
-        let rewards: Vec<f64> = rs.iter().map(|r| r.reward).collect();
-        let (mean, _, se) = relplan::sim::run::summary(&rewards);
-        // Only when every round of the group was valued.
-        let regrets: Option<Vec<f64>> = rs.iter().map(|r| r.regret).collect();
-        let regret = match regrets {
-            Some(v) if !v.is_empty() => {
-                let (m, _, se) = relplan::sim::run::summary(&v);
-                format!("{m:.4} ± {se:.4}")
-            }
-            _ => "–".to_string(),
-        };
-        out.push_str(&format!(
-            "{:<20} {:<34} {:>6} {:>20} {:>8} {:>7} {:>20}\n",
-            client,
-            instance,
-            rs.len(),
-            format!("{mean:.4} ± {se:.4}"),
-            rs.iter().map(|r| r.turns).sum::<u64>(),
-            rs.iter().map(|r| r.errors).sum::<u64>(),
-            regret
-        ));
-    }
-    out
 }
 
 /// Shared by all sessions.
@@ -584,7 +544,7 @@ async fn session(stream: TcpStream, sh: &Shared) -> Result<(), End> {
     let pomdp = !task.observs.is_empty();
     let horizon = task
         .horizon
-        .unwrap_or(relplan::sim::run::UNBOUNDED_ROUND_CAP);
+        .unwrap_or(relplan_task::sim::run::UNBOUNDED_ROUND_CAP);
     let mut total = 0.0;
     let mut rounds_used = 0u64;
     let mut out_of_time = false;
@@ -816,136 +776,3 @@ fn log_round(
 
 /// For tests and the decoder's users: the error type of bad messages.
 pub type MessageError = DecodeError;
-
-/// Per-turn latency and throughput through the server, measured with
-/// trivial (noop) clients over loopback. Planning is not part of it.
-#[derive(Clone, Debug, Serialize)]
-pub struct LatencyReport {
-    pub instance: String,
-    pub turns: usize,
-    pub p50_us: f64,
-    pub p99_us: f64,
-    pub max_us: f64,
-    pub sessions: usize,
-    /// Turns per second over all concurrent sessions.
-    pub concurrent_turns_per_second: f64,
-    pub concurrent_seconds: f64,
-}
-
-/// One noop client: sends a session request and plays `rounds` rounds,
-/// timing each actions → next message round trip (microseconds).
-fn noop_client(addr: SocketAddr, instance: &str, timings: &mut Vec<f64>) -> std::io::Result<u64> {
-    use std::io::Read;
-    let mut s = std::net::TcpStream::connect(addr)?;
-    s.set_nodelay(true)?;
-    s.set_read_timeout(Some(Duration::from_secs(60)))?;
-    let mut framer = Framer::new(64 << 20);
-    let mut ready = std::collections::VecDeque::new();
-    let mut buf = vec![0u8; 1 << 16];
-    let mut recv = |s: &mut std::net::TcpStream| -> std::io::Result<ServerMessage> {
-        loop {
-            if let Some(Frame::Message(b)) = ready.pop_front() {
-                return ServerMessage::decode(&b).map_err(std::io::Error::other);
-            }
-            let n = s.read(&mut buf)?;
-            if n == 0 {
-                return Err(std::io::Error::new(
-                    std::io::ErrorKind::UnexpectedEof,
-                    "closed",
-                ));
-            }
-            ready.extend(framer.push(&buf[..n]));
-        }
-    };
-    s.write_all(
-        &ClientMessage::SessionRequest {
-            problem: instance.into(),
-            client: "bench".into(),
-            input_language: None,
-            no_header: false,
-        }
-        .encode(),
-    )?;
-    let noop = ClientMessage::Actions(Vec::new()).encode();
-    let round_request = ClientMessage::RoundRequest {
-        execute_policy: None,
-    }
-    .encode();
-    let mut turns = 0;
-    match recv(&mut s)? {
-        ServerMessage::SessionInit { .. } => {}
-        m => return Err(std::io::Error::other(format!("{m:?}"))),
-    }
-    loop {
-        s.write_all(&round_request)?;
-        match recv(&mut s)? {
-            ServerMessage::RoundInit { .. } => {}
-            ServerMessage::SessionEnd { .. } => return Ok(turns),
-            m => return Err(std::io::Error::other(format!("{m:?}"))),
-        }
-        let mut msg = recv(&mut s)?;
-        loop {
-            match msg {
-                ServerMessage::Turn { .. } => {
-                    let t = std::time::Instant::now();
-                    s.write_all(&noop)?;
-                    msg = recv(&mut s)?;
-                    timings.push(t.elapsed().as_secs_f64() * 1e6);
-                    turns += 1;
-                }
-                ServerMessage::RoundEnd { .. } => break,
-                m => return Err(std::io::Error::other(format!("{m:?}"))),
-            }
-        }
-    }
-}
-
-/// Runs the latency benchmark on `instance` of `catalog`: one session of
-/// `rounds` rounds alone (latency), then `sessions` at once (throughput).
-pub fn latency_bench(
-    catalog: Catalog,
-    instance: &str,
-    rounds: u64,
-    sessions: usize,
-) -> std::io::Result<LatencyReport> {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()?;
-    let cfg = Config {
-        port: 0,
-        rounds,
-        ..Config::default()
-    };
-    let running = rt.block_on(start(cfg, catalog))?;
-    let addr = running.addr;
-    let mut timings = Vec::new();
-    noop_client(addr, instance, &mut timings)?;
-    timings.sort_by(|a, b| a.total_cmp(b));
-    let q = |p: f64| timings[((timings.len() - 1) as f64 * p).round() as usize];
-    let t0 = std::time::Instant::now();
-    let handles: Vec<_> = (0..sessions)
-        .map(|_| {
-            let inst = instance.to_string();
-            std::thread::spawn(move || noop_client(addr, &inst, &mut Vec::new()))
-        })
-        .collect();
-    let mut total = 0;
-    for h in handles {
-        total += h
-            .join()
-            .map_err(|_| std::io::Error::other("a client thread panicked"))??;
-    }
-    let secs = t0.elapsed().as_secs_f64();
-    rt.block_on(running.shutdown(Duration::from_millis(100)));
-    Ok(LatencyReport {
-        instance: instance.into(),
-        turns: timings.len(),
-        p50_us: q(0.5),
-        p99_us: q(0.99),
-        max_us: *timings.last().unwrap_or(&0.0),
-        sessions,
-        concurrent_turns_per_second: total as f64 / secs,
-        concurrent_seconds: secs,
-    })
-}

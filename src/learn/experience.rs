@@ -16,10 +16,10 @@
 //! random walks, and in at least half of the experiences an action that can
 //! change the state there.
 
-use crate::ground::GroundTask;
-use crate::sim::policy::Policy;
-use crate::sim::{rng, SimRng, Simulator};
 use rand::RngExt;
+use relplan_task::ground::GroundTask;
+use relplan_task::sim::policy::Policy;
+use relplan_task::sim::{rng, SimRng, Simulator};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -139,7 +139,7 @@ impl<'t> Codec<'t> {
         let statics: Vec<String> = task
             .non_fluents
             .iter()
-            .filter(|n| n.fluent.range == crate::ground::Range::Bool && n.value != 0.0)
+            .filter(|n| n.fluent.range == relplan_task::ground::Range::Bool && n.value != 0.0)
             .map(|n| n.fluent.name.clone())
             .collect();
         if !task.is_boolean() {

@@ -22,9 +22,9 @@
 //! returned.
 
 use super::lfit::{Body, Ground, Propositional};
-use crate::diag::Diagnostics;
-use crate::source::FileId;
-use crate::syntax::ast::{Block, FluentKind, RddlFile};
+use relplan_front::diag::Diagnostics;
+use relplan_front::source::FileId;
+use relplan_front::syntax::ast::{Block, FluentKind, RddlFile};
 
 /// One declared fluent of the skeleton.
 #[derive(Clone, Debug)]
@@ -51,21 +51,21 @@ impl Skeleton {
     /// Reads a skeleton: an RDDL file with one domain, which must check
     /// clean (errors are rendered with file:line:col).
     pub fn parse(file_name: &str, text: &str) -> Result<Skeleton, String> {
-        let report = crate::lint::check_texts(
+        let report = relplan_front::frontend::check_texts(
             &[(file_name, text)],
-            &crate::model::CheckOptions { warnings: false },
+            &relplan_front::model::CheckOptions { warnings: false },
         );
         if report.diags.has_errors() {
             let mut msg = String::new();
             for d in report.diags.items.iter().filter(|d| d.is_error()) {
-                msg.push_str(&crate::diag::render(d, &report.sources, false));
+                msg.push_str(&relplan_front::diag::render(d, &report.sources, false));
                 msg.push('\n');
             }
             msg.push_str("cannot use the skeleton: it has errors");
             return Err(msg);
         }
         let mut diags = Diagnostics::new();
-        let ast = crate::syntax::parser::parse_file(FileId(0), text, &mut diags);
+        let ast = relplan_front::syntax::parser::parse_file(FileId(0), text, &mut diags);
         let domains: Vec<_> = ast
             .blocks
             .iter()
@@ -103,11 +103,11 @@ impl Skeleton {
     /// Reads the skeleton from a file, or from the one domain among RDDL
     /// files and folders.
     pub fn from_paths(paths: &[std::path::PathBuf]) -> Result<Skeleton, String> {
-        for f in crate::load::files(paths).map_err(|e| e.to_string())? {
+        for f in relplan_task::load::files(paths).map_err(|e| e.to_string())? {
             if f.extension().is_some_and(|x| x == "rddl") {
                 let text =
                     std::fs::read_to_string(&f).map_err(|e| format!("{}: {e}", f.display()))?;
-                if crate::syntax::parser::split_blocks(&text)
+                if relplan_front::syntax::parser::split_blocks(&text)
                     .iter()
                     .any(|&(a, b)| text[a..b].trim_start().starts_with("domain"))
                 {
@@ -427,7 +427,7 @@ fn assemble(
         "domain learned_parts {{\ntypes {{\n{types}}};\npvariables {{\n{pvars}}};\ncpfs {{\n{cpfs}}};\n}}\n"
     );
     let mut diags = Diagnostics::new();
-    let parts = crate::syntax::parser::parse_file(FileId(0), &snippet, &mut diags);
+    let parts = relplan_front::syntax::parser::parse_file(FileId(0), &snippet, &mut diags);
     if diags.has_errors() {
         return Err(format!(
             "internal error: the generated RDDL does not parse:\n{snippet}"
@@ -453,15 +453,15 @@ fn assemble(
     for line in header.lines() {
         text.push_str(&format!("// {line}\n"));
     }
-    text.push_str(&crate::syntax::printer::print_file(&ast));
-    let report = crate::lint::check_texts(
+    text.push_str(&relplan_front::syntax::printer::print_file(&ast));
+    let report = relplan_front::frontend::check_texts(
         &[("learned.rddl", &text)],
-        &crate::model::CheckOptions { warnings: false },
+        &relplan_front::model::CheckOptions { warnings: false },
     );
     if report.diags.has_errors() {
         let mut msg = String::from("internal error: the learned domain does not check:\n");
         for d in report.diags.items.iter().filter(|d| d.is_error()) {
-            msg.push_str(&crate::diag::render(d, &report.sources, false));
+            msg.push_str(&relplan_front::diag::render(d, &report.sources, false));
             msg.push('\n');
         }
         return Err(msg);
@@ -492,7 +492,7 @@ fn bernoulli(p: f64) -> String {
     } else {
         format!(
             "Bernoulli({})",
-            crate::syntax::printer::real((p * 1e6).round() / 1e6)
+            relplan_front::syntax::printer::real((p * 1e6).round() / 1e6)
         )
     }
 }
@@ -574,10 +574,10 @@ fn condition(g: &Ground, o: &Operator) -> String {
 /// read back and checked before it is returned.
 pub fn rules_to_rddl(
     skel: &Skeleton,
-    rules: &crate::ndr::RuleFile,
+    rules: &relplan_front::ndr::RuleFile,
     header: &str,
 ) -> Result<String, String> {
-    use crate::ndr::{NdrRule, OutcomeKind, Term};
+    use relplan_front::ndr::{NdrRule, OutcomeKind, Term};
     use std::collections::BTreeMap;
     let noop = FluentDecl {
         name: "noop".into(),
@@ -900,7 +900,7 @@ pub fn rules_to_rddl(
                 .zip(&probs)
                 .map(|(v, p)| format!(
                     "{v} : {}",
-                    crate::syntax::printer::real(p / total.max(1e-300))
+                    relplan_front::syntax::printer::real(p / total.max(1e-300))
                 ))
                 .collect::<Vec<_>>()
                 .join(", ")

@@ -30,7 +30,7 @@
 //! choice when p_min = 0), and the random operator schedule.
 
 use super::experience::Experience;
-use crate::ndr::{Atom, Literal, NdrRule, Outcome, OutcomeKind, RuleFile, Term};
+use relplan_front::ndr::{Atom, Literal, NdrRule, Outcome, OutcomeKind, RuleFile, Term};
 use rustc_hash::FxHashMap;
 
 /// The learner's parameters (the libPRADA demo's defaults).

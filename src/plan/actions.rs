@@ -2,8 +2,8 @@
 //! small ids.
 
 use super::{KeyCoder, StateKey};
-use crate::sim::policy::RandomBool;
-use crate::sim::Simulator;
+use relplan_task::sim::policy::RandomBool;
+use relplan_task::sim::Simulator;
 use rustc_hash::FxHashMap;
 use std::rc::Rc;
 

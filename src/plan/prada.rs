@@ -28,13 +28,13 @@
 //! a plan is a single task action; "no plan" (do nothing) when no sample
 //! beats doing nothing by the threshold.
 
-use crate::ground::GroundTask;
-use crate::ndr::{OutcomeKind, RuleFile, Term};
-use crate::plan::PlanError;
-use crate::sim::belief::Frontier;
-use crate::sim::policy::Policy;
-use crate::sim::{SimRng, Simulator};
+use crate::PlanError;
 use rand::RngExt;
+use relplan_front::ndr::{OutcomeKind, RuleFile, Term};
+use relplan_task::ground::GroundTask;
+use relplan_task::sim::belief::Frontier;
+use relplan_task::sim::policy::Policy;
+use relplan_task::sim::{SimRng, Simulator};
 use rustc_hash::FxHashMap;
 use std::sync::Arc;
 
@@ -568,7 +568,7 @@ impl<'t> RuleModel<'t> {
     #[allow(clippy::too_many_arguments)]
     fn ground_rule(
         &mut self,
-        r: &crate::ndr::NdrRule,
+        r: &relplan_front::ndr::NdrRule,
         source: usize,
         task_action: usize,
         binding: &[Option<usize>],
@@ -1117,7 +1117,7 @@ impl<'t> DbnModel<'t> {
             .chain(&task.reward)
         {
             for op in &code.ops {
-                if let crate::ground::Op::Action(i) = op {
+                if let relplan_task::ground::Op::Action(i) = op {
                     read[*i as usize] = true;
                 }
             }
@@ -1459,13 +1459,28 @@ pub struct PradaPolicy<'t> {
 }
 
 impl<'t> PradaPolicy<'t> {
+    /// What planning did over the run so far.
+    pub fn report(&self) -> crate::report::PradaReport {
+        let t = &self.totals;
+        crate::report::PradaReport {
+            params: self.params.clone(),
+            decisions: t.decisions,
+            plans: t.plans,
+            no_plans: t.no_plans,
+            samples: t.samples,
+            planning_seconds: t.seconds,
+            samples_per_second: t.samples as f64 / t.seconds.max(1e-9),
+            error: self.error.clone(),
+        }
+    }
+
     /// `a_prada` selects A-PRADA (with `params.refine_rounds`, 3 if 0).
     pub fn new(
         task: &'t GroundTask,
         mut params: Params,
         a_prada: bool,
     ) -> Result<PradaPolicy<'t>, PlanError> {
-        crate::plan::check_actions_boolean(task, "PRADA")?;
+        crate::check_actions_boolean(task, "PRADA")?;
         let mut model: Box<dyn BeliefModel + 't> = match &params.rules {
             Some(r) => Box::new(RuleModel::new(task, r)?),
             None => Box::new(DbnModel::new(task)?),
@@ -1578,20 +1593,6 @@ impl Policy for PradaPolicy<'_> {
     fn begin_round(&mut self) {
         self.plan.clear();
         self.pos = 0;
-    }
-
-    fn search_report(&self) -> Option<serde_json::Value> {
-        let t = &self.totals;
-        Some(serde_json::json!({
-            "params": self.params,
-            "decisions": t.decisions,
-            "plans": t.plans,
-            "no_plans": t.no_plans,
-            "samples": t.samples,
-            "planning_seconds": t.seconds,
-            "samples_per_second": t.samples as f64 / t.seconds.max(1e-9),
-            "error": self.error,
-        }))
     }
 }
 

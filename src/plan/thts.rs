@@ -15,82 +15,71 @@
 
 use super::actions::ActionSpace;
 use super::{check_actions_boolean, reward_is_deterministic, KeyCoder, PlanError, StateKey};
-use crate::ground::{Code, GroundTask, Op};
-use crate::sim::policy::Policy;
-use crate::sim::{exact_form, SimRng, Simulator};
 use rand::RngExt;
+use relplan_task::ground::{Code, GroundTask, Op};
+use relplan_task::sim::policy::Policy;
+use relplan_task::sim::{exact_form, SimRng, Simulator};
 use rustc_hash::FxHashMap;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
-/// How a chance node's value is updated from its outcomes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Backup {
-    /// The running mean of the returns of the trials through the node (UCT).
-    MonteCarlo,
-    /// The probability-weighted mean of the explored outcomes' values,
-    /// renormalised by their probability mass (DP-UCT); nodes whose every
-    /// outcome is solved become solved. Needs the exact outcome
-    /// probabilities, so it is used on boolean tasks whose cpfs sample at
-    /// their leaves; other tasks fall back to Monte-Carlo.
-    PartialBellman,
+relplan_front::choices! {
+    /// How a chance node's value is updated from its outcomes.
+    #[derive(serde::Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Backup: "backup" {
+        /// The running mean of the returns of the trials through the node (UCT).
+        MonteCarlo = "mc",
+        /// The probability-weighted mean of the explored outcomes' values,
+        /// renormalised by their probability mass (DP-UCT); nodes whose every
+        /// outcome is solved become solved. Needs the exact outcome
+        /// probabilities, so it is used on boolean tasks whose cpfs sample at
+        /// their leaves; other tasks fall back to Monte-Carlo.
+        PartialBellman = "pb",
+    }
 }
 
-/// How a new decision node's actions get their first values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Initializer {
-    /// No heuristic: every action is tried once before any is tried twice.
-    None,
-    /// The return of one uniformly random walk after the action.
-    RandomWalk,
-    /// Iterative-deepening depth-first search on the most-likely
-    /// determinization, as deep as a work budget allows, scaled to the
-    /// steps to go (PROST's IDS heuristic).
-    Ids,
+relplan_front::choices! {
+    /// How a new decision node's actions get their first values.
+    #[derive(serde::Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Initializer: "initializer" {
+        /// No heuristic: every action is tried once before any is tried twice.
+        None = "none",
+        /// The return of one uniformly random walk after the action.
+        RandomWalk = "random-walk",
+        /// Iterative-deepening depth-first search on the most-likely
+        /// determinization, as deep as a work budget allows, scaled to the
+        /// steps to go (PROST's IDS heuristic).
+        Ids = "ids",
+    }
 }
 
-/// What IDS assumes about the steps beyond the depth it searched.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum IdsLeaf {
-    /// The reward of the last searched step goes on for every step left.
-    Persist,
-    /// The mean reward per step of the searched path goes on (Keller and
-    /// Eyerich's scaling by steps to go / depth); a path that ends in a
-    /// reward lock or a terminal state is valued exactly instead.
-    Average,
+relplan_front::choices! {
+    /// What IDS assumes about the steps beyond the depth it searched.
+    #[derive(serde::Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum IdsLeaf: "IDS leaf" {
+        /// The reward of the last searched step goes on for every step left.
+        Persist = "persist",
+        /// The mean reward per step of the searched path goes on (Keller and
+        /// Eyerich's scaling by steps to go / depth); a path that ends in a
+        /// reward lock or a terminal state is valued exactly instead.
+        Average = "average",
+    }
 }
 
-/// Which root action is recommended when the search stops.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Recommendation {
-    MostVisited,
-    BestValue,
+relplan_front::choices! {
+    /// Which root action is recommended when the search stops.
+    #[derive(serde::Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum Recommendation: "recommendation" {
+        /// The root action tried most often.
+        MostVisited = "most-visited",
+        /// The root action of the highest value.
+        BestValue = "best-value",
+    }
 }
-
-macro_rules! parse_enum {
-    ($t:ty, $($s:literal => $v:expr),+) => {
-        impl std::str::FromStr for $t {
-            type Err = String;
-            fn from_str(s: &str) -> Result<Self, String> {
-                match s {
-                    $($s => Ok($v),)+
-                    _ => Err(format!(
-                        "`{s}` is not one of: {}",
-                        [$($s),+].join(", ")
-                    )),
-                }
-            }
-        }
-    };
-}
-parse_enum!(Backup, "mc" => Backup::MonteCarlo, "pb" => Backup::PartialBellman);
-parse_enum!(Initializer, "none" => Initializer::None, "random-walk" => Initializer::RandomWalk, "ids" => Initializer::Ids);
-parse_enum!(IdsLeaf, "persist" => IdsLeaf::Persist, "average" => IdsLeaf::Average);
-parse_enum!(Recommendation, "most-visited" => Recommendation::MostVisited, "best-value" => Recommendation::BestValue);
 
 /// A THTS configuration and its budgets.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -132,7 +121,7 @@ pub struct Config {
     /// solve them at once (see [`Simulator::reward_lock`]).
     pub reward_locks: bool,
     /// PRADA's and A-PRADA's parameters (the THTS planners ignore them).
-    pub prada: crate::plan::prada::Params,
+    pub prada: crate::prada::Params,
 }
 
 impl Default for Config {
@@ -153,7 +142,7 @@ impl Default for Config {
             ids_leaf: IdsLeaf::Average,
             ids_cache: true,
             reward_locks: true,
-            prada: crate::plan::prada::Params::default(),
+            prada: crate::prada::Params::default(),
         }
     }
 }
@@ -367,6 +356,24 @@ impl Thts {
         })
     }
 
+    /// What the search did over the run so far.
+    pub fn report(&self) -> crate::report::ThtsReport {
+        let t = &self.totals;
+        crate::report::ThtsReport {
+            config: self.cfg.clone(),
+            decisions: t.decisions,
+            trials: t.trials,
+            trials_per_decision: t.trials as f64 / t.decisions.max(1) as f64,
+            sim_steps: t.sim_steps,
+            search_seconds: t.seconds,
+            sim_steps_per_second: t.steps_per_second(),
+            reward_locks_found: t.reward_locks,
+            reward_lock_checks: self.lock_checks,
+            errors: t.errors,
+            notes: self.notes.clone(),
+        }
+    }
+
     pub fn config(&self) -> &Config {
         &self.cfg
     }
@@ -496,7 +503,7 @@ impl Thts {
         sim: &mut Simulator,
         rng: &mut SimRng,
         d: u32,
-    ) -> Result<(), crate::sim::SimError> {
+    ) -> Result<(), relplan_task::sim::SimError> {
         let state = self.tree.d[d as usize].state.clone();
         let steps = self.tree.d[d as usize].steps;
         let legal = self.reasonable(sim, &state);
@@ -556,7 +563,7 @@ impl Thts {
         state: &[f64],
         first: u32,
         steps: u32,
-    ) -> Result<f64, crate::sim::SimError> {
+    ) -> Result<f64, relplan_task::sim::SimError> {
         let mut s = state.to_vec();
         let mut a = first;
         let (mut total, mut disc) = (0.0, 1.0);
@@ -587,7 +594,7 @@ impl Thts {
         state: &[f64],
         steps: u32,
         legal: &[u32],
-    ) -> Result<Vec<f64>, crate::sim::SimError> {
+    ) -> Result<Vec<f64>, relplan_task::sim::SimError> {
         let key = self.coder.key(state);
         let length = geometric(self.discount, steps);
         if let Some(per_step) = self.ids_cache.get(&key) {
@@ -627,7 +634,7 @@ impl Thts {
         state: &[f64],
         steps: u32,
         legal: &[u32],
-    ) -> Result<Vec<f64>, crate::sim::SimError> {
+    ) -> Result<Vec<f64>, relplan_task::sim::SimError> {
         let max_depth = steps.min(self.cfg.ids_max_depth).max(1);
         let mut best: Option<Vec<f64>> = None;
         for depth in 1..=max_depth {
@@ -675,7 +682,7 @@ impl Thts {
         depth: u32,
         steps: u32,
         top: (u32, f64),
-    ) -> Result<Option<(f64, bool)>, crate::sim::SimError> {
+    ) -> Result<Option<(f64, bool)>, relplan_task::sim::SimError> {
         self.ids_left -= 1;
         if self.ids_left < 0 {
             return Ok(None);
@@ -825,7 +832,7 @@ impl Thts {
         rng: &mut SimRng,
         d: u32,
         c: u32,
-    ) -> Result<(u32, u32, f64), crate::sim::SimError> {
+    ) -> Result<(u32, u32, f64), relplan_task::sim::SimError> {
         let state = self.tree.d[d as usize].state.clone();
         let steps = self.tree.d[d as usize].steps;
         let action = self.tree.c[c as usize].action;
@@ -966,7 +973,11 @@ impl Thts {
         }
     }
 
-    fn trial(&mut self, sim: &mut Simulator, rng: &mut SimRng) -> Result<(), crate::sim::SimError> {
+    fn trial(
+        &mut self,
+        sim: &mut Simulator,
+        rng: &mut SimRng,
+    ) -> Result<(), relplan_task::sim::SimError> {
         let mut path = std::mem::take(&mut self.path);
         path.clear();
         let mut d = 0u32;
@@ -1156,22 +1167,5 @@ impl Policy for Thts {
             })
             .collect();
         Some(v)
-    }
-
-    fn search_report(&self) -> Option<serde_json::Value> {
-        let t = &self.totals;
-        Some(serde_json::json!({
-            "config": self.cfg,
-            "decisions": t.decisions,
-            "trials": t.trials,
-            "trials_per_decision": t.trials as f64 / t.decisions.max(1) as f64,
-            "sim_steps": t.sim_steps,
-            "search_seconds": t.seconds,
-            "sim_steps_per_second": t.steps_per_second(),
-            "reward_locks_found": t.reward_locks,
-            "reward_lock_checks": self.lock_checks,
-            "errors": t.errors,
-            "notes": self.notes,
-        }))
     }
 }

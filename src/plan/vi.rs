@@ -4,9 +4,9 @@
 
 use super::actions::ActionSpace;
 use super::{check_actions_boolean, reward_is_deterministic, KeyCoder, PlanError, StateKey};
-use crate::ground::GroundTask;
-use crate::sim::policy::Policy;
-use crate::sim::{exact_form, rng, SimRng, Simulator};
+use relplan_task::ground::GroundTask;
+use relplan_task::sim::policy::Policy;
+use relplan_task::sim::{exact_form, rng, SimRng, Simulator};
 use rustc_hash::FxHashMap;
 
 /// Bounds on what value iteration will enumerate.
@@ -121,7 +121,7 @@ pub struct Optimum {
     factored: bool,
     discount: f64,
     limits: Limits,
-    terminate: Option<crate::ground::Code>,
+    terminate: Option<relplan_task::ground::Code>,
 }
 
 impl ValueIteration {
@@ -387,14 +387,17 @@ impl Policy for ValueIteration {
         };
         self.space.write(a, out);
     }
+}
 
-    fn search_report(&self) -> Option<serde_json::Value> {
-        Some(serde_json::json!({
-            "states": self.states,
-            "transitions": self.transitions,
-            "horizon": self.optimum.horizon,
-            "initial_value": self.initial_value(self.optimum.horizon),
-        }))
+impl ValueIteration {
+    /// The solution's size and the initial state's value.
+    pub fn report(&self) -> crate::report::ViReport {
+        crate::report::ViReport {
+            states: self.states,
+            transitions: self.transitions,
+            horizon: self.optimum.horizon as u64,
+            initial_value: self.initial_value(self.optimum.horizon),
+        }
     }
 }
 
@@ -423,8 +426,8 @@ impl<'a> Regret<'a> {
         }
     }
 
-    /// Adds one step of a run (see [`crate::sim::run::run_traced`]).
-    pub fn record(&mut self, step: &crate::sim::run::Step) {
+    /// Adds one step of a run (see [`relplan_task::sim::run::run_traced`]).
+    pub fn record(&mut self, step: &relplan_task::sim::run::Step) {
         if self.per_round.len() <= step.round {
             self.per_round.resize(step.round + 1, 0.0);
         }
@@ -458,17 +461,16 @@ impl<'a> Regret<'a> {
         (mean, sd, sd / n.sqrt())
     }
 
-    /// The regret as JSON: optimum, mean, sd, se, per_round,
-    /// steps_not_valued.
-    pub fn to_json(&self) -> serde_json::Value {
+    /// The regret over the rounds so far.
+    pub fn report(&self) -> crate::report::RegretReport {
         let (mean, sd, se) = self.summary();
-        serde_json::json!({
-            "optimum": self.optimum(),
-            "mean": mean,
-            "sd": sd,
-            "se": se,
-            "per_round": self.per_round,
-            "steps_not_valued": self.not_valued,
-        })
+        crate::report::RegretReport {
+            optimum: self.optimum(),
+            mean,
+            sd,
+            se,
+            per_round: self.per_round.clone(),
+            steps_not_valued: self.not_valued,
+        }
     }
 }

@@ -3,8 +3,8 @@
 //! of session-init.
 
 use super::{normalize_name, ActionValue, FluentValue};
-use crate::ground::{Fluent, GroundTask, Range};
 use base64::Engine;
+use relplan_task::ground::{Fluent, GroundTask, Range};
 use std::collections::HashMap;
 
 /// The value of a fluent as rddlsim writes it: `true`/`false`, ints as

@@ -1,0 +1,70 @@
+//! `relplan bench learn`: the thesis learner against the thesis's time.
+
+use super::peak_rss;
+use std::fmt::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// The thesis's operator-selection time on Elevators with 25 experiences
+/// per action (anchors.md: "over 3 minutes"), in seconds.
+pub const THESIS_LEARN_SECONDS: f64 = 180.0;
+/// The goal for the same learning run.
+pub const LEARN_GOAL_SECONDS: f64 = 10.0;
+
+/// The thesis learner's speed: `per_action` random experiences per action
+/// of each instance (median of `repeat` runs, one core), the whole learner
+/// (LFIT candidates and operator selection), against the thesis's time;
+/// with the learned model's distance on 500 fresh experiences.
+pub fn learn(
+    domain: &Path,
+    instances: &[String],
+    per_action: usize,
+    repeat: usize,
+) -> Result<String, String> {
+    use relplan_learn::{experience, lfit, operators};
+    let skel = operators::Skeleton::from_paths(&[domain.to_path_buf()])?;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "thesis learner (LFIT + operator selection, Alg. 9), {per_action} random experiences per action, median of {} runs, one core",
+        repeat.max(1)
+    );
+    for instance in instances {
+        let task = relplan_task::load::load(&[domain.to_path_buf()], Some(instance))
+            .map_err(|e| e.message())?;
+        let n = per_action * task.actions.len();
+        let exps =
+            experience::record_random(&task, n, 0xBE7C, &mut || {}).map_err(|e| e.to_string())?;
+        let params = lfit::Params::default();
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..repeat.max(1) {
+            let start = Instant::now();
+            let r = lfit::learn(&exps, &skel, &params, &mut |_, _| {})?;
+            times.push(start.elapsed().as_secs_f64());
+            last = Some(r);
+        }
+        times.sort_by(f64::total_cmp);
+        let t = times[times.len() / 2];
+        let Some((learned, ground)) = last else {
+            continue;
+        };
+        let text = operators::to_rddl(&skel, &ground, &learned.operators, "")?;
+        let test =
+            experience::record_random(&task, 500, 0x7E57, &mut || {}).map_err(|e| e.to_string())?;
+        let d = relplan_learn::learned_distance(&[domain.to_path_buf()], &text, &task, &test)?;
+        let _ = writeln!(
+            out,
+            "  {instance:<16} {n:>5} experiences {:>8.2} s   {:>6.1}x faster than the thesis's {THESIS_LEARN_SECONDS:.0} s, {:.2}x the goal of {LEARN_GOAL_SECONDS:.0} s   ({} candidates, {} operators, distance {d:.3})",
+            t,
+            THESIS_LEARN_SECONDS / t,
+            t / LEARN_GOAL_SECONDS,
+            learned.candidates,
+            learned.operators.len()
+        );
+    }
+    if let Some(rss) = peak_rss() {
+        let _ = writeln!(out, "  peak memory       {:>9.0} MB", rss as f64 / 1e6);
+    }
+    Ok(out)
+}

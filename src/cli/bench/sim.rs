@@ -1,0 +1,116 @@
+//! `relplan bench sim`: simulator steps per second against rddlsim and pyRDDLGym.
+
+use super::anchors::*;
+use relplan_front::frontend;
+use relplan_front::model::CheckOptions;
+use std::fmt::Write;
+use std::path::Path;
+
+/// Steps per second of the simulator with the noop and random policies, on
+/// instance 1 and the largest instance of six IPPC 2011 domains (and any
+/// other instance the anchors name), against rddlsim and pyRDDLGym.
+pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
+    use relplan_task::sim::policy::{Noop, Policy, RandomBool};
+    let anchors = speed_anchors(&shared.join("reference/anchors.md")).unwrap_or_default();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "simulator steps/s on one core, about {seconds} s per line (ratio = ours / theirs; anchors: ../shared/reference/anchors.md)"
+    );
+    let mut worst: Option<(f64, String)> = None;
+    let mut index_shown = false;
+    for domain in [
+        "sysadmin",
+        "gameoflife",
+        "traffic",
+        "navigation",
+        "crossingtraffic",
+        "elevators",
+    ] {
+        let dir = shared.join("corpus/rddl/ippc2011").join(domain).join("mdp");
+        let mut instances = vec![1, 10];
+        for (name, _) in &anchors {
+            if let Some(n) = name.rsplit("__").next().and_then(|n| n.parse::<u32>().ok()) {
+                let prefix = name.split("_inst_").next().unwrap_or("").replace('_', "");
+                if prefix == domain && !instances.contains(&n) {
+                    instances.push(n);
+                }
+            }
+        }
+        for n in instances {
+            let files = vec![
+                dir.join("domain.rddl"),
+                dir.join(format!("instance{n}.rddl")),
+            ];
+            let report = frontend::check_files(&files, &CheckOptions { warnings: false })?;
+            let Ok(task) = relplan_task::ground::ground(&report.model, 0) else {
+                continue;
+            };
+            if !index_shown {
+                index_shown = true;
+                let how = if relplan_task::sim::default_table_index() == "bit-extract" {
+                    "bit extracts from a packed mirror of the values (BMI2)"
+                } else {
+                    "each parent read in turn (no fast bit extract here, or RELPLAN_TABLE_INDEX=gather)"
+                };
+                let _ = writeln!(out, "table index: {how}");
+                let _ = writeln!(
+                    out,
+                    "{:<34} {:>7} {:>12} {:>14} {:>16}",
+                    "instance", "policy", "steps/s", "vs rddlsim", "vs pyRDDLGym"
+                );
+            }
+            let anchor = anchors
+                .iter()
+                .find(|(a, _)| *a == task.instance)
+                .map(|(_, r)| *r);
+            for (pi, mut policy) in [
+                Box::new(Noop) as Box<dyn Policy>,
+                Box::new(RandomBool::new()),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                // Grow the run until it takes long enough to time.
+                let mut rounds = 10;
+                let stats = loop {
+                    let s = relplan_task::sim::run::run(&task, policy.as_mut(), rounds, 1)
+                        .map_err(|e| std::io::Error::other(e.to_string()))?;
+                    if s.seconds >= seconds || rounds >= 1 << 22 {
+                        break s;
+                    }
+                    rounds *= 4;
+                };
+                let rate = stats.steps_per_second;
+                let theirs = anchor.and_then(|a| if pi == 0 { a[0] } else { a[1] });
+                let py = anchor.and_then(|a| if pi == 1 { a[2] } else { None });
+                let fmt_ratio = |t: Option<f64>| match t {
+                    Some(t) => format!("{:.0}x", rate / t),
+                    None => "–".to_string(),
+                };
+                if let Some(t) = theirs {
+                    let r = rate / t;
+                    if worst.as_ref().is_none_or(|(w, _)| r < *w) {
+                        worst = Some((r, format!("{} {}", task.instance, policy.name())));
+                    }
+                }
+                let _ = writeln!(
+                    out,
+                    "{:<34} {:>7} {:>12.0} {:>14} {:>16}",
+                    task.instance,
+                    policy.name(),
+                    rate,
+                    fmt_ratio(theirs),
+                    fmt_ratio(py)
+                );
+            }
+        }
+    }
+    if let Some((r, what)) = worst {
+        let _ = writeln!(
+            out,
+            "smallest ratio to rddlsim: {r:.0}x ({what}); goal: at least 100x"
+        );
+    }
+    Ok(out)
+}

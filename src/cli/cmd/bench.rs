@@ -1,0 +1,259 @@
+//! `relplan bench`: speed and planning quality against the reference
+//! tools' figures in `../shared/reference/anchors.md`.
+
+use crate::bench;
+use crate::error::{CliError, CliResult};
+use crate::output::write_output;
+use anyhow::Context;
+use clap::Subcommand;
+use relplan_plan::PlannerKind;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub what: BenchWhat,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum BenchWhat {
+    /// Parse and check every RDDL file of a corpus; prints time per file and
+    /// the ratio to rddlsim's and pyRDDLGym's figures.
+    Frontend {
+        /// The corpus directory.
+        #[arg(long, default_value = "../shared/corpus/rddl")]
+        corpus: PathBuf,
+        /// How many timed passes over the corpus (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+    /// The PPDDL front end on the corpus (goal: under 0.5 s), and with
+    /// --ground every IPPC 2008 problem translated to RDDL and grounded.
+    Ppddl {
+        #[arg(long, default_value = "../shared/corpus/ppddl")]
+        corpus: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        #[arg(long)]
+        ground: bool,
+    },
+    /// PRADA's time for one plan (10^4 samples, horizon 10, 10 dirty areas
+    /// of the cleaning domain) on NDR rules and on the DBN, against the
+    /// thesis's 4 s (goal: under 0.2 s).
+    Prada {
+        #[arg(long, default_value = "domains/cleaning")]
+        domain: PathBuf,
+        #[arg(long, default_value = "cleaning_10")]
+        instance: String,
+        #[arg(long, default_value_t = 10_000)]
+        samples: usize,
+        /// Samples for the (slower) DBN model; its time is scaled to --samples.
+        #[arg(long, default_value_t = 200)]
+        dbn_samples: usize,
+        #[arg(long, default_value_t = 10)]
+        horizon: usize,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+    /// The thesis learner's time on Elevators with 25 experiences per
+    /// action, against the thesis's "over 3 minutes" (goal: under 10 s).
+    Learn {
+        #[arg(long, default_value = "domains/elevators")]
+        domain: PathBuf,
+        #[arg(long, value_delimiter = ',', default_value = "elevators_3,elevators_5")]
+        instances: Vec<String>,
+        #[arg(long, default_value_t = 25)]
+        per_action: usize,
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+    },
+    /// Simulator steps per second (noop and random) on six IPPC 2011 domains,
+    /// with the ratio to rddlsim's and pyRDDLGym's figures.
+    Sim {
+        /// The shared folder (corpus and reference figures).
+        #[arg(long, default_value = "../shared")]
+        shared: PathBuf,
+        /// Roughly how long to time each line, in seconds.
+        #[arg(long, default_value_t = 0.5)]
+        seconds: f64,
+    },
+    /// Planning quality on IPPC 2011 and 2014 instances: our mean reward
+    /// beside PROST's, rddlsim's noop and random, and the IPPC score.
+    Plan {
+        #[arg(long, default_value = "../shared")]
+        shared: PathBuf,
+        #[arg(long, value_enum, default_value_t = PlannerKind::Uct)]
+        planner: PlannerKind,
+        #[command(flatten)]
+        search: crate::args::SearchArgs,
+        /// Instance numbers, comma-separated (1 to 10).
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        instances: Vec<u32>,
+        /// Domain folders (e.g. sysadmin,elevators); default every one.
+        #[arg(long, value_delimiter = ',')]
+        domains: Vec<String>,
+        #[arg(long, default_value_t = 10)]
+        rounds: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Instances planned at once (each on its own thread).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Also write the rows as JSON here.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
+    /// Per-turn latency (p50, p99) through our server with a trivial client,
+    /// and the throughput of many concurrent sessions, on loopback.
+    Serve {
+        #[arg(long, default_value = "../shared/corpus/rddl/ippc2011/sysadmin/mdp")]
+        dir: PathBuf,
+        #[arg(long, default_value = "sysadmin_inst_mdp__10")]
+        instance: String,
+        /// Rounds of the timed single session.
+        #[arg(long, default_value_t = 50)]
+        rounds: u64,
+        #[arg(long, default_value_t = 100)]
+        sessions: usize,
+    },
+    /// Grounding time of every corpus instance, and peak memory.
+    Ground {
+        #[arg(long, default_value = "../shared/corpus/rddl")]
+        corpus: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        /// Only the instances whose name contains this text.
+        #[arg(long)]
+        only: Option<String>,
+    },
+}
+
+pub fn run(args: BenchArgs) -> CliResult {
+    match args.what {
+        BenchWhat::Frontend { corpus, repeat } => {
+            let report = bench::frontend(&corpus, repeat.max(1))
+                .with_context(|| format!("benchmarking the corpus at {}", corpus.display()))?;
+            print!("{report}");
+        }
+        BenchWhat::Ppddl {
+            corpus,
+            repeat,
+            ground,
+        } => {
+            let report = bench::ppddl(&corpus, repeat.max(1), ground)
+                .with_context(|| format!("benchmarking the corpus at {}", corpus.display()))?;
+            print!("{report}");
+        }
+        BenchWhat::Learn {
+            domain,
+            instances,
+            per_action,
+            repeat,
+        } => {
+            let report = bench::learn(&domain, &instances, per_action, repeat.max(1))
+                .map_err(CliError::Input)?;
+            print!("{report}");
+        }
+        BenchWhat::Prada {
+            domain,
+            instance,
+            samples,
+            dbn_samples,
+            horizon,
+            repeat,
+        } => {
+            let report = bench::prada(
+                &domain,
+                &instance,
+                samples,
+                dbn_samples,
+                horizon,
+                repeat.max(1),
+            )
+            .map_err(CliError::Input)?;
+            print!("{report}");
+        }
+        BenchWhat::Sim { shared, seconds } => {
+            let report = bench::sim(&shared, seconds)
+                .with_context(|| format!("benchmarking the simulator on {}", shared.display()))?;
+            print!("{report}");
+        }
+        BenchWhat::Plan {
+            shared,
+            planner,
+            search,
+            instances,
+            domains,
+            rounds,
+            seed,
+            jobs,
+            json,
+        } => {
+            let b = bench::PlanBench {
+                planner,
+                config: search.config()?,
+                instances,
+                domains,
+                rounds,
+                seed,
+                jobs,
+            };
+            let (report, rows) = bench::plan(&shared, &b)
+                .with_context(|| format!("benchmarking planning on {}", shared.display()))?;
+            if let Some(p) = json {
+                write_output(
+                    Some(&p),
+                    &serde_json::to_string_pretty(&rows).context("writing the rows")?,
+                )?;
+            }
+            print!("{report}");
+        }
+        BenchWhat::Serve {
+            dir,
+            instance,
+            rounds,
+            sessions,
+        } => {
+            let (catalog, _) = relplan_server::Catalog::load(&dir)
+                .with_context(|| format!("loading {}", dir.display()))?;
+            if !catalog.instances.contains_key(&instance) {
+                return Err(CliError::usage(format!(
+                    "no instance `{instance}` under {}",
+                    dir.display()
+                )));
+            }
+            let r = bench::serve::latency(catalog, &instance, rounds, sessions)
+                .map_err(|e| CliError::Session(format!("running the server benchmark: {e}")))?;
+            if r.turns == 0 {
+                println!(
+                    "server turn latency on {}: no turns were played (--rounds {rounds})",
+                    r.instance
+                );
+            } else {
+                println!(
+                    "server turn latency on {} ({} turns, noop client, loopback, planning excluded): p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs; goal p99 < 1000 µs: {}",
+                    r.instance,
+                    r.turns,
+                    r.p50_us,
+                    r.p99_us,
+                    r.max_us,
+                    if r.p99_us < 1000.0 { "met" } else { "not met" }
+                );
+            }
+            println!(
+                "{} concurrent sessions: {:.0} turns/s in all ({:.2} s)",
+                r.sessions, r.concurrent_turns_per_second, r.concurrent_seconds
+            );
+        }
+        BenchWhat::Ground {
+            corpus,
+            repeat,
+            only,
+        } => {
+            let report = bench::ground(&corpus, repeat.max(1), only.as_deref())
+                .with_context(|| format!("benchmarking grounding on {}", corpus.display()))?;
+            print!("{report}");
+        }
+    }
+    Ok(0)
+}

@@ -1,0 +1,936 @@
+//! The binaries as a user runs them: exit codes, output formats, sets.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn data(rel: &str) -> PathBuf {
+    crate::common::root().join("tests/data").join(rel)
+}
+
+fn rddl_check(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rddl-check"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn relplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn exit_codes_are_as_documented() {
+    assert_eq!(rddl_check(&[p(&data("ok"))]).status.code(), Some(0));
+    let warn = data("err/W0001-unused-non-fluent.rddl");
+    assert_eq!(rddl_check(&[p(&warn)]).status.code(), Some(0));
+    assert_eq!(
+        rddl_check(&["--deny-warnings", p(&warn)]).status.code(),
+        Some(1)
+    );
+    assert_eq!(
+        rddl_check(&["--no-warnings", p(&warn)]).status.code(),
+        Some(0)
+    );
+    let err = data("err/E0101-undefined-type.rddl");
+    assert_eq!(rddl_check(&[p(&err)]).status.code(), Some(2));
+    assert_eq!(rddl_check(&["no/such/file.rddl"]).status.code(), Some(3));
+    assert_eq!(
+        rddl_check(&["--format", "yaml", p(&err)]).status.code(),
+        Some(3)
+    );
+    assert_eq!(rddl_check(&[]).status.code(), Some(3));
+    // `relplan check` is the same thing.
+    assert_eq!(relplan(&["check", p(&err)]).status.code(), Some(2));
+    assert_eq!(
+        relplan(&["check", "--deny-warnings", p(&warn)])
+            .status
+            .code(),
+        Some(1)
+    );
+}
+
+#[test]
+fn human_output_points_at_file_line_col() {
+    let err = data("err/E0102-undefined-fluent.rddl");
+    let o = rddl_check(&["--color", "never", p(&err)]);
+    let out = stdout(&o);
+    assert!(out.contains("E0102-undefined-fluent.rddl:7:40"), "{out}");
+    assert!(out.contains("undefined fluent `runing`"), "{out}");
+    assert!(out.contains("`running`"), "{out}");
+    assert!(out.contains("1 error, 0 warnings"), "{out}");
+    assert!(!out.contains('\u{1b}'), "no colour when asked for none");
+}
+
+#[test]
+fn json_output_is_one_object() {
+    let o = rddl_check(&["--format", "json", p(&data("err/E0107-wrong-arity.rddl"))]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["errors"], 1);
+    assert_eq!(v["warnings"], 0);
+    assert_eq!(v["diagnostics"][0]["code"], "E0107");
+    assert_eq!(v["diagnostics"][0]["line"], 8);
+}
+
+#[test]
+fn folders_form_sets_of_their_own_and_named_files_one_set() {
+    let tmp = std::env::temp_dir().join(format!("relplan-sets-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let dom = "domain d { pvariables { s : { state-fluent, bool, default = false }; a : { action-fluent, bool, default = false }; }; cpfs { s' = a; }; reward = s; }";
+    for sub in ["one", "two"] {
+        std::fs::create_dir_all(tmp.join(sub)).unwrap();
+        std::fs::write(tmp.join(sub).join("domain.rddl"), dom).unwrap();
+    }
+    // Two folders with a domain of the same name: fine.
+    let o = rddl_check(&["--format", "short", p(&tmp)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert!(stdout(&o).contains("2 files in 2 sets"));
+    // The same two files named together: one set, a duplicate domain.
+    let o = rddl_check(&[
+        "--format",
+        "short",
+        p(&tmp.join("one/domain.rddl")),
+        p(&tmp.join("two/domain.rddl")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stdout(&o).contains("E0100"), "{}", stdout(&o));
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
+fn fmt_prints_canonical_text_and_refuses_broken_files() {
+    let ok = data("ok/enums-switch-discrete.rddl");
+    let o = relplan(&["fmt", p(&ok)]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = stdout(&o);
+    assert!(text.starts_with("domain weather {\n"), "{text}");
+    // Canonical text is a fixed point of `fmt --check`.
+    let tmp = std::env::temp_dir().join(format!("relplan-fmt-{}.rddl", std::process::id()));
+    std::fs::write(&tmp, &text).unwrap();
+    assert_eq!(relplan(&["fmt", "--check", p(&tmp)]).status.code(), Some(0));
+    assert_eq!(relplan(&["fmt", "--check", p(&ok)]).status.code(), Some(1));
+    let _ = std::fs::remove_file(&tmp);
+    let broken = data("err/E0001-missing-semicolon.rddl");
+    let o = relplan(&["fmt", p(&broken)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("E0001-missing-semicolon.rddl:5:9"));
+}
+
+#[test]
+fn help_points_at_examples() {
+    let o = rddl_check(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stdout(&o).contains("Examples:"));
+    assert!(stdout(&o).contains("--deny-warnings"));
+}
+
+#[test]
+fn ground_writes_a_task_file_and_dbn_draws_dot() {
+    let dom = crate::common::root().join("domains/triangle-tireworld");
+    let out = std::env::temp_dir().join(format!("relplan-task-{}.json", std::process::id()));
+    let o = relplan(&[
+        "ground",
+        p(&dom),
+        "--instance",
+        "triangle_tireworld_1",
+        "-o",
+        p(&out),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["version"], 1);
+    assert_eq!(v["instance"], "triangle_tireworld_1");
+    assert_eq!(v["horizon"], 40);
+    let _ = std::fs::remove_file(&out);
+    let o = relplan(&[
+        "dbn",
+        p(&dom),
+        "--instance",
+        "triangle_tireworld_1",
+        "--dot",
+    ]);
+    let dot = stdout(&o);
+    assert!(dot.starts_with("digraph dbn {"), "{dot}");
+    assert!(dot.contains("vehicle-at(l-1-3)'"));
+    assert!(dot.contains(" -> "));
+}
+
+#[test]
+fn simulate_prints_json_with_the_documented_fields() {
+    let dom = crate::common::root().join("domains/triangle-tireworld");
+    let args = [
+        "simulate",
+        p(&dom),
+        "--instance",
+        "triangle_tireworld_1",
+        "--policy",
+        "random",
+        "--rounds",
+        "50",
+        "--seed",
+        "3",
+        "--json",
+    ];
+    let o = relplan(&args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in [
+        "instance",
+        "policy",
+        "rounds",
+        "mean",
+        "sd",
+        "se",
+        "steps_per_second",
+    ] {
+        assert!(!v[k].is_null(), "missing {k}");
+    }
+    assert_eq!(v["policy"], "random");
+    assert_eq!(v["rounds"], 50);
+    assert!(
+        ["bit-extract", "parent-by-parent"].contains(&v["table_index"].as_str().unwrap()),
+        "{}",
+        v["table_index"]
+    );
+    // The parent-by-parent index asked for, and the same run.
+    let gather = Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args(args)
+        .env("RELPLAN_TABLE_INDEX", "gather")
+        .output()
+        .unwrap();
+    let g: serde_json::Value = serde_json::from_slice(&gather.stdout).unwrap();
+    assert_eq!(g["table_index"], "parent-by-parent");
+    assert_eq!(g["returns"], v["returns"]);
+    // The same seed gives the same run.
+    let again = relplan(&args);
+    let w: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(v["returns"], w["returns"]);
+    // Errors: an unknown policy, files with errors, an ambiguous instance.
+    assert_eq!(
+        relplan(&[
+            "simulate",
+            p(&dom),
+            "--instance",
+            "triangle_tireworld_1",
+            "--policy",
+            "smart"
+        ])
+        .status
+        .code(),
+        Some(3)
+    );
+    let bad = data("err/E0102-undefined-fluent.rddl");
+    assert_eq!(relplan(&["simulate", p(&bad)]).status.code(), Some(2));
+    let two = data("ok");
+    let o = relplan(&["simulate", p(&two)]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--instance"));
+    assert_eq!(
+        relplan(&[
+            "simulate",
+            p(&two),
+            "--instance",
+            "weather_1",
+            "--rounds",
+            "5"
+        ])
+        .status
+        .code(),
+        Some(0)
+    );
+}
+
+#[test]
+fn plan_prints_json_and_reports_what_it_cannot_do() {
+    let tw = crate::common::root().join("domains/triangle-tireworld");
+    let args = &[
+        "plan",
+        p(&tw),
+        "--instance",
+        "triangle_tireworld_1",
+        "--planner",
+        "uct",
+        "--rounds",
+        "2",
+        "--time-per-decision",
+        "0",
+        "--iterations",
+        "200",
+        "--json",
+    ];
+    let o = relplan(args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    for k in [
+        "instance", "planner", "mean", "se", "sd", "returns", "rounds", "seed", "search",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["planner"], "uct");
+    assert!(v["search"]["sim_steps_per_second"].as_f64().unwrap() > 0.0);
+    // The same seed and trial budget give the same returns.
+    let again = relplan(args);
+    let w: serde_json::Value = serde_json::from_str(&stdout(&again)).unwrap();
+    assert_eq!(v["returns"], w["returns"]);
+    // Usage errors and planners that cannot run.
+    assert_eq!(
+        relplan(&[
+            "plan",
+            p(&tw),
+            "--instance",
+            "triangle_tireworld_1",
+            "--planner",
+            "prost"
+        ])
+        .status
+        .code(),
+        Some(3)
+    );
+    assert_eq!(
+        relplan(&[
+            "plan",
+            p(&tw),
+            "--instance",
+            "triangle_tireworld_1",
+            "--time-per-decision",
+            "0"
+        ])
+        .status
+        .code(),
+        Some(3),
+        "no budget at all"
+    );
+    let sa = crate::common::root().join("../shared/corpus/rddl/ippc2011/sysadmin/mdp");
+    let o = relplan(&[
+        "plan",
+        p(&sa.join("domain.rddl")),
+        p(&sa.join("instance10.rddl")),
+        "--planner",
+        "vi",
+    ]);
+    assert_eq!(o.status.code(), Some(11));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("too large"));
+}
+
+/// `relplan plan --regret` values every step against the exact optimum:
+/// V*(s) − Q*(s, a) summed over a round. Value iteration's own actions
+/// lose nothing; noop on Triangle Tireworld changes nothing, so its regret
+/// is the optimum minus its return, exactly; and for any policy the mean
+/// regret estimates optimum − expected return (the difference of the two
+/// is a sum of zero-mean terms), so random's agrees with its returns
+/// within their noise.
+#[test]
+fn plan_regret_is_the_loss_against_the_optimum() {
+    let tw = crate::common::root().join("domains/triangle-tireworld");
+    let run = |planner: &str, rounds: &str| -> serde_json::Value {
+        let o = relplan(&[
+            "plan",
+            p(&tw),
+            "--instance",
+            "triangle_tireworld_1",
+            "--planner",
+            planner,
+            "--rounds",
+            rounds,
+            "--seed",
+            "3",
+            "--regret",
+            "--json",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_str(&stdout(&o)).unwrap()
+    };
+    let vi = run("vi", "50");
+    let optimum = vi["regret"]["optimum"].as_f64().unwrap();
+    assert_eq!(
+        vi["search"]["initial_value"].as_f64().unwrap(),
+        optimum,
+        "the optimum is value iteration's"
+    );
+    assert_eq!(vi["regret"]["steps_not_valued"], 0);
+    for r in vi["regret"]["per_round"].as_array().unwrap() {
+        assert!(r.as_f64().unwrap().abs() < 1e-9, "value iteration lost {r}");
+    }
+    let noop = run("noop", "3");
+    for (r, ret) in noop["regret"]["per_round"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(noop["returns"].as_array().unwrap())
+    {
+        let (r, ret) = (r.as_f64().unwrap(), ret.as_f64().unwrap());
+        assert!(
+            (r - (optimum - ret)).abs() < 1e-6,
+            "noop: regret {r}, return {ret}"
+        );
+    }
+    let random = run("random", "400");
+    let regret = random["regret"]["mean"].as_f64().unwrap();
+    let loss = optimum - random["mean"].as_f64().unwrap();
+    let se = random["regret"]["se"]
+        .as_f64()
+        .unwrap()
+        .hypot(random["se"].as_f64().unwrap());
+    assert!(regret > 1.0, "random loses against the optimum");
+    assert!(
+        (regret - loss).abs() <= 4.0 * se,
+        "random: regret {regret}, optimum − mean {loss}, se {se}"
+    );
+    // An instance value iteration cannot solve is refused.
+    let sa = crate::common::root().join("../shared/corpus/rddl/ippc2011/sysadmin/mdp");
+    let o = relplan(&[
+        "plan",
+        p(&sa.join("domain.rddl")),
+        p(&sa.join("instance10.rddl")),
+        "--planner",
+        "noop",
+        "--regret",
+    ]);
+    assert_eq!(o.status.code(), Some(11));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--regret"));
+}
+
+/// `relplan convert` both ways through files on disk, and PPDDL problems
+/// run by `simulate` and `plan` like RDDL instances.
+#[test]
+fn convert_and_run_ppddl() {
+    let dir = std::env::temp_dir().join(format!("relplan-convert-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let tw = Path::new("../shared/corpus/ppddl/ippc2008/triangle-tireworld");
+    let (dom, prob) = (tw.join("domain.pddl"), tw.join("p01.pddl"));
+    let out = relplan(&["convert", p(&dom), p(&prob), "--to", "rddl", "-o", p(&dir)]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let domain = dir.join("triangle-tire.rddl");
+    let instance = dir.join("p01.rddl");
+    assert!(domain.exists() && instance.exists());
+    // The RDDL written checks clean (warnings too) and simulates.
+    assert_eq!(
+        rddl_check(&["--deny-warnings", p(&domain), p(&instance)])
+            .status
+            .code(),
+        Some(0)
+    );
+    let sim = relplan(&[
+        "simulate",
+        p(&domain),
+        p(&instance),
+        "--policy",
+        "random",
+        "--rounds",
+        "50",
+        "--json",
+    ]);
+    assert_eq!(sim.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&sim)).unwrap();
+    let mean = v["mean"].as_f64().unwrap();
+    // The goal pays 100 once; nothing else does.
+    assert!((0.0..=100.0).contains(&mean), "{mean}");
+    // The PPDDL itself, directly.
+    let sim = relplan(&[
+        "simulate",
+        p(&dom),
+        p(&prob),
+        "--instance",
+        "p01",
+        "--policy",
+        "noop",
+        "--rounds",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(
+        sim.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&sim)).unwrap();
+    assert_eq!(v["mean"].as_f64(), Some(0.0));
+    let plan = relplan(&[
+        "plan",
+        p(&dom),
+        p(&prob),
+        "--instance",
+        "p01",
+        "--planner",
+        "uct",
+        "--rounds",
+        "3",
+        "--time-per-decision",
+        "0.02",
+        "--json",
+    ]);
+    assert_eq!(
+        plan.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&plan.stderr)
+    );
+    // The translation draws outcomes in interm fluents: no way back to
+    // PPDDL, and the refusal says why.
+    let out = relplan(&["convert", p(&domain), p(&instance), "--to", "ppddl"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interm fluents"));
+    // RDDL that PPDDL can express goes through, and checks.
+    let sa = Path::new("../shared/corpus/rddl/ippc2011/sysadmin/mdp");
+    let out = relplan(&[
+        "convert",
+        p(&sa.join("domain.rddl")),
+        p(&sa.join("instance1.rddl")),
+        "--to",
+        "ppddl",
+        "-o",
+        p(&dir),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let back = dir.join("sysadmin_inst_mdp__1.ppddl");
+    assert_eq!(
+        rddl_check(&["--deny-warnings", p(&back)]).status.code(),
+        Some(0)
+    );
+    // A problem that is not there is a usage error, naming the ones that are.
+    let out = relplan(&[
+        "convert",
+        p(&dom),
+        p(&prob),
+        "--to",
+        "rddl",
+        "--instance",
+        "p02",
+    ]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("p01"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn experiment_cleaning_writes_its_files() {
+    let dir = std::env::temp_dir().join(format!("relplan-cleaning-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let domain = crate::common::root().join("domains/cleaning");
+    let o = relplan(&[
+        "experiment",
+        "cleaning",
+        "--domain",
+        p(&domain),
+        "--sizes",
+        "2,4",
+        "--runs",
+        "2",
+        "--samples",
+        "200",
+        "--jobs",
+        "2",
+        "-o",
+        p(&dir),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let runs = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    // Header, then 2 layouts x 5 strategies x 2 runs, every one cleaned.
+    let lines: Vec<&str> = runs.lines().collect();
+    assert_eq!(
+        lines[0],
+        "areas,strategy,run,actions,cleaned,groups,no_plans,seconds"
+    );
+    assert_eq!(lines.len(), 1 + 2 * 5 * 2);
+    assert!(
+        lines[1..]
+            .iter()
+            .all(|l| l.split(',').nth(4) == Some("true")),
+        "{runs}"
+    );
+    let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 1 + 2 * 5);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["summary"].as_array().unwrap().len(), 10);
+    let svg = std::fs::read_to_string(dir.join("cleaning.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("prada-2") && svg.contains("zigzag"));
+    // Bad input: a size out of range is a usage error, and nothing is run.
+    let o = relplan(&[
+        "experiment",
+        "cleaning",
+        "--domain",
+        p(&domain),
+        "--sizes",
+        "1",
+        "-o",
+        p(&dir),
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("2 to 40 areas"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn plan_with_prada_reads_rules_and_reports_bad_ones() {
+    let domain = crate::common::root().join("domains/cleaning");
+    let rules = domain.join("cleaning.rules");
+    let o = relplan(&[
+        "plan",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--planner",
+        "a-prada",
+        "--rules",
+        p(&rules),
+        "--samples",
+        "200",
+        "--rounds",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["planner"], "a-prada");
+    assert!(v["search"]["plans"].as_u64().unwrap() > 0);
+    // A rule file with an error: the diagnostic names file:line:col.
+    let bad = data("err/E0116-ndr-outcomes-above-one.rules");
+    let o = relplan(&[
+        "plan",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--planner",
+        "prada",
+        "--rules",
+        p(&bad),
+        "--rounds",
+        "1",
+    ]);
+    assert_ne!(o.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("E0116") && err.contains(".rules:"), "{err}");
+}
+
+#[test]
+fn record_then_learn_and_bad_experiences_are_located() {
+    let dir = std::env::temp_dir().join(format!("relplan-learn-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let domain = crate::common::root().join("domains/cleaning");
+    let exp = dir.join("exp.jsonl");
+    let o = relplan(&[
+        "record",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--random-experiences",
+        "--steps",
+        "60",
+        "-o",
+        p(&exp),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&exp).unwrap().lines().count(), 60);
+    let rules = dir.join("learned.rules");
+    let o = relplan(&[
+        "learn",
+        p(&exp),
+        "-o",
+        p(&rules),
+        "--eval",
+        p(&domain),
+        "--instance",
+        "cleaning_2",
+        "--eval-steps",
+        "50",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout(&o).contains("average variational distance"),
+        "{}",
+        stdout(&o)
+    );
+    // The learned rules check clean and convert to PPDDL.
+    assert_eq!(rddl_check(&[p(&rules)]).status.code(), Some(0));
+    let o = relplan(&["convert", p(&rules), "--to", "ppddl"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout(&o).contains("(define (domain learned)"),
+        "{}",
+        stdout(&o)
+    );
+    // A broken experience file: file:line:col and no rules written.
+    let bad = dir.join("bad.jsonl");
+    std::fs::write(
+        &bad,
+        "{\"state\": [], \"action\": \"noop\", \"next\": []}\n{\"state\": 3}\n",
+    )
+    .unwrap();
+    let out = dir.join("never.rules");
+    let o = relplan(&["learn", p(&bad), "-o", p(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.jsonl:2:"), "{err}");
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `relplan rl`'s new options refuse what they cannot do with a message
+/// and a status, before any run starts: a change at episode 1 or past the
+/// last, an instance the domain does not have, an unknown learner, and
+/// V-MIN with the thesis learner (its operators have no rules to pay
+/// R_max on). A good change runs and writes the instance of each episode.
+#[test]
+fn rl_changes_and_learners_are_checked() {
+    let cranfield = crate::common::root().join("domains/cranfield");
+    let out = std::env::temp_dir().join(format!("relplan-cli-rl-{}", std::process::id()));
+    let o_arg = out.to_str().unwrap().to_string();
+    let base = |extra: &[&str]| -> Output {
+        let mut args = vec![
+            "rl",
+            "--domain",
+            p(&cranfield),
+            "--problem",
+            "cranfield_det",
+            "--runs",
+            "1",
+            "--episodes",
+            "2",
+            "--samples",
+            "50",
+            "-o",
+            &o_arg,
+        ];
+        args.extend_from_slice(extra);
+        relplan(&args)
+    };
+    for (extra, code, says) in [
+        (vec!["--change-at", "1:cranfield_fasten"], 3, "--change-at"),
+        (vec!["--change-at", "3:cranfield_fasten"], 3, "--change-at"),
+        (
+            vec!["--change-at", "2:no_such_instance"],
+            3,
+            "no_such_instance",
+        ),
+        (
+            vec!["--learner", "gula"],
+            3,
+            "invalid value 'gula' for '--learner",
+        ),
+    ] {
+        let o = base(&extra);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{extra:?}: {err}");
+        assert!(err.contains(says), "{extra:?}: {err}");
+    }
+    let o = base(&["--learner", "thesis", "--algo", "v-min"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_ne!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("R_max"), "{err}");
+    let o = base(&["--change-at", "2:cranfield_fasten"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("episodes.csv")).unwrap();
+    let instances: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(instances, ["cranfield_det", "cranfield_fasten"]);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `relplan plan --trace`: one line per step, whose rewards add up to each
+/// round's return, whose changes chain (each change starts from the value
+/// the earlier lines left, from the initial state on), and whose decisions
+/// say what the search did.
+#[test]
+fn plan_trace_replays_the_run() {
+    let tw = crate::common::root().join("domains/triangle-tireworld");
+    let trace = std::env::temp_dir().join(format!("relplan-trace-{}.jsonl", std::process::id()));
+    let o = relplan(&[
+        "plan",
+        p(&tw),
+        "--instance",
+        "triangle_tireworld_1",
+        "--rounds",
+        "3",
+        "--time-per-decision",
+        "0",
+        "--iterations",
+        "50",
+        "--seed",
+        "4",
+        "--json",
+        "--trace",
+        p(&trace),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let text = std::fs::read_to_string(&trace).unwrap();
+    let _ = std::fs::remove_file(&trace);
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len() as u64, v["steps"].as_u64().unwrap());
+    let task = relplan_task::load::load(&[tw.clone()], Some("triangle_tireworld_1"))
+        .unwrap_or_else(|e| panic!("{}", e.message()));
+    let returns = v["returns"].as_array().unwrap();
+    let mut state: std::collections::HashMap<String, f64> = Default::default();
+    let mut sums = vec![0.0; returns.len()];
+    let mut last_step = 0;
+    for l in &lines {
+        let round = l["round"].as_u64().unwrap() as usize;
+        let step = l["step"].as_u64().unwrap();
+        if step == 1 {
+            state = task
+                .state
+                .iter()
+                .zip(&task.init)
+                .map(|(f, v)| (f.name.clone(), *v))
+                .collect();
+        } else {
+            assert_eq!(step, last_step + 1);
+        }
+        last_step = step;
+        sums[round - 1] += l["reward"].as_f64().unwrap();
+        for c in l["changed"].as_array().unwrap() {
+            let name = c["fluent"].as_str().unwrap();
+            assert_eq!(state[name], c["from"].as_f64().unwrap(), "{name} in {l}");
+            state.insert(name.to_string(), c["to"].as_f64().unwrap());
+        }
+        assert!(
+            l["actions"].as_array().unwrap().len() <= 1,
+            "max-nondef-actions is 1"
+        );
+        assert!(l["decision"]["trials"].as_u64().unwrap() <= 50);
+    }
+    for (s, r) in sums.iter().zip(returns) {
+        assert!((s - r.as_f64().unwrap()).abs() < 1e-9, "{s} vs {r}");
+    }
+}
+
+/// `relplan learn --per-object`: table clearing's carries learned per
+/// object, written as rules that check clean and as PPDDL; refused, before
+/// any learning, for lfit and for RDDL output.
+#[test]
+fn learn_per_object_writes_rules_and_ppddl() {
+    let domain = crate::common::root().join("domains/table-clearing");
+    let dir = std::env::temp_dir().join(format!("relplan-cli-per-object-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let exp = dir.join("exp.jsonl");
+    let o = relplan(&[
+        "record",
+        p(&domain),
+        "--instance",
+        "table_clearing_ch4_3",
+        "--random-experiences",
+        "--steps",
+        "400",
+        "-o",
+        p(&exp),
+    ]);
+    succeeded(&o);
+    let rules = dir.join("carry.rules");
+    let o = relplan(&["learn", p(&exp), "--per-object", "-o", p(&rules)]);
+    succeeded(&o);
+    let text = std::fs::read_to_string(&rules).unwrap();
+    assert!(text.contains("move-stacks(X)"), "{text}");
+    assert_eq!(rddl_check(&[p(&rules)]).status.code(), Some(0));
+    let o = relplan(&["convert", p(&rules), "--to", "ppddl"]);
+    succeeded(&o);
+    assert!(stdout(&o).contains("(forall (?a1)"), "{}", stdout(&o));
+    for extra in [&["--learner", "lfit"][..], &["-o", "never.rddl"][..]] {
+        let never = dir.join("never.rules");
+        let mut args = vec!["learn", p(&exp), "--per-object", "-o", p(&never)];
+        args.extend_from_slice(extra);
+        let o = relplan(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(3),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!never.exists() && !Path::new("never.rddl").exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Exit status 0, or the command's standard error in the failure.
+fn succeeded(o: &Output) {
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

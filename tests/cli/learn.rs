@@ -1,0 +1,119 @@
+//! `relplan learn` and `rddl-check` on what it writes, end to end.
+
+use crate::common::{root, tmp};
+use std::path::Path;
+use std::process::Command;
+
+fn relplan(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn rddl_check_passes(file: &Path) {
+    let check = Command::new(env!("CARGO_BIN_EXE_rddl-check"))
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stdout)
+    );
+}
+
+#[test]
+fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
+    let dir = tmp("cli");
+    let exp = dir.join("exp.jsonl");
+    let out = dir.join("learned.rddl");
+    let o = relplan(&[
+        "record",
+        "domains/triangle-tireworld",
+        "--instance",
+        "triangle_tireworld_1",
+        "--random-experiences",
+        "--steps",
+        "100",
+        "-o",
+        exp.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let o = relplan(&[
+        "learn",
+        exp.to_str().unwrap(),
+        "--learner",
+        "lfit",
+        "--skeleton",
+        "domains/triangle-tireworld/domain.rddl",
+        "--omega",
+        "2",
+        "-o",
+        out.to_str().unwrap(),
+        "--eval",
+        "domains/triangle-tireworld",
+        "--instance",
+        "triangle_tireworld_1",
+        "--eval-steps",
+        "200",
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("learned") && stdout.contains("average variational distance"));
+    rddl_check_passes(&out);
+    // Our planners run on it, with the instance's files.
+    let o = relplan(&[
+        "plan",
+        out.to_str().unwrap(),
+        "domains/triangle-tireworld/instance1.rddl",
+        "--planner",
+        "uct",
+        "--time-per-decision",
+        "0.01",
+        "--rounds",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Pasula's rules as PPDDL, by the file's extension; they check.
+    let pddl = dir.join("learned.pddl");
+    let o = relplan(&["learn", exp.to_str().unwrap(), "-o", pddl.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(&pddl)
+        .unwrap()
+        .contains("(define (domain"));
+    rddl_check_passes(&pddl);
+    // Without a skeleton: a usage error that says what to add.
+    let o = relplan(&[
+        "learn",
+        exp.to_str().unwrap(),
+        "--learner",
+        "lfit",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(relplan_cli::exit::USAGE));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--skeleton"));
+    // A skeleton with a syntax error: file:line:col.
+    let bad = dir.join("bad.rddl");
+    std::fs::write(&bad, "domain d {\n  types { t : object; };\n  pvariables { p : { state-fluent, bool, default = false } };\n}\n").unwrap();
+    let o = relplan(&[
+        "learn",
+        exp.to_str().unwrap(),
+        "--learner",
+        "lfit",
+        "--skeleton",
+        bad.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("bad.rddl:3:"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

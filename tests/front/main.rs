@@ -1,0 +1,6 @@
+//! The integration tests of `relplan-front`, in one binary.
+
+mod common;
+mod corpus;
+mod diagnostics;
+mod syntax;

@@ -1,0 +1,5 @@
+//! The integration tests of `relplan-plan`, in one binary.
+
+mod common;
+mod plan;
+mod prada;

@@ -1,0 +1,4 @@
+//! The integration tests of `relplan-protocol`, in one binary.
+
+mod common;
+mod protocol;

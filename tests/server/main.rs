@@ -1,0 +1,4 @@
+//! The integration tests of `relplan-server`, in one binary.
+
+mod common;
+mod e2e;
