@@ -19,7 +19,14 @@ fn ok(args: &[&str], says: &str) {
 #[test]
 fn every_benchmark_reports_on_a_small_input() {
     ok(
-        &["bench", "frontend", "--corpus", "tests/data/ok", "--repeat", "1"],
+        &[
+            "bench",
+            "frontend",
+            "--corpus",
+            "tests/data/ok",
+            "--repeat",
+            "1",
+        ],
         "vs rddlsim",
     );
     ok(
@@ -34,7 +41,14 @@ fn every_benchmark_reports_on_a_small_input() {
         "per file",
     );
     ok(
-        &["bench", "ground", "--only", "sysadmin_inst_mdp__1", "--repeat", "1"],
+        &[
+            "bench",
+            "ground",
+            "--only",
+            "sysadmin_inst_mdp__1",
+            "--repeat",
+            "1",
+        ],
         "sysadmin_inst_mdp__1",
     );
     ok(

@@ -1,7 +1,7 @@
 //! The integration tests of `relplan-cli`, in one binary.
 
-mod cli;
 mod bench;
+mod cli;
 mod common;
 mod generate;
 mod learn;
