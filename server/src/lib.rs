@@ -72,6 +72,17 @@ pub struct Entry {
     pub optimum: Option<relplan_plan::vi::Optimum>,
 }
 
+/// Why an instance's optimum was not solved.
+#[derive(Debug, thiserror::Error)]
+pub enum OptimumError {
+    #[error("no such instance on this server")]
+    NoSuchInstance,
+    #[error("the instance is being served")]
+    Serving,
+    #[error("{0}")]
+    Plan(#[from] relplan_plan::PlanError),
+}
+
 /// The instances of a directory, by name.
 #[derive(Default)]
 pub struct Catalog {
@@ -181,11 +192,11 @@ impl Catalog {
         &mut self,
         only: &[String],
         limits: &relplan_plan::vi::Limits,
-    ) -> Vec<(String, Result<(), String>)> {
+    ) -> Vec<(String, Result<(), OptimumError>)> {
         let mut out = Vec::new();
         for name in only {
             if !self.instances.contains_key(name) {
-                out.push((name.clone(), Err("no such instance on this server".into())));
+                out.push((name.clone(), Err(OptimumError::NoSuchInstance)));
             }
         }
         for (name, entry) in self.instances.iter_mut() {
@@ -193,7 +204,7 @@ impl Catalog {
                 continue;
             }
             let Some(e) = Arc::get_mut(entry) else {
-                out.push((name.clone(), Err("the instance is being served".into())));
+                out.push((name.clone(), Err(OptimumError::Serving)));
                 continue;
             };
             // Value iteration refuses a task without a finite horizon.
@@ -202,7 +213,7 @@ impl Catalog {
                     e.optimum = Some(vi.into_optimum());
                     out.push((name.clone(), Ok(())));
                 }
-                Err(err) => out.push((name.clone(), Err(err.to_string()))),
+                Err(err) => out.push((name.clone(), Err(OptimumError::Plan(err)))),
             }
         }
         out

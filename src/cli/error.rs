@@ -81,6 +81,73 @@ impl From<relplan_task::sim::SimError> for CliError {
     }
 }
 
+impl From<relplan_plan::prada::PradaError> for CliError {
+    fn from(e: relplan_plan::prada::PradaError) -> CliError {
+        CliError::Planner(e.to_string())
+    }
+}
+
+impl From<relplan_learn::LearnError> for CliError {
+    fn from(e: relplan_learn::LearnError) -> CliError {
+        use relplan_learn::LearnError as L;
+        match e {
+            L::Omega(_) => CliError::Usage(e.to_string()),
+            L::Skeleton(m) => CliError::Rendered(m),
+            L::Internal(m) => CliError::Internal(m),
+            L::Load(e) => CliError::Load(e),
+            L::Experience(e) => e.into(),
+            L::NoExperiences
+            | L::Mismatch(_)
+            | L::TooLarge(_)
+            | L::Unwritable(_)
+            | L::Ground { .. } => CliError::Input(e.to_string()),
+        }
+    }
+}
+
+impl From<relplan_learn::experience::ExperienceError> for CliError {
+    fn from(e: relplan_learn::experience::ExperienceError) -> CliError {
+        use relplan_learn::experience::ExperienceError as E;
+        match e {
+            E::Parse { .. } => CliError::Rendered(e.to_string()),
+            E::Io(..) => CliError::Io(anyhow::Error::new(e)),
+            E::Task(m) => CliError::Input(m),
+        }
+    }
+}
+
+impl From<relplan_learn::rl::RlError> for CliError {
+    fn from(e: relplan_learn::rl::RlError) -> CliError {
+        use relplan_learn::rl::RlError as R;
+        match e {
+            R::Setup(m) => CliError::Usage(m),
+            R::Teacher(_) => CliError::Io(anyhow::Error::new(e)),
+            R::Learn(e) => e.into(),
+            R::Experience(e) => e.into(),
+            R::Load(e) => CliError::Load(e),
+            R::Sim(e) => e.into(),
+            R::TooManyStates(_) | R::Plan(_) | R::Prada(_) | R::Belief(_) => {
+                CliError::Planner(e.to_string())
+            }
+        }
+    }
+}
+
+impl From<relplan_experiment::ExperimentError> for CliError {
+    fn from(e: relplan_experiment::ExperimentError) -> CliError {
+        use relplan_experiment::ExperimentError as X;
+        match e {
+            X::Input(m) => CliError::Usage(m),
+            X::Io(..) | X::Plot(..) => CliError::Io(anyhow::Error::new(e)),
+            X::Run(m) => CliError::Sim(m),
+            X::Load(e) => CliError::Load(e),
+            X::Learn(e) => e.into(),
+            X::Rl(e) => e.into(),
+            X::Experience(e) => e.into(),
+        }
+    }
+}
+
 /// What a command returns: `Ok` with its exit status (0, or 1 and 2 for
 /// the checks' findings), or the error that stopped it.
 pub type CliResult = Result<i32, CliError>;

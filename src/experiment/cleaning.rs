@@ -28,15 +28,14 @@
 //! strategy), and `cleaning.svg` (mean actions against dirty areas, with
 //! standard errors).
 
-use rayon::prelude::*;
 use relplan_domains::cleaning;
 use relplan_plan::prada::{Params, PradaPolicy};
 use relplan_task::ground::GroundTask;
 use relplan_task::sim::{rng, Simulator};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// What `relplan experiment cleaning` runs.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct CleaningConfig {
     /// The folder with `domain.rddl` and `cleaning.rules`.
     pub domain: PathBuf,
@@ -51,7 +50,9 @@ pub struct CleaningConfig {
     pub seed: u64,
     /// A run that has not cleaned the table by then stops (default 20 per area).
     pub max_actions: Option<usize>,
+    #[serde(skip)]
     pub jobs: usize,
+    #[serde(skip)]
     pub out: PathBuf,
 }
 
@@ -84,19 +85,8 @@ pub struct Summary {
     pub seconds_per_run: f64,
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum ExperimentError {
-    #[error("{0}")]
-    Input(String),
-    #[error("{0}: {1}")]
-    Io(PathBuf, std::io::Error),
-    #[error("run failed: {0}")]
-    Run(String),
-}
-
-fn io(p: &Path) -> impl FnOnce(std::io::Error) -> ExperimentError + '_ {
-    move |e| ExperimentError::Io(p.to_path_buf(), e)
-}
+use crate::harness::{fmt, Harness};
+use crate::{io, ExperimentError};
 
 /// Grid geometry of a layout: area i sits at (row, col) = (i / w, i % w).
 fn grid(areas: usize) -> usize {
@@ -256,7 +246,7 @@ fn run_one(
                     p.set_horizon(h);
                     let plan = p
                         .plan_from(&s, h as u64, &mut planner_rng)
-                        .map_err(ExperimentError::Run)?;
+                        .map_err(|e| ExperimentError::Run(e.to_string()))?;
                     let model_actions = p.model().actions().to_vec();
                     queue = plan
                         .actions
@@ -319,7 +309,8 @@ pub fn cleaning(
     let rules_path = cfg.domain.join("cleaning.rules");
     let domain_text = std::fs::read_to_string(&domain_path).map_err(io(&domain_path))?;
     let rules = std::sync::Arc::new(
-        relplan_front::ndr::read_checked(&rules_path).map_err(|e| ExperimentError::Input(e.0))?,
+        relplan_front::ndr::read_checked(&rules_path)
+            .map_err(|e| ExperimentError::Input(e.to_string()))?,
     );
     if cfg.sizes.is_empty() || cfg.runs == 0 {
         return Err(ExperimentError::Input(
@@ -353,25 +344,14 @@ pub fn cleaning(
     }
     // The biggest layouts first, so the pool does not end on one long job.
     jobs.sort_by_key(|&(li, si, r)| (std::cmp::Reverse(layouts[li].areas), si, r));
-    std::fs::create_dir_all(&cfg.out).map_err(io(&cfg.out))?;
-    progress.start(jobs.len() as u64);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.jobs.max(1))
-        .build()
-        .map_err(|e| ExperimentError::Run(e.to_string()))?;
-    let results: Vec<Result<Run, ExperimentError>> = pool.install(|| {
-        jobs.par_iter()
-            .map(|&(li, si, r)| {
-                let out = run_one(&layouts[li], &strategies[si], &rules, cfg, r);
-                progress.step();
-                out
-            })
-            .collect()
-    });
-    let mut runs: Vec<Run> = results.into_iter().collect::<Result<_, _>>()?;
+    let h = Harness::start(&cfg.out, cfg.jobs, cfg, progress)?;
+    let results = h.run(&jobs, |&(li, si, r)| {
+        run_one(&layouts[li], &strategies[si], &rules, cfg, r)
+    })?;
+    let mut runs: Vec<Run> = results;
     runs.sort_by(|a, b| (a.areas, &a.strategy, a.run).cmp(&(b.areas, &b.strategy, b.run)));
     let summaries = summarize(&runs, &cfg.sizes, &strategies);
-    write_files(cfg, &runs, &summaries)?;
+    write_files(&h, cfg, &runs, &summaries)?;
     Ok(summaries)
 }
 
@@ -387,22 +367,15 @@ fn summarize(runs: &[Run], sizes: &[usize], strategies: &[String]) -> Vec<Summar
                 .filter(|r| r.areas == n && &r.strategy == s)
                 .collect();
             let k = rs.len() as f64;
-            let mean = rs.iter().map(|r| r.actions as f64).sum::<f64>() / k;
-            let var = if rs.len() > 1 {
-                rs.iter()
-                    .map(|r| (r.actions as f64 - mean).powi(2))
-                    .sum::<f64>()
-                    / (k - 1.0)
-            } else {
-                0.0
-            };
+            let actions: Vec<f64> = rs.iter().map(|r| r.actions as f64).collect();
+            let st = relplan_task::stats::Summary::of(&actions);
             out.push(Summary {
                 areas: n,
                 strategy: s.clone(),
                 runs: rs.len(),
-                mean_actions: mean,
-                sd: var.sqrt(),
-                se: (var / k).sqrt(),
+                mean_actions: st.mean,
+                sd: st.sd,
+                se: st.se,
                 cleaned: rs.iter().filter(|r| r.cleaned).count() as f64 / k,
                 mean_groups: rs.iter().map(|r| r.groups as f64).sum::<f64>() / k,
                 seconds_per_run: rs.iter().map(|r| r.seconds).sum::<f64>() / k,
@@ -412,65 +385,103 @@ fn summarize(runs: &[Run], sizes: &[usize], strategies: &[String]) -> Vec<Summar
     out
 }
 
+/// A line of `runs.csv`.
+#[derive(serde::Serialize)]
+struct RunRow<'a> {
+    areas: usize,
+    strategy: &'a str,
+    run: usize,
+    actions: usize,
+    cleaned: bool,
+    groups: usize,
+    no_plans: usize,
+    #[serde(serialize_with = "fmt::fixed4")]
+    seconds: f64,
+}
+
+/// A line of `summary.csv`.
+#[derive(serde::Serialize)]
+struct SummaryRow<'a> {
+    areas: usize,
+    strategy: &'a str,
+    runs: usize,
+    #[serde(serialize_with = "fmt::fixed4")]
+    mean_actions: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    sd: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    se: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    cleaned: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    mean_groups: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    seconds_per_run: f64,
+}
+
 fn write_files(
+    h: &Harness,
     cfg: &CleaningConfig,
     runs: &[Run],
     sums: &[Summary],
 ) -> Result<(), ExperimentError> {
-    let mut csv = String::from("areas,strategy,run,actions,cleaned,groups,no_plans,seconds\n");
-    for r in runs {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{:.4}\n",
-            r.areas, r.strategy, r.run, r.actions, r.cleaned, r.groups, r.no_plans, r.seconds
-        ));
-    }
-    let p = cfg.out.join("runs.csv");
-    std::fs::write(&p, csv).map_err(io(&p))?;
-    let mut csv = String::from(
-        "areas,strategy,runs,mean_actions,sd,se,cleaned,mean_groups,seconds_per_run\n",
-    );
-    for s in sums {
-        csv.push_str(&format!(
-            "{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}\n",
-            s.areas,
-            s.strategy,
-            s.runs,
-            s.mean_actions,
-            s.sd,
-            s.se,
-            s.cleaned,
-            s.mean_groups,
-            s.seconds_per_run
-        ));
-    }
-    let p = cfg.out.join("summary.csv");
-    std::fs::write(&p, csv).map_err(io(&p))?;
-    let json = serde_json::json!({
-        "experiment": "cleaning",
-        "samples": cfg.samples,
-        "runs": cfg.runs,
-        "seed": cfg.seed,
-        "layout_seed": cfg.layout_seed,
-        "summary": sums,
-    });
-    let p = cfg.out.join("summary.json");
-    std::fs::write(
-        &p,
-        serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
+    let rows: Vec<RunRow> = runs
+        .iter()
+        .map(|r| RunRow {
+            areas: r.areas,
+            strategy: &r.strategy,
+            run: r.run,
+            actions: r.actions,
+            cleaned: r.cleaned,
+            groups: r.groups,
+            no_plans: r.no_plans,
+            seconds: r.seconds,
+        })
+        .collect();
+    h.write_csv("runs.csv", &rows)?;
+    let rows: Vec<SummaryRow> = sums
+        .iter()
+        .map(|s| SummaryRow {
+            areas: s.areas,
+            strategy: &s.strategy,
+            runs: s.runs,
+            mean_actions: s.mean_actions,
+            sd: s.sd,
+            se: s.se,
+            cleaned: s.cleaned,
+            mean_groups: s.mean_groups,
+            seconds_per_run: s.seconds_per_run,
+        })
+        .collect();
+    h.write_csv("summary.csv", &rows)?;
+    h.write_json(
+        "summary.json",
+        &serde_json::json!({
+            "experiment": "cleaning",
+            "samples": cfg.samples,
+            "runs": cfg.runs,
+            "seed": cfg.seed,
+            "layout_seed": cfg.layout_seed,
+            "summary": sums,
+        }),
+    )?;
+    h.plot(
+        "cleaning.svg",
+        "Cleaning: actions until the table is clean",
+        "dirty areas",
+        "actions (mean ± se)",
+        &series(sums),
+        true,
     )
-    .map_err(io(&p))?;
-    let p = cfg.out.join("cleaning.svg");
-    plot(&p, sums).map_err(|e| ExperimentError::Run(format!("{}: {e}", p.display())))?;
-    Ok(())
 }
 
 /// Mean actions to clean against the number of dirty areas, one line per
 /// strategy, with ± one standard error.
-fn plot(path: &Path, sums: &[Summary]) -> Result<(), Box<dyn std::error::Error>> {
+fn series(sums: &[Summary]) -> Vec<crate::plot::Series> {
     let mut strategies: Vec<&str> = sums.iter().map(|s| s.strategy.as_str()).collect();
     strategies.sort_unstable();
     strategies.dedup();
-    let series: Vec<crate::plot::Series> = strategies
+    strategies
         .iter()
         .map(|st| crate::plot::Series {
             label: st.to_string(),
@@ -480,15 +491,7 @@ fn plot(path: &Path, sums: &[Summary]) -> Result<(), Box<dyn std::error::Error>>
                 .map(|s| (s.areas as f64, s.mean_actions, s.se))
                 .collect(),
         })
-        .collect();
-    crate::plot::lines(
-        path,
-        "Cleaning: actions until the table is clean",
-        "dirty areas",
-        "actions (mean ± se)",
-        &series,
-        true,
-    )
+        .collect()
 }
 
 #[cfg(test)]

@@ -11,12 +11,12 @@
 //! per run), `summary.csv` and `curve.svg` (one line per learner) are
 //! written before the summary is returned.
 
-use rayon::prelude::*;
+use crate::harness::{fmt, Harness};
 use relplan_learn::experience;
 use relplan_task::ground::GroundTask;
 use std::path::PathBuf;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct CurveConfig {
     /// Pasula's, the thesis learner, or both.
     pub learners: Vec<relplan_learn::rl::LearnerKind>,
@@ -31,7 +31,9 @@ pub struct CurveConfig {
     /// The true model's files: the thesis learner's skeleton is its domain,
     /// and its learned domain is grounded on the instance among them.
     pub domain: Vec<PathBuf>,
+    #[serde(skip)]
     pub jobs: usize,
+    #[serde(skip)]
     pub out: PathBuf,
 }
 
@@ -56,23 +58,55 @@ pub struct CurvePoint {
     pub seconds: f64,
 }
 
+/// A line of `curve.csv`.
+#[derive(serde::Serialize)]
+struct RunRow<'a> {
+    instance: &'a str,
+    learner: &'a str,
+    size: usize,
+    run: usize,
+    #[serde(serialize_with = "fmt::fixed6")]
+    distance: f64,
+    rules: usize,
+    #[serde(serialize_with = "fmt::fixed4")]
+    seconds: f64,
+}
+
+/// A line of `summary.csv`.
+#[derive(serde::Serialize)]
+struct PointRow<'a> {
+    instance: &'a str,
+    learner: &'a str,
+    size: usize,
+    runs: usize,
+    #[serde(serialize_with = "fmt::fixed6")]
+    mean_distance: f64,
+    #[serde(serialize_with = "fmt::fixed6")]
+    sd: f64,
+    #[serde(serialize_with = "fmt::fixed6")]
+    se: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    seconds_per_run: f64,
+}
+
 /// The learning curves of `cfg.learners` on `task`.
 pub fn learning_curve(
     task: &GroundTask,
     cfg: &CurveConfig,
-    on_run: &(dyn Fn() + Sync),
-) -> Result<Vec<CurvePoint>, String> {
+    progress: &dyn crate::Progress,
+) -> Result<Vec<CurvePoint>, crate::ExperimentError> {
     use relplan_learn::rl::LearnerKind;
     if cfg.learners.is_empty() || cfg.sizes.is_empty() || cfg.runs == 0 || cfg.test == 0 {
-        return Err("give at least one learner, size, run and test experience".into());
+        return Err(crate::ExperimentError::Input(
+            "give at least one learner, size, run and test experience".into(),
+        ));
     }
     let skeleton = if cfg.learners.contains(&LearnerKind::Lfit) {
-        Some(relplan_learn::operators::Skeleton::from_paths(&cfg.domain)?)
+        Some(relplan_learn::skeleton::Skeleton::from_paths(&cfg.domain)?)
     } else {
         None
     };
-    let test = experience::record_random(task, cfg.test, cfg.seed ^ 0x7E57_5E7, &mut || {})
-        .map_err(|e| e.to_string())?;
+    let test = experience::record_random(task, cfg.test, cfg.seed ^ 0x7E57_5E7, &mut || {})?;
     let mut jobs: Vec<(usize, usize, usize)> = Vec::new();
     for (li, _) in cfg.learners.iter().enumerate() {
         for &n in &cfg.sizes {
@@ -82,53 +116,43 @@ pub fn learning_curve(
         }
     }
     jobs.sort_by_key(|&(li, n, r)| (std::cmp::Reverse(n), li, r));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.jobs.max(1))
-        .build()
-        .map_err(|e| e.to_string())?;
+    let h = Harness::start(&cfg.out, cfg.jobs, cfg, progress)?;
     let params = relplan_learn::pasula::Params {
         alpha: cfg.alpha,
         ..Default::default()
     };
-    let results: Vec<Result<CurveRun, String>> = pool.install(|| {
-        jobs.par_iter()
-            .map(|&(li, n, r)| {
-                let start = std::time::Instant::now();
-                let seed = cfg
-                    .seed
-                    .wrapping_mul(1_000_003)
-                    .wrapping_add((n as u64) << 20)
-                    .wrapping_add(r as u64);
-                let exps = experience::record_random(task, n, seed, &mut || {})
-                    .map_err(|e| e.to_string())?;
-                let learner = cfg.learners[li].name().to_string();
-                let (distance, rules) = if cfg.learners[li] == LearnerKind::Pasula {
-                    let learned = relplan_learn::pasula::learn(&exps, &params, &mut |_, _| {})?;
-                    let d = relplan_learn::rules_distance(task, &learned.rules, &test)
-                        .map_err(|e| e.to_string())?;
-                    (d, learned.rules.rules.len())
-                } else {
-                    let skel = skeleton.as_ref().ok_or("no skeleton")?;
-                    let (learned, ground) =
-                        relplan_learn::lfit::learn(&exps, skel, &cfg.lfit, &mut |_, _| {})?;
-                    let text =
-                        relplan_learn::operators::to_rddl(skel, &ground, &learned.operators, "")?;
-                    let d = relplan_learn::learned_distance(&cfg.domain, &text, task, &test)?;
-                    (d, learned.operators.len())
-                };
-                on_run();
-                Ok(CurveRun {
-                    learner,
-                    size: n,
-                    run: r,
-                    distance,
-                    rules,
-                    seconds: start.elapsed().as_secs_f64(),
-                })
-            })
-            .collect()
-    });
-    let mut runs: Vec<CurveRun> = results.into_iter().collect::<Result<_, _>>()?;
+    let mut runs: Vec<CurveRun> = h.run(&jobs, |&(li, n, r)| {
+        let start = std::time::Instant::now();
+        let seed = cfg
+            .seed
+            .wrapping_mul(1_000_003)
+            .wrapping_add((n as u64) << 20)
+            .wrapping_add(r as u64);
+        let exps = experience::record_random(task, n, seed, &mut || {})?;
+        let learner = cfg.learners[li].name().to_string();
+        let (distance, rules) = if cfg.learners[li] == LearnerKind::Pasula {
+            let learned = relplan_learn::pasula::learn(&exps, &params, &mut |_, _| {})?;
+            let d = relplan_learn::rules_distance(task, &learned.rules, &test)?;
+            (d, learned.rules.rules.len())
+        } else {
+            let skel = skeleton
+                .as_ref()
+                .expect("a skeleton is read when the thesis learner runs");
+            let (learned, ground) =
+                relplan_learn::lfit::learn(&exps, skel, &cfg.lfit, &mut |_, _| {})?;
+            let text = relplan_learn::operators::to_rddl(skel, &ground, &learned.operators, "")?;
+            let d = relplan_learn::learned_distance(&cfg.domain, &text, task, &test)?;
+            (d, learned.operators.len())
+        };
+        Ok(CurveRun {
+            learner,
+            size: n,
+            run: r,
+            distance,
+            rules,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    })?;
     runs.sort_by(|a, b| (&a.learner, a.size, a.run).cmp(&(&b.learner, b.size, b.run)));
     let mut sizes = cfg.sizes.clone();
     sizes.sort_unstable();
@@ -154,49 +178,55 @@ pub fn learning_curve(
             });
         }
     }
-    std::fs::create_dir_all(&cfg.out).map_err(|e| format!("{}: {e}", cfg.out.display()))?;
-    let write = |name: &str, text: String| -> Result<(), String> {
-        let p = cfg.out.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
-    };
-    let mut csv = String::from("instance,learner,size,run,distance,rules,seconds\n");
-    for r in &runs {
-        csv.push_str(&format!(
-            "{},{},{},{},{:.6},{},{:.4}\n",
-            task.instance, r.learner, r.size, r.run, r.distance, r.rules, r.seconds
-        ));
-    }
-    write("curve.csv", csv)?;
-    let mut csv = String::from("instance,learner,size,runs,mean_distance,sd,se,seconds_per_run\n");
-    for p in &points {
-        csv.push_str(&format!(
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.4}\n",
-            task.instance, p.learner, p.size, p.runs, p.mean, p.sd, p.se, p.seconds
-        ));
-    }
-    write("summary.csv", csv)?;
-    let svg = cfg.out.join("curve.svg");
-    crate::plot::lines(
-        &svg,
+    let rows: Vec<RunRow> = runs
+        .iter()
+        .map(|r| RunRow {
+            instance: &task.instance,
+            learner: &r.learner,
+            size: r.size,
+            run: r.run,
+            distance: r.distance,
+            rules: r.rules,
+            seconds: r.seconds,
+        })
+        .collect();
+    h.write_csv("curve.csv", &rows)?;
+    let rows: Vec<PointRow> = points
+        .iter()
+        .map(|p| PointRow {
+            instance: &task.instance,
+            learner: &p.learner,
+            size: p.size,
+            runs: p.runs,
+            mean_distance: p.mean,
+            sd: p.sd,
+            se: p.se,
+            seconds_per_run: p.seconds,
+        })
+        .collect();
+    h.write_csv("summary.csv", &rows)?;
+    let series: Vec<crate::plot::Series> = cfg
+        .learners
+        .iter()
+        .map(|l| crate::plot::Series {
+            label: l.name().to_string(),
+            points: points
+                .iter()
+                .filter(|p| p.learner == l.name())
+                .map(|p| (p.size as f64, p.mean, p.se))
+                .collect(),
+        })
+        .collect();
+    h.plot(
+        "curve.svg",
         &format!(
             "{}: variational distance of the learned model",
             task.instance
         ),
         "training experiences",
         "distance (mean ± se)",
-        &cfg.learners
-            .iter()
-            .map(|l| crate::plot::Series {
-                label: l.name().to_string(),
-                points: points
-                    .iter()
-                    .filter(|p| p.learner == l.name())
-                    .map(|p| (p.size as f64, p.mean, p.se))
-                    .collect(),
-            })
-            .collect::<Vec<_>>(),
+        &series,
         false,
-    )
-    .map_err(|e| format!("{}: {e}", svg.display()))?;
+    )?;
     Ok(points)
 }

@@ -7,8 +7,42 @@
 
 pub mod cleaning;
 pub mod curves;
+pub mod harness;
 pub mod plot;
 pub mod rl;
+
+use std::path::{Path, PathBuf};
+
+/// Why an experiment could not run or write its files.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// What the experiment was asked for cannot be run (no runs, sizes out
+    /// of range, a domain without what it needs).
+    #[error("{0}")]
+    Input(String),
+    /// A file or folder could not be read or written.
+    #[error("{0}: {1}")]
+    Io(PathBuf, std::io::Error),
+    /// A run failed in the simulator or planner.
+    #[error("run failed: {0}")]
+    Run(String),
+    /// The plot could not be drawn.
+    #[error("{0}: {1}")]
+    Plot(PathBuf, String),
+    #[error("{0}")]
+    Load(#[from] relplan_task::load::LoadError),
+    #[error("{0}")]
+    Learn(#[from] relplan_learn::LearnError),
+    #[error("{0}")]
+    Rl(#[from] relplan_learn::rl::RlError),
+    #[error("{0}")]
+    Experience(#[from] relplan_learn::experience::ExperienceError),
+}
+
+/// [`ExperimentError::Io`] at `p`.
+fn io(p: &Path) -> impl FnOnce(std::io::Error) -> ExperimentError + '_ {
+    move |e| ExperimentError::Io(p.to_path_buf(), e)
+}
 
 /// What a long run reports as it goes: the command line shows it as a
 /// progress bar on a terminal; `()` reports nothing.

@@ -2,8 +2,10 @@
 //! parallel, each with its own teacher, and what they did written as CSV,
 //! an SVG plot, and each run's experiences and model.
 
+use crate::harness::{fmt, Harness};
+use crate::ExperimentError;
 use relplan_learn::experience;
-use relplan_learn::rl::{run_changing, AutoTeacher, Config, Episode, Teacher};
+use relplan_learn::rl::{run_changing, AutoTeacher, Config, Episode, RlError, Teacher};
 use relplan_task::ground::GroundTask;
 
 /// Per-episode means over runs.
@@ -22,25 +24,84 @@ pub struct EpisodeMean {
 }
 
 /// `runs` independent runs in parallel (`jobs` threads), each with its own
-/// automated teacher; writes `episodes.csv` (one line per run and
-/// episode), `summary.csv` and `rl.svg` into `out` before returning the
-/// means.
+/// automated teacher; writes `config.json`, `episodes.csv` (one line per
+/// run and episode), `guidance.csv`, `summary.csv`, `rl.svg` and each run's
+/// experiences and model into `out` before returning the means.
 pub fn experiment(
     task: &GroundTask,
     cfg: &Config,
     runs: usize,
     jobs: usize,
     out: &std::path::Path,
-    on_run: &(dyn Fn() + Sync),
-) -> Result<Vec<EpisodeMean>, String> {
-    experiment_with(&[(1, task)], cfg, runs, jobs, out, on_run, &|t| {
+    progress: &dyn crate::Progress,
+) -> Result<Vec<EpisodeMean>, ExperimentError> {
+    experiment_with(&[(1, task)], cfg, runs, jobs, out, progress, &|t| {
         Ok(Box::new(AutoTeacher::new(t)?))
     })
 }
 
 /// A teacher of one task for one run (built in the thread that runs it).
 pub type MakeTeacher<'t> =
-    dyn Fn(&'t GroundTask) -> Result<Box<dyn Teacher + 't>, String> + Sync + 't;
+    dyn Fn(&'t GroundTask) -> Result<Box<dyn Teacher + 't>, RlError> + Sync + 't;
+
+/// A line of `episodes.csv`.
+#[derive(serde::Serialize)]
+struct EpisodeRow<'a> {
+    instance: &'a str,
+    algo: &'a str,
+    run: usize,
+    episode: usize,
+    actions: usize,
+    exploratory: usize,
+    demonstrations: usize,
+    alternatives: usize,
+    confirmations: usize,
+    #[serde(serialize_with = "fmt::display")]
+    reward: f64,
+    #[serde(serialize_with = "fmt::bit")]
+    success: bool,
+    #[serde(serialize_with = "fmt::bit")]
+    dead_end: bool,
+    #[serde(serialize_with = "fmt::display")]
+    vmin: f64,
+    subgoal_actions: usize,
+    refused: usize,
+}
+
+/// A line of `guidance.csv`: what the agent told the teacher.
+#[derive(serde::Serialize)]
+struct GuidanceRow<'a> {
+    instance: &'a str,
+    algo: &'a str,
+    run: usize,
+    episode: usize,
+    guidance: &'a str,
+}
+
+/// A line of `summary.csv`.
+#[derive(serde::Serialize)]
+struct MeanRow<'a> {
+    instance: &'a str,
+    algo: &'a str,
+    episode: usize,
+    runs: usize,
+    #[serde(serialize_with = "fmt::fixed4")]
+    actions: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    exploratory: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    exploratory_se: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    demonstrations: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    demonstrations_se: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    reward: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    reward_se: f64,
+    #[serde(serialize_with = "fmt::fixed4")]
+    success_rate: f64,
+}
 
 /// [`experiment`] on tasks that change during each run (see
 /// [`run_changing`]), with the teachers `make_teacher` builds.
@@ -50,168 +111,142 @@ pub fn experiment_with<'t>(
     runs: usize,
     jobs: usize,
     out: &std::path::Path,
-    on_run: &(dyn Fn() + Sync),
+    progress: &dyn crate::Progress,
     make_teacher: &MakeTeacher<'t>,
-) -> Result<Vec<EpisodeMean>, String> {
-    use rayon::prelude::*;
+) -> Result<Vec<EpisodeMean>, ExperimentError> {
     if runs == 0 || cfg.episodes == 0 {
-        return Err("give at least one run and one episode".into());
+        return Err(ExperimentError::Input(
+            "give at least one run and one episode".into(),
+        ));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    // What is run, on disk before it runs.
-    let p = out.join("config.json");
-    let text = serde_json::to_string_pretty(&cfg.record(tasks, runs)).map_err(|e| e.to_string())?;
-    std::fs::write(&p, text + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
-    let results: Vec<Result<Vec<Episode>, String>> = pool.install(|| {
-        (0..runs)
-            .into_par_iter()
-            .map(|r| {
-                let mut teachers: Vec<Box<dyn Teacher + 't>> = tasks
-                    .iter()
-                    .map(|(_, t)| make_teacher(t))
-                    .collect::<Result<_, _>>()?;
-                let mut refs: Vec<&mut dyn Teacher> = teachers
-                    .iter_mut()
-                    .map(|t| &mut **t as &mut dyn Teacher)
-                    .collect();
-                let res = run_changing(tasks, cfg, r, &mut refs);
-                on_run();
-                let res = res?;
-                // What each run saw and learned, for a closer look.
-                let p = out.join(format!("run-{r}.jsonl"));
-                experience::write(&p, &res.experiences).map_err(|e| e.to_string())?;
-                let (p, text) = match &res.rddl {
-                    Some(rddl) => (out.join(format!("run-{r}.rddl")), rddl.clone()),
-                    None => (
-                        out.join(format!("run-{r}.rules")),
-                        relplan_front::ndr::print(&res.rules),
-                    ),
-                };
-                let tmp = p.with_extension("tmp");
-                std::fs::write(&tmp, text)
-                    .and_then(|_| std::fs::rename(&tmp, &p))
-                    .map_err(|e| format!("{}: {e}", p.display()))?;
-                Ok(res.episodes)
-            })
-            .collect()
-    });
-    let mut all: Vec<Episode> = Vec::new();
-    for r in results {
-        all.extend(r?);
-    }
+    let h = Harness::start(out, jobs, &cfg.record(tasks, runs), progress)?;
+    let run_ids: Vec<usize> = (0..runs).collect();
+    let results: Vec<Vec<Episode>> = h.run(&run_ids, |&r| {
+        let mut teachers: Vec<Box<dyn Teacher + 't>> = tasks
+            .iter()
+            .map(|(_, t)| make_teacher(t))
+            .collect::<Result<_, _>>()?;
+        let mut refs: Vec<&mut dyn Teacher> = teachers
+            .iter_mut()
+            .map(|t| &mut **t as &mut dyn Teacher)
+            .collect();
+        let res = run_changing(tasks, cfg, r, &mut refs)?;
+        // What each run saw and learned, for a closer look.
+        experience::write(&h.path(&format!("run-{r}.jsonl")), &res.experiences)?;
+        match &res.rddl {
+            Some(rddl) => h.write(&format!("run-{r}.rddl"), rddl.as_bytes())?,
+            None => h.write(
+                &format!("run-{r}.rules"),
+                relplan_front::ndr::print(&res.rules).as_bytes(),
+            )?,
+        }
+        Ok(res.episodes)
+    })?;
+    let all: Vec<Episode> = results.into_iter().flatten().collect();
     let means: Vec<EpisodeMean> = (1..=cfg.episodes)
         .map(|ep| {
             let mine: Vec<&Episode> = all.iter().filter(|e| e.episode == ep).collect();
             let stat = |f: &dyn Fn(&Episode) -> f64| {
                 let xs: Vec<f64> = mine.iter().map(|e| f(e)).collect();
-                relplan_task::sim::run::summary(&xs)
+                relplan_task::stats::Summary::of(&xs)
             };
-            let (ex, _, ex_se) = stat(&|e| e.exploratory as f64);
-            let (de, _, de_se) = stat(&|e| e.demonstrations as f64);
-            let (re, _, re_se) = stat(&|e| e.reward);
+            let (ex, de, re) = (
+                stat(&|e| e.exploratory as f64),
+                stat(&|e| e.demonstrations as f64),
+                stat(&|e| e.reward),
+            );
             EpisodeMean {
                 episode: ep,
                 runs: mine.len(),
-                actions: stat(&|e| e.actions as f64).0,
-                exploratory: ex,
-                exploratory_se: ex_se,
-                demonstrations: de,
-                demonstrations_se: de_se,
-                reward: re,
-                reward_se: re_se,
-                success: stat(&|e| e.success as u8 as f64).0,
+                actions: stat(&|e| e.actions as f64).mean,
+                exploratory: ex.mean,
+                exploratory_se: ex.se,
+                demonstrations: de.mean,
+                demonstrations_se: de.se,
+                reward: re.mean,
+                reward_se: re.se,
+                success: stat(&|e| e.success as u8 as f64).mean,
             }
         })
         .collect();
-    let write = |name: &str, text: String| -> Result<(), String> {
-        let p = out.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
-    };
-    let mut csv = String::from(
-        "instance,algo,run,episode,actions,exploratory,demonstrations,alternatives,confirmations,reward,success,dead_end,vmin,subgoal_actions,refused\n",
-    );
-    for e in &all {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            e.instance,
-            cfg.algo.name(),
-            e.run,
-            e.episode,
-            e.actions,
-            e.exploratory,
-            e.demonstrations,
-            e.alternatives,
-            e.confirmations,
-            e.reward,
-            e.success as u8,
-            e.dead_end as u8,
-            e.vmin,
-            e.subgoal_actions,
-            e.refused
-        ));
+    let algo = cfg.algo.name();
+    let rows: Vec<EpisodeRow> = all
+        .iter()
+        .map(|e| EpisodeRow {
+            instance: &e.instance,
+            algo,
+            run: e.run,
+            episode: e.episode,
+            actions: e.actions,
+            exploratory: e.exploratory,
+            demonstrations: e.demonstrations,
+            alternatives: e.alternatives,
+            confirmations: e.confirmations,
+            reward: e.reward,
+            success: e.success,
+            dead_end: e.dead_end,
+            vmin: e.vmin,
+            subgoal_actions: e.subgoal_actions,
+            refused: e.refused,
+        })
+        .collect();
+    h.write_csv("episodes.csv", &rows)?;
+    let rows: Vec<GuidanceRow> = all
+        .iter()
+        .flat_map(|e| {
+            e.guidance.iter().map(move |g| GuidanceRow {
+                instance: &e.instance,
+                algo,
+                run: e.run,
+                episode: e.episode,
+                guidance: g,
+            })
+        })
+        .collect();
+    if rows.is_empty() {
+        h.write("guidance.csv", b"instance,algo,run,episode,guidance\n")?;
+    } else {
+        h.write_csv("guidance.csv", &rows)?;
     }
-    write("episodes.csv", csv)?;
-    // What the agent told the teacher with each request.
-    let mut csv = String::from("instance,algo,run,episode,guidance\n");
-    for e in &all {
-        for g in &e.guidance {
-            csv.push_str(&format!(
-                "{},{},{},{},\"{}\"\n",
-                e.instance,
-                cfg.algo.name(),
-                e.run,
-                e.episode,
-                g.replace('"', "\"\"")
-            ));
-        }
-    }
-    write("guidance.csv", csv)?;
-    let mut csv = String::from(
-        "instance,algo,episode,runs,actions,exploratory,exploratory_se,demonstrations,demonstrations_se,reward,reward_se,success_rate\n",
-    );
     // The instance of each episode (the same in every run).
     let instance_of = |ep: usize| {
         let at = tasks.iter().rev().find(|t| t.0 <= ep).unwrap_or(&tasks[0]);
         at.1.instance.as_str()
     };
-    for m in &means {
-        csv.push_str(&format!(
-            "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}\n",
-            instance_of(m.episode),
-            cfg.algo.name(),
-            m.episode,
-            m.runs,
-            m.actions,
-            m.exploratory,
-            m.exploratory_se,
-            m.demonstrations,
-            m.demonstrations_se,
-            m.reward,
-            m.reward_se,
-            m.success
-        ));
-    }
-    write("summary.csv", csv)?;
-    let svg = out.join("rl.svg");
-    crate::plot::lines(
-        &svg,
-        &format!(
-            "{} on {}: per episode (mean ± se)",
-            cfg.algo.name(),
-            tasks
-                .iter()
-                .map(|t| if t.0 == 1 {
-                    t.1.instance.clone()
-                } else {
-                    format!("{} from episode {}", t.1.instance, t.0)
-                })
-                .collect::<Vec<_>>()
-                .join(", then ")
-        ),
+    let rows: Vec<MeanRow> = means
+        .iter()
+        .map(|m| MeanRow {
+            instance: instance_of(m.episode),
+            algo,
+            episode: m.episode,
+            runs: m.runs,
+            actions: m.actions,
+            exploratory: m.exploratory,
+            exploratory_se: m.exploratory_se,
+            demonstrations: m.demonstrations,
+            demonstrations_se: m.demonstrations_se,
+            reward: m.reward,
+            reward_se: m.reward_se,
+            success_rate: m.success,
+        })
+        .collect();
+    h.write_csv("summary.csv", &rows)?;
+    let title = format!(
+        "{} on {}: per episode (mean ± se)",
+        algo,
+        tasks
+            .iter()
+            .map(|t| if t.0 == 1 {
+                t.1.instance.clone()
+            } else {
+                format!("{} from episode {}", t.1.instance, t.0)
+            })
+            .collect::<Vec<_>>()
+            .join(", then ")
+    );
+    h.plot(
+        "rl.svg",
+        &title,
         "episode",
         "count",
         &[
@@ -231,7 +266,6 @@ pub fn experiment_with<'t>(
             },
         ],
         false,
-    )
-    .map_err(|e| format!("{}: {e}", svg.display()))?;
+    )?;
     Ok(means)
 }

@@ -7,12 +7,50 @@
 //! exactly (by enumerating the step), never estimated by sampling.
 
 pub mod experience;
+pub mod index;
 pub mod lfit;
 pub mod operators;
 pub mod pasula;
 pub mod rl;
+pub mod rules_rddl;
 pub mod select;
+pub mod skeleton;
 pub mod write;
+
+use relplan_task::load::LoadError;
+
+/// Why a model could not be learned, written or measured.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    #[error("no experiences to learn from")]
+    NoExperiences,
+    /// The thesis learner's ω out of its range.
+    #[error("ω = {0} variables: give 1 to 8")]
+    Omega(usize),
+    /// An experience that does not fit the skeleton (which, and why).
+    #[error("{0}")]
+    Mismatch(String),
+    /// The experiences make a problem too large for the learner.
+    #[error("{0}")]
+    TooLarge(String),
+    /// The skeleton cannot be used (its rendered diagnostics, or why).
+    #[error("{0}")]
+    Skeleton(String),
+    /// Learned rules that cannot be written on the skeleton (an action or
+    /// fluent it does not have, a rule RDDL cannot say).
+    #[error("{0}")]
+    Unwritable(String),
+    /// What was written does not read back as meant: a bug.
+    #[error("internal error: {0}")]
+    Internal(String),
+    #[error("{0}")]
+    Experience(#[from] ExperienceError),
+    #[error("{0}")]
+    Load(#[from] LoadError),
+    /// The learned domain does not ground on the true model's instance.
+    #[error("the learned domain does not ground on {instance}: {source}")]
+    Ground { instance: String, source: LoadError },
+}
 
 use experience::{Codec, Experience, ExperienceError};
 use relplan_task::ground::GroundTask;
@@ -98,13 +136,14 @@ pub fn ground_learned(
     paths: &[std::path::PathBuf],
     learned: &str,
     instance: &str,
-) -> Result<GroundTask, String> {
+) -> Result<GroundTask, LoadError> {
     let mut texts: Vec<(String, String)> = vec![("learned.rddl".into(), learned.to_string())];
-    for f in relplan_task::load::files(paths).map_err(|e| e.to_string())? {
+    for f in relplan_task::load::files(paths)? {
         if f.extension().is_none_or(|x| x != "rddl") {
             continue;
         }
-        let text = std::fs::read_to_string(&f).map_err(|e| format!("{}: {e}", f.display()))?;
+        let text = std::fs::read_to_string(&f)
+            .map_err(|e| LoadError::Io(format!("{}: {e}", f.display())))?;
         let has_domain = relplan_front::syntax::parser::split_blocks(&text)
             .iter()
             .any(|&(a, b)| text[a..b].trim_start().starts_with("domain"));
@@ -116,7 +155,7 @@ pub fn ground_learned(
         .iter()
         .map(|(a, b)| (a.as_str(), b.as_str()))
         .collect();
-    relplan_task::load::load_texts(&refs, instance).map_err(|e| e.to_string())
+    relplan_task::load::load_texts(&refs, instance)
 }
 
 /// [`variational_distance`] between the true task and a learned RDDL
@@ -126,14 +165,13 @@ pub fn learned_distance(
     learned: &str,
     truth: &GroundTask,
     exps: &[Experience],
-) -> Result<f64, String> {
-    let model = ground_learned(paths, learned, &truth.instance).map_err(|e| {
-        format!(
-            "the learned domain does not ground on {}: {e}",
-            truth.instance
-        )
-    })?;
-    let (d, _) = variational_distance(truth, &model, exps).map_err(|e| e.to_string())?;
+) -> Result<f64, LearnError> {
+    let model =
+        ground_learned(paths, learned, &truth.instance).map_err(|source| LearnError::Ground {
+            instance: truth.instance.clone(),
+            source,
+        })?;
+    let (d, _) = variational_distance(truth, &model, exps)?;
     Ok(d)
 }
 
@@ -160,11 +198,10 @@ pub fn distance_on_fresh(
     truth: &GroundTask,
     model: Model<'_>,
     steps: usize,
-) -> Result<(f64, usize), String> {
-    let fresh = experience::record_random(truth, steps, EVAL_SEED, &mut || {})
-        .map_err(|e| e.to_string())?;
+) -> Result<(f64, usize), LearnError> {
+    let fresh = experience::record_random(truth, steps, EVAL_SEED, &mut || {})?;
     let d = match model {
-        Model::Rules(rules) => rules_distance(truth, rules, &fresh).map_err(|e| e.to_string())?,
+        Model::Rules(rules) => rules_distance(truth, rules, &fresh)?,
         Model::Rddl { paths, text } => learned_distance(paths, text, truth, &fresh)?,
     };
     Ok((d, fresh.len()))

@@ -29,12 +29,13 @@
 //! merging by hill-climbing and Rprop parameters (counts are used, libPRADA's
 //! choice when p_min = 0), and the random operator schedule.
 
-use super::experience::Experience;
+use crate::experience::Experience;
+use crate::LearnError;
 use relplan_front::ndr::{Atom, Literal, NdrRule, Outcome, OutcomeKind, RuleFile, Term};
 use rustc_hash::FxHashMap;
 
 /// The learner's parameters (the libPRADA demo's defaults).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct Params {
     pub alpha: f64,
     pub p_min: f64,
@@ -257,9 +258,9 @@ pub fn learn(
     exps: &[Experience],
     params: &Params,
     on_step: &mut dyn FnMut(usize, f64),
-) -> Result<Learned, String> {
+) -> Result<Learned, LearnError> {
     if exps.is_empty() {
-        return Err("no experiences to learn from".into());
+        return Err(LearnError::NoExperiences);
     }
     let split;
     let exps = if params.per_object {
@@ -724,7 +725,7 @@ impl Learner {
         out
     }
 
-    fn search(&mut self, on_step: &mut dyn FnMut(usize, f64)) -> Result<Learned, String> {
+    fn search(&mut self, on_step: &mut dyn FnMut(usize, f64)) -> Result<Learned, LearnError> {
         let mut rules: Vec<Rule> = Vec::new();
         let mut best = self.score(&rules);
         let mut tried_explain = vec![false; self.exps.len()];

@@ -20,8 +20,9 @@
 //! chosen leaves with their parents, pruning leaves until nothing changes.
 //! Both stop at the deadline with the best set so far.
 
-use super::lfit::{Ground, Obj, Params};
-use super::operators::{Act, Operator};
+use crate::index::{GExp, Ground, Obj};
+use crate::lfit::Params;
+use crate::operators::{Act, Operator};
 use rustc_hash::FxHashSet;
 use std::time::Instant;
 
@@ -38,7 +39,7 @@ struct Inst {
 
 /// Does `o` apply to the ground fluent `args` of its head in experience
 /// `e`? Variables bind distinct objects.
-pub fn covers(g: &Ground, o: &Operator, e: &super::lfit::GExp, args: &[Obj]) -> bool {
+pub fn covers(g: &Ground, o: &Operator, e: &GExp, args: &[Obj]) -> bool {
     const FREE: Obj = Obj::MAX;
     let nv = o.var_types.len();
     let mut bind: Vec<Obj> = vec![FREE; nv];

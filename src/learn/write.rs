@@ -2,7 +2,7 @@
 //! before it is returned: Pasula's rules as libPRADA's rules, as PPDDL or
 //! as RDDL on a skeleton.
 
-use crate::operators::Skeleton;
+use crate::skeleton::Skeleton;
 use relplan_front::ndr::RuleFile;
 use std::path::Path;
 
@@ -87,10 +87,10 @@ pub fn rules_text(
         }
         RulesFormat::Rddl => {
             let skel = skeleton.ok_or(WriteError::NoSkeleton)?;
-            crate::operators::rules_to_rddl(skel, rules, header).map_err(|reason| {
+            crate::rules_rddl::rules_to_rddl(skel, rules, header).map_err(|e| {
                 WriteError::Unwritable {
                     format: "RDDL",
-                    reason,
+                    reason: e.to_string(),
                 }
             })
         }

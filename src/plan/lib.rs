@@ -24,37 +24,24 @@ pub use thts::{Backup, Config, IdsLeaf, Initializer, Recommendation, Thts};
 pub use vi::ValueIteration;
 
 /// Why a planner cannot run on a task.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
+    #[error("unknown planner `{0}` (expected one of: {list})", list = PLANNERS.join(", "))]
     UnknownPlanner(String),
     /// The planner does not support something in the task.
+    #[error("not supported: {0}")]
     Unsupported(String),
     /// The instance is too large for the planner's limits.
+    #[error("instance too large: {0}")]
     TooLarge(String),
-    Sim(relplan_task::sim::SimError),
-}
-
-impl std::fmt::Display for PlanError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            PlanError::UnknownPlanner(p) => write!(
-                f,
-                "unknown planner `{p}` (expected one of: {})",
-                PLANNERS.join(", ")
-            ),
-            PlanError::Unsupported(w) => write!(f, "not supported: {w}"),
-            PlanError::TooLarge(w) => write!(f, "instance too large: {w}"),
-            PlanError::Sim(e) => write!(f, "simulation error while planning: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for PlanError {}
-
-impl From<relplan_task::sim::SimError> for PlanError {
-    fn from(e: relplan_task::sim::SimError) -> Self {
-        PlanError::Sim(e)
-    }
+    #[error("simulation error while planning: {0}")]
+    Sim(#[from] relplan_task::sim::SimError),
+    /// The task's DBN cannot carry a factored belief (PRADA on it).
+    #[error("not supported: {0}")]
+    Belief(#[from] relplan_task::sim::belief::BeliefError),
+    /// PRADA's model refused the goal or the belief.
+    #[error("not supported: {0}")]
+    Prada(#[from] prada::PradaError),
 }
 
 relplan_front::choices! {

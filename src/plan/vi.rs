@@ -450,15 +450,7 @@ impl<'a> Regret<'a> {
 
     /// Mean, standard deviation and standard error over the rounds.
     pub fn summary(&self) -> (f64, f64, f64) {
-        let r = &self.per_round;
-        let n = r.len().max(1) as f64;
-        let mean = r.iter().sum::<f64>() / n;
-        let sd = if r.len() > 1 {
-            (r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-        } else {
-            0.0
-        };
-        (mean, sd, sd / n.sqrt())
+        relplan_task::stats::summary(&self.per_round)
     }
 
     /// The regret over the rounds so far.

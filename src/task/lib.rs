@@ -11,5 +11,6 @@
 pub mod ground;
 pub mod load;
 pub mod sim;
+pub mod stats;
 pub mod summary;
 pub mod to_ppddl;

@@ -68,7 +68,32 @@ fn micro_text(m: i64) -> String {
 }
 
 /// The state parents of codes once the actions are fixed.
-fn state_parents(codes: &[&crate::ground::Code]) -> Result<Vec<usize>, String> {
+/// What a grounded task has that PPDDL cannot express.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Unsupported {
+    #[error("it has non-boolean state or action fluents; PPDDL has only boolean predicates")]
+    NotBoolean,
+    #[error("it has interm fluents, which PPDDL cannot express")]
+    Interms,
+    #[error("it is a POMDP (observation fluents); PPDDL is fully observable")]
+    Pomdp,
+    #[error("a cpf samples something other than a Bernoulli at a leaf, or reads next values")]
+    NotLeafBernoulli,
+    #[error("the reward is random; PPDDL rewards are fixed per action and state")]
+    RandomReward,
+    #[error("a cpf or the reward reads next-state values, which PPDDL cannot express")]
+    ReadsNext,
+    /// Code that cannot be evaluated on a row of its parents' values
+    /// (which code: a cpf, a constraint or a reward term).
+    #[error("{0} cannot be evaluated")]
+    Unevaluable(&'static str),
+    #[error("a cpf, reward term or constraint depends on {0} state fluents (at most {MAX_PARENTS} can be written out as PPDDL conditions)")]
+    TooManyParents(usize),
+    #[error("its {actions} actions with max-nondef-actions = {max} make more than {MAX_ACTIONS} action sets, each of which would be a PPDDL action")]
+    TooManyActionSets { actions: usize, max: usize },
+}
+
+fn state_parents(codes: &[&crate::ground::Code]) -> Result<Vec<usize>, Unsupported> {
     let mut out = Vec::new();
     for c in codes {
         for r in c.refs() {
@@ -79,25 +104,15 @@ fn state_parents(codes: &[&crate::ground::Code]) -> Result<Vec<usize>, String> {
                     }
                 }
                 Op::Action(_) => {}
-                Op::Interm(_) => {
-                    return Err("it has interm fluents, which PPDDL cannot express".into())
-                }
-                Op::Next(_) => {
-                    return Err(
-                        "a cpf or the reward reads next-state values, which PPDDL cannot express"
-                            .into(),
-                    )
-                }
+                Op::Interm(_) => return Err(Unsupported::Interms),
+                Op::Next(_) => return Err(Unsupported::ReadsNext),
                 _ => {}
             }
         }
     }
     out.sort();
     if out.len() > MAX_PARENTS {
-        return Err(format!(
-            "a cpf, reward term or constraint depends on {} state fluents (at most {MAX_PARENTS} can be written out as PPDDL conditions)",
-            out.len()
-        ));
+        return Err(Unsupported::TooManyParents(out.len()));
     }
     Ok(out)
 }
@@ -125,7 +140,7 @@ fn conj(task: &GroundTask, parents: &[usize], row: usize) -> String {
 /// The legal sets of at most `max` actions (noop first), as index lists:
 /// those that some state allows is not decided here; each gets the
 /// precondition the constraints give it.
-fn action_sets(n: usize, max: usize) -> Result<Vec<Vec<usize>>, String> {
+fn action_sets(n: usize, max: usize) -> Result<Vec<Vec<usize>>, Unsupported> {
     let mut out: Vec<Vec<usize>> = vec![Vec::new()];
     let mut frontier: Vec<Vec<usize>> = vec![Vec::new()];
     for _ in 0..max.min(n) {
@@ -140,9 +155,7 @@ fn action_sets(n: usize, max: usize) -> Result<Vec<Vec<usize>>, String> {
         }
         out.extend(next.iter().cloned());
         if out.len() > MAX_ACTIONS {
-            return Err(format!(
-                "its {n} actions with max-nondef-actions = {max} make more than {MAX_ACTIONS} action sets, each of which would be a PPDDL action"
-            ));
+            return Err(Unsupported::TooManyActionSets { actions: n, max });
         }
         frontier = next;
     }
@@ -150,25 +163,21 @@ fn action_sets(n: usize, max: usize) -> Result<Vec<Vec<usize>>, String> {
 }
 
 /// Translates a grounded task, or says why PPDDL cannot express it.
-pub fn translate(task: &GroundTask) -> Result<String, String> {
+pub fn translate(task: &GroundTask) -> Result<String, Unsupported> {
     if !task.is_boolean() {
-        return Err(
-            "it has non-boolean state or action fluents; PPDDL has only boolean predicates".into(),
-        );
+        return Err(Unsupported::NotBoolean);
     }
     if !task.interms.is_empty() {
-        return Err("it has interm fluents, which PPDDL cannot express".into());
+        return Err(Unsupported::Interms);
     }
     if !task.observs.is_empty() {
-        return Err("it is a POMDP (observation fluents); PPDDL is fully observable".into());
+        return Err(Unsupported::Pomdp);
     }
     if !crate::sim::exact_form(task) {
-        return Err(
-            "a cpf samples something other than a Bernoulli at a leaf, or reads next values".into(),
-        );
+        return Err(Unsupported::NotLeafBernoulli);
     }
     if task.reward.iter().any(|c| c.is_random()) {
-        return Err("the reward is random; PPDDL rewards are fixed per action and state".into());
+        return Err(Unsupported::RandomReward);
     }
     let max = task
         .max_nondef_actions
@@ -230,7 +239,7 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
                 }
                 let v = sim
                     .probability(&c.code.ops, &state, &acts)
-                    .ok_or("a constraint cannot be evaluated")?;
+                    .ok_or(Unsupported::Unevaluable("a constraint"))?;
                 if v == 0.0 {
                     if ps.is_empty() {
                         never = true;
@@ -266,7 +275,7 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
                 }
                 let p = sim
                     .probability(&c.ops, &state, &acts)
-                    .ok_or("a cpf cannot be evaluated")?;
+                    .ok_or(Unsupported::Unevaluable("a cpf"))?;
                 let pm = micro(p);
                 let own = ps.iter().position(|&j| j == i).map(|b| (row >> b) & 1 == 1);
                 let eff = match (own, pm) {
@@ -297,7 +306,7 @@ pub fn translate(task: &GroundTask) -> Result<String, String> {
                 }
                 let r = sim
                     .probability(&c.ops, &state, &acts)
-                    .ok_or("a reward term cannot be evaluated")?;
+                    .ok_or(Unsupported::Unevaluable("a reward term"))?;
                 let text = short(r.abs());
                 if text == "0" {
                     continue;

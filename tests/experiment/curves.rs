@@ -18,7 +18,7 @@ fn learning_curve_writes_its_files_and_falls() {
         jobs: 2,
         out: dir.clone(),
     };
-    let pts = relplan_experiment::curves::learning_curve(&t, &cfg, &|| {}).unwrap();
+    let pts = relplan_experiment::curves::learning_curve(&t, &cfg, &()).unwrap();
     assert_eq!(pts.len(), 2);
     assert!(
         pts[1].mean < pts[0].mean,
@@ -37,7 +37,7 @@ fn learning_curve_writes_its_files_and_falls() {
     let svg = std::fs::read_to_string(dir.join("curve.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("pasula"));
     // Same seed, same curve.
-    let again = relplan_experiment::curves::learning_curve(&t, &cfg, &|| {}).unwrap();
+    let again = relplan_experiment::curves::learning_curve(&t, &cfg, &()).unwrap();
     assert_eq!(
         again.iter().map(|p| p.mean.to_bits()).collect::<Vec<_>>(),
         pts.iter().map(|p| p.mean.to_bits()).collect::<Vec<_>>()

@@ -17,7 +17,7 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
         ..Default::default()
     };
     let dir = std::env::temp_dir().join(format!("relplan-rl-{}", std::process::id()));
-    let a = rl::experiment(&task, &cfg, 2, 2, &dir, &|| {}).unwrap();
+    let a = rl::experiment(&task, &cfg, 2, 2, &dir, &()).unwrap();
     let csv = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 4);
     assert!(std::fs::read_to_string(dir.join("rl.svg"))
@@ -52,7 +52,7 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     assert_eq!(c["constant_cost"], cfg.constant_cost);
     assert_eq!(c["dead_end_tries"], cfg.dead_end_tries);
     assert_eq!(c["give_up"], cfg.give_up);
-    let b = rl::experiment(&task, &cfg, 2, 1, &dir, &|| {}).unwrap();
+    let b = rl::experiment(&task, &cfg, 2, 1, &dir, &()).unwrap();
     assert_eq!(
         a.iter()
             .map(|m| (m.actions.to_bits(), m.reward.to_bits()))

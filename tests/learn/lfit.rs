@@ -4,7 +4,8 @@
 
 use relplan_learn::experience::{self, Experience};
 use relplan_learn::lfit::{self, Params};
-use relplan_learn::operators::{Act, Operator, Skeleton};
+use relplan_learn::operators::{Act, Operator};
+use relplan_learn::skeleton::Skeleton;
 use relplan_task::ground::GroundTask;
 use std::path::PathBuf;
 
@@ -276,6 +277,11 @@ fn experiences_the_skeleton_does_not_declare_are_refused() {
         panic!("accepted")
     };
     assert!(
+        matches!(err, relplan_learn::LearnError::Mismatch(_)),
+        "{err}"
+    );
+    let err = err.to_string();
+    assert!(
         err.contains("flying(l-1-1)") && err.contains("experience 1"),
         "{err}"
     );
@@ -289,7 +295,11 @@ fn experiences_the_skeleton_does_not_declare_are_refused() {
     let Err(err) = lfit::learn(&bad, &skel, &Params::default(), &mut |_, _| {}) else {
         panic!("accepted")
     };
-    assert!(err.contains("teleport(l-1-1)"), "{err}");
+    assert!(
+        matches!(err, relplan_learn::LearnError::Mismatch(_)),
+        "{err}"
+    );
+    assert!(err.to_string().contains("teleport(l-1-1)"), "{err}");
 }
 
 /// Compares NDR rules' ground semantics with their RDDL translation on the
@@ -304,7 +314,7 @@ fn rules_and_rddl_agree(
     use relplan_front::ndr::semantics::{transition, NState};
     use std::collections::BTreeMap;
     let truth = load(dir, instance);
-    let text = relplan_learn::operators::rules_to_rddl(&skeleton(dir), rules, "").unwrap();
+    let text = relplan_learn::rules_rddl::rules_to_rddl(&skeleton(dir), rules, "").unwrap();
     let model = relplan_learn::ground_learned(&[root().join(dir)], &text, instance).unwrap();
     let codec = experience::Codec::new(&model).unwrap();
     let mut sim = relplan_task::sim::Simulator::new(&model);

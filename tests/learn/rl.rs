@@ -1024,7 +1024,8 @@ fn the_learner_and_planner_limits_reach_the_loop() {
         ..cfg.clone()
     };
     let err = rl::run(&task, &tiny, 0, &mut teacher).unwrap_err();
-    assert!(err.contains("more than 1 states"), "{err}");
+    assert!(matches!(err, rl::RlError::TooManyStates(1)), "{err}");
+    assert!(err.to_string().contains("more than 1 states"), "{err}");
 }
 
 /// Where nothing is legal (a flat tire, no spare loaded and none where
@@ -1419,7 +1420,8 @@ fn rex_d_learns_with_the_thesis_learner() {
     };
     let mut teacher = AutoTeacher::new(&task).unwrap();
     let err = rl::run(&task, &vmin, 0, &mut teacher).unwrap_err();
-    assert!(err.contains("R_max"), "{err}");
+    assert!(matches!(err, rl::RlError::Setup(_)), "{err}");
+    assert!(err.to_string().contains("R_max"), "{err}");
 }
 
 /// The automated teacher signals a dead end where the goal can no longer

@@ -408,9 +408,12 @@ fn goals_parse_and_steer_both_models() {
             lit(true, "handempty", &[]),
         ]
     );
-    assert!(parse_goal("dirty(a1").unwrap_err().contains("expected `)`"));
-    assert!(parse_goal("  ").is_err());
-    assert!(parse_goal("(a1)").is_err());
+    use relplan_plan::prada::GoalError;
+    let unclosed = parse_goal("dirty(a1").unwrap_err();
+    assert_eq!(unclosed, GoalError::Unclosed("dirty".into()));
+    assert!(unclosed.to_string().contains("expected `)`"));
+    assert_eq!(parse_goal("  "), Err(GoalError::Empty));
+    assert!(matches!(parse_goal("(a1)"), Err(GoalError::NotALiteral(_))));
     // On the DBN of areas.rddl, wiping a1 cleans it with 0.5: one step
     // toward the goal "a1 clean" is worth 0.5, a second one 0.75.
     let t = areas("areas_2");

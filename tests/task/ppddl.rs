@@ -732,7 +732,7 @@ fn rddl_to_ppddl_refuses_what_ppddl_cannot_say() {
     let refuse = |files: &[PathBuf], why: &str| {
         let task = relplan_task::load::load(files, None).unwrap();
         let e = relplan_task::to_ppddl::translate(&task).unwrap_err();
-        assert!(e.contains(why), "{}: {e}", files[0].display());
+        assert!(e.to_string().contains(why), "{}: {e}", files[0].display());
     };
     let b = crate::common::root().join("../shared/corpus/rddl/ippc2011/elevators/pomdp");
     refuse(&[b.join("domain.rddl"), b.join("instance1.rddl")], "POMDP");

@@ -20,9 +20,9 @@ pub fn learn(
     instances: &[String],
     per_action: usize,
     repeat: usize,
-) -> Result<String, String> {
+) -> Result<String, crate::CliError> {
     use relplan_learn::{experience, lfit, operators};
-    let skel = operators::Skeleton::from_paths(&[domain.to_path_buf()])?;
+    let skel = relplan_learn::skeleton::Skeleton::from_paths(&[domain.to_path_buf()])?;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -30,11 +30,9 @@ pub fn learn(
         repeat.max(1)
     );
     for instance in instances {
-        let task = relplan_task::load::load(&[domain.to_path_buf()], Some(instance))
-            .map_err(|e| e.message())?;
+        let task = relplan_task::load::load(&[domain.to_path_buf()], Some(instance))?;
         let n = per_action * task.actions.len();
-        let exps =
-            experience::record_random(&task, n, 0xBE7C, &mut || {}).map_err(|e| e.to_string())?;
+        let exps = experience::record_random(&task, n, 0xBE7C, &mut || {})?;
         let params = lfit::Params::default();
         let mut times = Vec::new();
         let mut last = None;
@@ -50,8 +48,7 @@ pub fn learn(
             continue;
         };
         let text = operators::to_rddl(&skel, &ground, &learned.operators, "")?;
-        let test =
-            experience::record_random(&task, 500, 0x7E57, &mut || {}).map_err(|e| e.to_string())?;
+        let test = experience::record_random(&task, 500, 0x7E57, &mut || {})?;
         let d = relplan_learn::learned_distance(&[domain.to_path_buf()], &text, &task, &test)?;
         let _ = writeln!(
             out,

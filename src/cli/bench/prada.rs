@@ -21,12 +21,11 @@ pub fn prada(
     dbn_samples: usize,
     horizon: usize,
     repeat: usize,
-) -> Result<String, String> {
+) -> Result<String, crate::CliError> {
     use relplan_plan::prada::{prada, BeliefModel, DbnModel, Params, RuleModel};
-    let task = relplan_task::load::load(&[domain.to_path_buf()], Some(instance))
-        .map_err(|e| e.message())?;
-    let rules =
-        relplan_front::ndr::read_checked(&domain.join("cleaning.rules")).map_err(|e| e.0)?;
+    let task = relplan_task::load::load(&[domain.to_path_buf()], Some(instance))?;
+    let rules = relplan_front::ndr::read_checked(&domain.join("cleaning.rules"))
+        .map_err(|e| crate::CliError::Rendered(e.to_string()))?;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -36,7 +35,7 @@ pub fn prada(
         task.actions.len(),
         repeat.max(1)
     );
-    let time = |model: &mut dyn BeliefModel, n: usize| -> Result<(f64, f64), String> {
+    let time = |model: &mut dyn BeliefModel, n: usize| -> Result<(f64, f64), crate::CliError> {
         let b = model.belief_of(&task.init);
         let params = Params {
             samples: n,
@@ -59,7 +58,7 @@ pub fn prada(
         times.sort_by(f64::total_cmp);
         Ok((times[times.len() / 2], value))
     };
-    let mut rm = RuleModel::new(&task, &rules).map_err(|e| e.to_string())?;
+    let mut rm = RuleModel::new(&task, &rules)?;
     let (t, v) = time(&mut rm, samples)?;
     let _ = writeln!(
         out,
@@ -70,7 +69,7 @@ pub fn prada(
         rm.ground_rules().len(),
         (samples * horizon) as f64 / t
     );
-    let mut dm = DbnModel::new(&task).map_err(|e| e.to_string())?;
+    let mut dm = DbnModel::new(&task)?;
     let (t, v) = time(&mut dm, dbn_samples)?;
     let scaled = t * samples as f64 / dbn_samples.max(1) as f64;
     let _ = writeln!(

@@ -150,8 +150,7 @@ pub fn run(args: BenchArgs) -> CliResult {
             per_action,
             repeat,
         } => {
-            let report = bench::learn(&domain, &instances, per_action, repeat.max(1))
-                .map_err(CliError::Input)?;
+            let report = bench::learn(&domain, &instances, per_action, repeat.max(1))?;
             print!("{report}");
         }
         BenchWhat::Prada {
@@ -169,8 +168,7 @@ pub fn run(args: BenchArgs) -> CliResult {
                 dbn_samples,
                 horizon,
                 repeat.max(1),
-            )
-            .map_err(CliError::Input)?;
+            )?;
             print!("{report}");
         }
         BenchWhat::Sim { shared, seconds } => {

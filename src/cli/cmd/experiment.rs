@@ -4,7 +4,6 @@
 use crate::error::{CliError, CliResult};
 use crate::progress;
 use clap::Subcommand;
-use relplan_experiment::cleaning::ExperimentError;
 use std::path::PathBuf;
 
 #[derive(Subcommand, Debug)]
@@ -80,10 +79,7 @@ fn cleaning(args: CleaningArgs) -> CliResult {
     let bar = progress::Bar(progress::bar(0, "cleaning", "runs"));
     let sums = relplan_experiment::cleaning::cleaning(&cfg, &bar);
     bar.0.finish_and_clear();
-    let sums = sums.map_err(|e| match e {
-        ExperimentError::Input(m) => CliError::Usage(m),
-        e => CliError::Sim(e.to_string()),
-    })?;
+    let sums = sums?;
     println!(
         "{:>6}  {:<10} {:>5} {:>10} {:>8} {:>8} {:>8}",
         "areas", "strategy", "runs", "actions", "se", "cleaned", "groups"

@@ -67,11 +67,11 @@ pub fn run(args: LearnArgs) -> CliResult {
 }
 
 fn read_experiences(path: &Path) -> Result<Vec<experience::Experience>, CliError> {
-    experience::read(path).map_err(|e| CliError::Rendered(e.to_string()))
+    Ok(experience::read(path)?)
 }
 
-fn skeleton(paths: &[PathBuf]) -> Result<operators::Skeleton, CliError> {
-    operators::Skeleton::from_paths(paths).map_err(CliError::Rendered)
+fn skeleton(paths: &[PathBuf]) -> Result<relplan_learn::skeleton::Skeleton, CliError> {
+    Ok(relplan_learn::skeleton::Skeleton::from_paths(paths)?)
 }
 
 /// `--eval`: the distance of the learned model (rules, or an RDDL domain
@@ -91,8 +91,7 @@ fn evaluate(
         (None, Some(text)) => Model::Rddl { paths, text },
         (None, None) => return Ok(()),
     };
-    let (d, n) = relplan_learn::distance_on_fresh(&truth, model, args.eval_steps)
-        .map_err(CliError::Input)?;
+    let (d, n) = relplan_learn::distance_on_fresh(&truth, model, args.eval_steps)?;
     println!(
         "average variational distance to {} on {n} fresh experiences: {d:.4}",
         truth.instance
@@ -116,7 +115,7 @@ fn learn_lfit(args: LearnArgs) -> CliResult {
         bar.set_position(done as u64);
     });
     bar.finish_and_clear();
-    let (learned, ground) = learned.map_err(CliError::Input)?;
+    let (learned, ground) = learned?;
     let header = format!(
         "Learned by `relplan learn --learner lfit` from {} experiences ({}):\n{} operators selected from {} candidates.\n{}",
         exps.len(),
@@ -130,8 +129,7 @@ fn learn_lfit(args: LearnArgs) -> CliResult {
             .collect::<Vec<_>>()
             .join("\n")
     );
-    let text = operators::to_rddl(&skel, &ground, &learned.operators, &header)
-        .map_err(CliError::Internal)?;
+    let text = operators::to_rddl(&skel, &ground, &learned.operators, &header)?;
     write_file(&args.output, &text)?;
     println!(
         "learned {} operators ({} candidates) from {} experiences in {:.2} s{} (score {:.4}); wrote {}",
@@ -177,7 +175,7 @@ fn learn_pasula(args: LearnArgs) -> CliResult {
         bar.tick();
     });
     bar.finish_and_clear();
-    let learned = learned.map_err(CliError::Input)?;
+    let learned = learned?;
     let stem = args
         .output
         .file_stem()

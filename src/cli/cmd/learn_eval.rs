@@ -1,7 +1,7 @@
 //! `relplan learn-eval`: learning curves, as CSV and SVG.
 
 use crate::args::LfitArgs;
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use crate::progress;
 use relplan_learn::rl::LearnerKind;
 use std::path::PathBuf;
@@ -62,15 +62,10 @@ pub fn run(args: LearnEvalArgs) -> CliResult {
         jobs: jobs(args.jobs),
         out: args.output.clone(),
     };
-    let bar = progress::bar(
-        (cfg.learners.len() * cfg.sizes.len() * cfg.runs) as u64,
-        "learning curve",
-        "runs",
-    );
-    let tick = || bar.inc(1);
-    let points = relplan_experiment::curves::learning_curve(&task, &cfg, &tick);
-    bar.finish_and_clear();
-    let points = points.map_err(CliError::usage)?;
+    let bar = progress::Bar(progress::bar(0, "learning curve", "runs"));
+    let points = relplan_experiment::curves::learning_curve(&task, &cfg, &bar);
+    bar.0.finish_and_clear();
+    let points = points?;
     println!(
         "{}: distance of the learned model on {} fresh experiences",
         task.instance, cfg.test

@@ -157,8 +157,7 @@ pub fn run(args: RlArgs) -> CliResult {
             let alpha = args
                 .alpha
                 .unwrap_or(relplan_learn::lfit::Params::default().alpha);
-            let setup =
-                rl::thesis::Setup::from_files(&args.domain, alpha).map_err(CliError::Rendered)?;
+            let setup = rl::thesis::Setup::from_files(&args.domain, alpha)?;
             rl::Learner::Thesis(std::sync::Arc::new(setup))
         }
     };
@@ -189,16 +188,11 @@ pub fn run(args: RlArgs) -> CliResult {
         planner: args.planner,
         ..Default::default()
     };
-    let bar = if human {
+    let bar = progress::Bar(if human {
         indicatif::ProgressBar::hidden()
     } else {
-        progress::bar(
-            args.runs as u64,
-            &format!("{} on {}", args.algo, task.instance),
-            "runs",
-        )
-    };
-    let tick = || bar.inc(1);
+        progress::bar(0, &format!("{} on {}", args.algo, task.instance), "runs")
+    });
     let means = if human {
         // One run at a time, all on this terminal.
         relplan_experiment::rl::experiment_with(
@@ -207,7 +201,7 @@ pub fn run(args: RlArgs) -> CliResult {
             args.runs,
             1,
             &args.output,
-            &tick,
+            &bar,
             &|t| {
                 let t = rl::TerminalTeacher::new(t, SharedStdin::default(), std::io::stdout())?;
                 Ok(Box::new(t))
@@ -220,12 +214,12 @@ pub fn run(args: RlArgs) -> CliResult {
             args.runs,
             crate::cmd::learn_eval::jobs(args.jobs),
             &args.output,
-            &tick,
+            &bar,
             &|t| Ok(Box::new(rl::AutoTeacher::new(t)?)),
         )
     };
-    bar.finish_and_clear();
-    let means = means.map_err(CliError::Sim)?;
+    bar.0.finish_and_clear();
+    let means = means?;
     println!(
         "{} on {}, {} runs (means per episode)",
         args.algo, task.instance, args.runs

@@ -170,7 +170,19 @@ fn number(p: f64) -> String {
 }
 
 /// The PPDDL domain `name` of a rule set.
-pub fn to_ppddl(f: &RuleFile, name: &str) -> Result<String, String> {
+/// What a rule file says that a PPDDL domain cannot.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ToPpddlError {
+    /// A rule's action has a constant argument (the rule, as written).
+    #[error("the rule for `{0}` has a constant among the action's arguments; PPDDL action parameters are variables")]
+    ConstantArgument(String),
+    /// An action with rules of `n - 1` and `n` arguments, where not every
+    /// `n`-argument rule is a per-object rule.
+    #[error("`{action}` has rules with {} and {n} arguments, and not every rule with {n} ends in a variable (a per-object rule)", n - 1)]
+    MixedArities { action: String, n: usize },
+}
+
+pub fn to_ppddl(f: &RuleFile, name: &str) -> Result<String, ToPpddlError> {
     let mut preds: BTreeMap<String, usize> = BTreeMap::new();
     let mut constants: Vec<String> = Vec::new();
     let mut note = |a: &Atom| {
@@ -187,10 +199,7 @@ pub fn to_ppddl(f: &RuleFile, name: &str) -> Result<String, String> {
     let mut actions: BTreeMap<(String, usize), Vec<&NdrRule>> = BTreeMap::new();
     for r in f.rules.iter().filter(|r| !r.is_default()) {
         if r.action.args.iter().any(|t| matches!(t, Term::Const(_))) {
-            return Err(format!(
-                "the rule for `{}` has a constant among the action's arguments; PPDDL action parameters are variables",
-                super::atom_text(&r.action)
-            ));
+            return Err(ToPpddlError::ConstantArgument(super::atom_text(&r.action)));
         }
         for l in &r.context {
             note(&l.atom);
@@ -249,10 +258,7 @@ pub fn to_ppddl(f: &RuleFile, name: &str) -> Result<String, String> {
                 .iter()
                 .all(|r| matches!(r.action.args.last(), Some(Term::Var(_))));
             if !all_each {
-                return Err(format!(
-                    "`{a}` has rules with {} and {n} arguments, and not every rule with {n} ends in a variable (a per-object rule)",
-                    n - 1
-                ));
+                return Err(ToPpddlError::MixedArities { action: a, n });
             }
             each.insert((a, n - 1), rules);
         }

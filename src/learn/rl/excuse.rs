@@ -27,6 +27,7 @@
 //! literals that depend on the excuse's literal by what the rules need to
 //! give them, so the agent can do its part before it asks.
 
+use super::RlError;
 use petgraph::graphmap::DiGraphMap;
 use relplan_plan::prada::{BeliefModel, GroundRule, RuleModel};
 use relplan_task::ground::{GroundTask, Op};
@@ -286,7 +287,7 @@ pub fn candidates(model: &RuleModel, belief: &[f64], goal: &[Lit], limit: usize)
 /// fluents it reads; the others keep their initial values), `None` when C
 /// reads anything else or is not a conjunction (then there are no
 /// subgoals).
-pub fn goal_literals(task: &GroundTask, g: usize) -> Result<Option<Vec<Lit>>, String> {
+pub fn goal_literals(task: &GroundTask, g: usize) -> Result<Option<Vec<Lit>>, RlError> {
     let code = &task.next_cpfs[g];
     let mut vars: Vec<usize> = Vec::new();
     for op in code.refs() {
@@ -402,7 +403,7 @@ pub fn subgoal(model: &RuleModel, goal: &[Lit], missing: Lit) -> Vec<Lit> {
 /// The guidance of an excuse: "r requires l" when a rule of a planned
 /// action needs the literal in the changed state (the first such action
 /// of the plan), "I don't know how to obtain l" otherwise.
-pub fn guidance(model: &mut RuleModel, belief: &[f64], e: &Excuse) -> Result<Guidance, String> {
+pub fn guidance(model: &mut RuleModel, belief: &[f64], e: &Excuse) -> Result<Guidance, RlError> {
     let mut b = belief.to_vec();
     b[e.literal.0] = e.literal.1 as u8 as f64;
     model.set_start(&b)?;

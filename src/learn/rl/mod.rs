@@ -105,6 +105,8 @@ relplan_front::choices! {
 
 relplan_front::choices! {
     /// The learners, by name.
+    #[derive(serde::Serialize)]
+    #[serde(rename_all = "lowercase")]
     pub enum LearnerKind: "learner" {
         /// Pasula et al.'s NDR rules.
         Pasula = "pasula",
@@ -124,6 +126,40 @@ relplan_front::choices! {
     }
 }
 
+/// Why the learning agent could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RlError {
+    /// The run cannot be set up as asked (what, and why).
+    #[error("{0}")]
+    Setup(String),
+    /// Value iteration on the learned rules reached more states than it may.
+    #[error("more than {0} states")]
+    TooManyStates(usize),
+    /// The teacher could not answer.
+    #[error("the teacher: {0}")]
+    Teacher(String),
+    #[error("{0}")]
+    Learn(#[from] crate::LearnError),
+    #[error("{0}")]
+    Experience(#[from] crate::experience::ExperienceError),
+    #[error("{0}")]
+    Plan(#[from] relplan_plan::PlanError),
+    #[error("{0}")]
+    Prada(#[from] relplan_plan::prada::PradaError),
+    #[error("{0}")]
+    Belief(#[from] relplan_task::sim::belief::BeliefError),
+    #[error("{0}")]
+    Sim(#[from] relplan_task::sim::SimError),
+    #[error("{0}")]
+    Load(#[from] relplan_task::load::LoadError),
+}
+
+/// A change written wrongly (`--vmin-at`, `--change-at`): what was given
+/// and what was expected.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct BadChange(String);
+
 /// A change of V_min during a run (`--vmin-at 21:2.2`): from episode
 /// `episode` (1-based) on, V_min is `vmin`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,8 +169,8 @@ pub struct VminChange {
 }
 
 impl std::str::FromStr for VminChange {
-    type Err = String;
-    fn from_str(x: &str) -> Result<VminChange, String> {
+    type Err = BadChange;
+    fn from_str(x: &str) -> Result<VminChange, BadChange> {
         let parsed = x.split_once(':').and_then(|(e, v)| {
             Some((
                 e.trim().parse::<usize>().ok()?,
@@ -145,9 +181,9 @@ impl std::str::FromStr for VminChange {
             Some((episode, vmin)) if episode >= 1 && vmin.is_finite() => {
                 Ok(VminChange { episode, vmin })
             }
-            _ => Err(format!(
+            _ => Err(BadChange(format!(
                 "V_min changes are EPISODE:VALUE pairs such as 21:2.2, not `{x}`"
-            )),
+            ))),
         }
     }
 }
@@ -162,8 +198,8 @@ pub struct TaskChange {
 }
 
 impl std::str::FromStr for TaskChange {
-    type Err = String;
-    fn from_str(x: &str) -> Result<TaskChange, String> {
+    type Err = BadChange;
+    fn from_str(x: &str) -> Result<TaskChange, BadChange> {
         let parsed = x
             .split_once(':')
             .and_then(|(e, p)| Some((e.trim().parse::<usize>().ok()?, p.trim())));
@@ -172,9 +208,9 @@ impl std::str::FromStr for TaskChange {
                 episode,
                 problem: p.to_string(),
             }),
-            _ => Err(format!(
+            _ => Err(BadChange(format!(
                 "task changes are EPISODE:PROBLEM pairs with EPISODE 2 or more, such as 6:cranfield_fasten, not `{x}`"
-            )),
+            ))),
         }
     }
 }
@@ -501,8 +537,8 @@ pub struct Vocab<'t> {
 }
 
 impl<'t> Vocab<'t> {
-    pub fn new(task: &'t GroundTask) -> Result<Vocab<'t>, String> {
-        let codec = Codec::new(task).map_err(|e| e.to_string())?;
+    pub fn new(task: &'t GroundTask) -> Result<Vocab<'t>, RlError> {
+        let codec = Codec::new(task)?;
         let atoms: Vec<(String, Vec<String>)> = task
             .actions
             .iter()
@@ -576,7 +612,7 @@ struct Agent<'t> {
 }
 
 impl<'t> Agent<'t> {
-    fn new(task: &'t GroundTask, cfg: &'t Config) -> Result<Agent<'t>, String> {
+    fn new(task: &'t GroundTask, cfg: &'t Config) -> Result<Agent<'t>, RlError> {
         let goal = task
             .state
             .iter()
@@ -621,7 +657,7 @@ impl<'t> Agent<'t> {
     /// that less than even odds), when the world refused it (a refusal is
     /// certain: the rules should say so before the agent acts again), or
     /// every 10 experiences; otherwise only counts it.
-    fn relearn(&mut self) -> Result<(), String> {
+    fn relearn(&mut self) -> Result<(), RlError> {
         if self.exps.is_empty() || self.counted == self.exps.len() {
             return Ok(());
         }
@@ -669,15 +705,15 @@ impl<'t> Agent<'t> {
     /// The agent on a changed task (same fluents and actions): what it
     /// has seen and its library of dangerous literals go with it, and it
     /// relearns from all of it before it next acts.
-    fn moved_to(self, task: &'t GroundTask) -> Result<Agent<'t>, String> {
+    fn moved_to(self, task: &'t GroundTask) -> Result<Agent<'t>, RlError> {
         let same = |a: &[relplan_task::ground::Fluent], b: &[relplan_task::ground::Fluent]| {
             a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.name == y.name)
         };
         if !same(&self.task.state, &task.state) || !same(&self.task.actions, &task.actions) {
-            return Err(format!(
+            return Err(RlError::Setup(format!(
                 "{} and {} differ in their state fluents or actions: the agent cannot carry what it learned from one to the other",
                 self.task.instance, task.instance
-            ));
+            )));
         }
         let mut next = Agent::new(task, self.cfg)?;
         next.refusals = self.refusals;
@@ -716,10 +752,9 @@ impl<'t> Agent<'t> {
 
     /// The planning model of the current rules (every task action is a
     /// model action, with the same index), built once per rule set.
-    fn model(&mut self) -> Result<&mut RuleModel<'t>, String> {
+    fn model(&mut self) -> Result<&mut RuleModel<'t>, RlError> {
         if self.model.is_none() {
-            let mut m =
-                RuleModel::with_all_actions(self.task, &self.rules).map_err(|e| e.to_string())?;
+            let mut m = RuleModel::with_all_actions(self.task, &self.rules)?;
             m.set_known_fluents(&self.goal.into_iter().collect::<Vec<_>>());
             m.set_episode_end(self.goal);
             self.model = Some(m);
@@ -785,7 +820,7 @@ impl<'t> Agent<'t> {
     /// R_max on the rules and default rules known fewer than ζ times (or
     /// no bonus at all), in PRADA's model when PRADA plans (value
     /// iteration and UCT read [`Agent::bonus`] as they go).
-    fn set_bonus(&mut self, optimistic: bool) -> Result<(), String> {
+    fn set_bonus(&mut self, optimistic: bool) -> Result<(), RlError> {
         self.optimistic = optimistic;
         if !self.prada_plans() {
             return Ok(());
@@ -807,9 +842,11 @@ impl<'t> Agent<'t> {
             .map(|a| one(Part::Default, a).max(one(Part::EachDefault, a)))
             .collect();
         let m = self.model()?;
-        m.set_bonus(&|i| per_rule.get(i).copied().unwrap_or(0.0), &|a| {
-            per_action[a]
-        })
+        Ok(
+            m.set_bonus(&|i| per_rule.get(i).copied().unwrap_or(0.0), &|a| {
+                per_action[a]
+            })?,
+        )
     }
 
     /// E³'s planned exploration (REX with no plan to the goal): a plan
@@ -822,7 +859,7 @@ impl<'t> Agent<'t> {
         belief: &[f64],
         steps_left: u64,
         rng: &mut SimRng,
-    ) -> Result<(Vec<usize>, f64), String> {
+    ) -> Result<(Vec<usize>, f64), RlError> {
         let was = self.optimistic;
         self.set_bonus(true)?;
         let planned = self.plan(belief, steps_left, &[], rng);
@@ -840,7 +877,7 @@ impl<'t> Agent<'t> {
         steps_left: u64,
         forbidden: &[usize],
         rng: &mut SimRng,
-    ) -> Result<(Vec<usize>, f64, f64), String> {
+    ) -> Result<(Vec<usize>, f64, f64), RlError> {
         let horizon = self.cfg.horizon.min(steps_left as usize).max(1);
         // The episode goes on after the horizon: value the states plans
         // end in (what an action on the horizon's last step leads to).
@@ -933,7 +970,7 @@ impl<'t> Agent<'t> {
 
     /// A model of the current rules for value iteration, UCT and the
     /// determinized search, limited to `--vi-states` states.
-    fn rule_vi(&self) -> Result<vi::RuleVi<'t>, String> {
+    fn rule_vi(&self) -> Result<vi::RuleVi<'t>, RlError> {
         let mut vi = vi::RuleVi::new(self.task, &self.rules, self.goal)?;
         vi.max_states = self.cfg.vi_states;
         Ok(vi)
@@ -950,7 +987,7 @@ impl<'t> Agent<'t> {
         settle: bool,
         discount: f64,
         forbidden: &[usize],
-    ) -> Result<Option<Vec<usize>>, String> {
+    ) -> Result<Option<Vec<usize>>, RlError> {
         if self.det.is_none() {
             self.det = Some(self.rule_vi()?);
         }
@@ -980,7 +1017,7 @@ impl<'t> Agent<'t> {
         discount: f64,
         forbidden: &[usize],
         rng: &mut SimRng,
-    ) -> Result<vi::Choice, String> {
+    ) -> Result<vi::Choice, RlError> {
         if self.vi.is_none() {
             self.vi = Some(self.rule_vi()?);
         }
@@ -1014,7 +1051,7 @@ impl<'t> Agent<'t> {
         s: &[f64],
         steps_left: u64,
         rng: &mut SimRng,
-    ) -> Result<Option<(excuse::Excuse, Guidance)>, String> {
+    ) -> Result<Option<(excuse::Excuse, Guidance)>, RlError> {
         if self.rules.rules.is_empty() {
             return Ok(None);
         }
@@ -1074,7 +1111,7 @@ impl<'t> Agent<'t> {
         s: &[f64],
         missing: Lit,
         steps_left: u64,
-    ) -> Result<Option<(usize, Vec<Lit>)>, String> {
+    ) -> Result<Option<(usize, Vec<Lit>)>, RlError> {
         let Some(goal) = self.goal_lits.clone() else {
             return Ok(None);
         };
@@ -1112,7 +1149,7 @@ impl<'t> Agent<'t> {
         lit: Lit,
         steps_left: u64,
         rng: &mut SimRng,
-    ) -> Result<Option<Vec<usize>>, String> {
+    ) -> Result<Option<Vec<usize>>, RlError> {
         let Some(m) = self.model.as_ref() else {
             return Ok(None);
         };
@@ -1215,7 +1252,7 @@ impl<'t> Agent<'t> {
         a: usize,
         steps_left: u64,
         rng: &mut SimRng,
-    ) -> Result<Vec<(Lit, f64)>, String> {
+    ) -> Result<Vec<(Lit, f64)>, RlError> {
         if self.dangerous.is_empty() {
             return Ok(Vec::new());
         }
@@ -1257,7 +1294,7 @@ impl<'t> Agent<'t> {
 
     /// Whether exploring `a` in `s` is too risky: its rule gives a
     /// dangerous literal with a probability the library does not accept.
-    fn too_risky(&mut self, s: &[f64], a: usize) -> Result<bool, String> {
+    fn too_risky(&mut self, s: &[f64], a: usize) -> Result<bool, RlError> {
         if self.dangerous.is_empty() {
             return Ok(false);
         }
@@ -1286,7 +1323,7 @@ impl<'t> Agent<'t> {
         s: &[f64],
         steps_left: u64,
         rng: &mut SimRng,
-    ) -> Result<(), String> {
+    ) -> Result<(), RlError> {
         e.dead_end = true;
         if self.cfg.dead_ends {
             self.learn_dead_end(s, steps_left, rng)?;
@@ -1301,7 +1338,7 @@ impl<'t> Agent<'t> {
         s: &[f64],
         steps_left: u64,
         rng: &mut SimRng,
-    ) -> Result<(), String> {
+    ) -> Result<(), RlError> {
         if let Some((e, _)) = self.excuse(s, steps_left.max(2), rng)? {
             let (v, x) = e.literal;
             if v < self.task.state.len() {
@@ -1323,7 +1360,7 @@ pub fn run(
     cfg: &Config,
     run: usize,
     teacher: &mut dyn Teacher,
-) -> Result<Vec<Episode>, String> {
+) -> Result<Vec<Episode>, RlError> {
     Ok(run_full(task, cfg, run, teacher)?.episodes)
 }
 
@@ -1342,7 +1379,7 @@ pub fn run_full(
     cfg: &Config,
     run: usize,
     teacher: &mut dyn Teacher,
-) -> Result<RunResult, String> {
+) -> Result<RunResult, RlError> {
     run_changing(&[(1, task)], cfg, run, &mut [teacher])
 }
 
@@ -1356,15 +1393,17 @@ pub fn run_changing(
     cfg: &Config,
     run: usize,
     teachers: &mut [&mut dyn Teacher],
-) -> Result<RunResult, String> {
+) -> Result<RunResult, RlError> {
     if tasks.is_empty() || tasks[0].0 != 1 || tasks.len() != teachers.len() {
-        return Err("a run needs its first task from episode 1, and one teacher per task".into());
+        return Err(RlError::Setup(
+            "a run needs its first task from episode 1, and one teacher per task".into(),
+        ));
     }
     if matches!(cfg.learner, Learner::Thesis(_)) && cfg.algo.optimistic() {
-        return Err(format!(
+        return Err(RlError::Setup(format!(
             "{} pays R_max for unknown rules, which the thesis learner's operators do not have: use rex or rex-d with it",
             cfg.algo.name()
-        ));
+        )));
     }
     let mut phase = 0;
     let mut task = tasks[0].1;
@@ -1423,9 +1462,7 @@ pub fn run_changing(
                 // The step that sets the marker pays the goal's reward,
                 // whatever the agent does: the world pays it, not an action.
                 if let Some(g) = goal.filter(|&g| s[g] == 0.0) {
-                    e.reward += sim
-                        .step(&s, &task.noop(), &mut rng)
-                        .map_err(|e| e.to_string())?;
+                    e.reward += sim.step(&s, &task.noop(), &mut rng)?;
                     s = sim.next.clone();
                     debug_assert!(s[g] != 0.0);
                 }
@@ -1644,11 +1681,7 @@ pub fn run_changing(
                         }
                         Answer::Nothing => {
                             // Doing nothing, as the teacher shows.
-                            let x = agent
-                                .v
-                                .codec
-                                .step(&mut sim, &s, &task.noop(), &mut rng)
-                                .map_err(|e| e.to_string())?;
+                            let x = agent.v.codec.step(&mut sim, &s, &task.noop(), &mut rng)?;
                             e.reward += x.reward.unwrap_or(0.0);
                             e.actions += 1;
                             let same = sim.next == s;
@@ -1677,11 +1710,7 @@ pub fn run_changing(
             if legal.contains(&a) {
                 v[a] = 1.0;
             }
-            let mut x = agent
-                .v
-                .codec
-                .step(&mut sim, &s, &v, &mut rng)
-                .map_err(|e| e.to_string())?;
+            let mut x = agent.v.codec.step(&mut sim, &s, &v, &mut rng)?;
             x.action = task.actions[a].name.clone();
             x.refused = !legal.contains(&a);
             if x.refused {

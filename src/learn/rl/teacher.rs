@@ -8,6 +8,7 @@
 //! should change.
 
 use super::excuse::Guidance;
+use super::RlError;
 use crate::experience::Codec;
 use relplan_plan::vi::ValueIteration;
 use relplan_task::ground::GroundTask;
@@ -70,23 +71,20 @@ pub struct AutoTeacher<'t> {
 }
 
 impl<'t> AutoTeacher<'t> {
-    pub fn new(task: &'t GroundTask) -> Result<AutoTeacher<'t>, String> {
-        let codec = Codec::new(task).map_err(|e| e.to_string())?;
+    pub fn new(task: &'t GroundTask) -> Result<AutoTeacher<'t>, RlError> {
+        let codec = Codec::new(task)?;
         let vi = ValueIteration::solve(task, &Default::default()).ok();
         let uct = match vi {
             Some(_) => None,
-            None => Some(
-                relplan_plan::build(
-                    relplan_plan::PlannerKind::Uct,
-                    task,
-                    &relplan_plan::thts::Config {
-                        iterations: Some(2000),
-                        time_per_decision: None,
-                        ..Default::default()
-                    },
-                )
-                .map_err(|e| e.to_string())?,
-            ),
+            None => Some(relplan_plan::build(
+                relplan_plan::PlannerKind::Uct,
+                task,
+                &relplan_plan::thts::Config {
+                    iterations: Some(2000),
+                    time_per_decision: None,
+                    ..Default::default()
+                },
+            )?),
         };
         Ok(AutoTeacher {
             task,
@@ -297,10 +295,10 @@ pub struct TerminalTeacher<'t, R: BufRead, W: Write> {
 }
 
 impl<'t, R: BufRead, W: Write> TerminalTeacher<'t, R, W> {
-    pub fn new(task: &'t GroundTask, input: R, output: W) -> Result<Self, String> {
+    pub fn new(task: &'t GroundTask, input: R, output: W) -> Result<Self, RlError> {
         Ok(TerminalTeacher {
             task,
-            codec: Codec::new(task).map_err(|e| e.to_string())?,
+            codec: Codec::new(task)?,
             input,
             output,
         })

@@ -31,9 +31,12 @@
 //! Invariant: a [`Model`] belongs to one set of experiences; learning
 //! again builds a new one.
 
+use super::RlError;
 use crate::experience::{literal_atom, Experience};
-use crate::lfit::{self, GExp, Ground, Obj};
-use crate::operators::{Act, Operator, Skeleton};
+use crate::index::{GExp, Ground, Obj};
+use crate::lfit;
+use crate::operators::{Act, Operator};
+use crate::skeleton::Skeleton;
 use relplan_plan::vi::{Limits, ValueIteration};
 use relplan_task::ground::GroundTask;
 use relplan_task::sim::policy::Policy;
@@ -56,7 +59,7 @@ pub struct Setup {
 impl Setup {
     /// The setup for the domain at `files`, with the learner's defaults
     /// and complexity penalty `alpha`.
-    pub fn from_files(files: &[PathBuf], alpha: f64) -> Result<Setup, String> {
+    pub fn from_files(files: &[PathBuf], alpha: f64) -> Result<Setup, RlError> {
         Ok(Setup {
             skeleton: Skeleton::from_paths(files)?,
             files: files.to_vec(),
@@ -98,7 +101,7 @@ pub struct Model {
 
 impl Model {
     /// Learns from `exps` and grounds the result on `truth`'s instance.
-    pub fn learn(setup: &Setup, exps: &[Experience], truth: &GroundTask) -> Result<Model, String> {
+    pub fn learn(setup: &Setup, exps: &[Experience], truth: &GroundTask) -> Result<Model, RlError> {
         let (learned, g) = lfit::learn(exps, &setup.skeleton, &setup.params, &mut |_, _| {})?;
         let header = format!(
             "Learned in the REX loop from {} experiences: {} operators.",
@@ -120,10 +123,13 @@ impl Model {
             of.iter()
                 .map(|f| {
                     names.iter().position(|x| x.name == f.name).ok_or_else(|| {
-                        format!("the learned model of {} has no {}", truth.instance, f.name)
+                        RlError::Setup(format!(
+                            "the learned model of {} has no {}",
+                            truth.instance, f.name
+                        ))
                     })
                 })
-                .collect::<Result<Vec<usize>, String>>()
+                .collect::<Result<Vec<usize>, RlError>>()
         };
         let state_map = index(&task.state, &truth.state)?;
         let action_map = index(&task.actions, &truth.actions)?;
@@ -266,7 +272,7 @@ impl Model {
         s: &[f64],
         steps: u32,
         forbidden: &[usize],
-    ) -> Result<(Option<usize>, f64, f64), String> {
+    ) -> Result<(Option<usize>, f64, f64), RlError> {
         let x = self.to_learned(s);
         let stale = match &self.vi {
             Some((vi, t)) => *t < steps || vi.value(&x, steps).is_none(),
@@ -276,7 +282,7 @@ impl Model {
             let mut t = self.task.clone();
             t.init = x.clone();
             t.horizon = Some(steps as u64);
-            let vi = ValueIteration::solve(&t, &Limits::default()).map_err(|e| e.to_string())?;
+            let vi = ValueIteration::solve(&t, &Limits::default())?;
             self.vi = Some((vi, steps));
         }
         let (vi, _) = self.vi.as_ref().expect("solved");
@@ -298,7 +304,9 @@ impl Model {
                     .sum(),
             )
         };
-        let nothing = q(None, &mut sim).ok_or("the learned model's step has too many outcomes")?;
+        let nothing = q(None, &mut sim).ok_or(RlError::Setup(
+            "the learned model's step has too many outcomes".into(),
+        ))?;
         let legal: Vec<usize> = crate::experience::legal_actions(&mut sim, &x)
             .into_iter()
             .flatten()
@@ -326,7 +334,7 @@ impl Model {
         planner: &str,
         samples: usize,
         rng: &mut relplan_task::sim::SimRng,
-    ) -> Result<Option<usize>, String> {
+    ) -> Result<Option<usize>, RlError> {
         let x = self.to_learned(s);
         let mut config = relplan_plan::thts::Config {
             iterations: Some(samples as u64),
@@ -335,8 +343,7 @@ impl Model {
         };
         config.prada.samples = samples;
         config.prada.horizon = Some(steps as usize);
-        let mut policy =
-            relplan_plan::by_name(planner, &self.task, &config).map_err(|e| e.to_string())?;
+        let mut policy = relplan_plan::by_name(planner, &self.task, &config)?;
         let mut sim = Simulator::new(&self.task);
         let noop = self.task.noop();
         let mut out = noop.clone();

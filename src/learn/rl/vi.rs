@@ -18,6 +18,7 @@
 //! rule set needs a new [`RuleVi`].
 
 use super::excuse::{holds, Lit};
+use super::RlError;
 use super::Vocab;
 use relplan_front::ndr::semantics::{covered_transition_pruned, NState, Part};
 use relplan_front::ndr::RuleFile;
@@ -126,7 +127,7 @@ impl<'t> RuleVi<'t> {
         task: &'t GroundTask,
         rules: &RuleFile,
         goal: Option<usize>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, RlError> {
         Ok(RuleVi {
             task,
             rules: rules.clone(),
@@ -151,7 +152,7 @@ impl<'t> RuleVi<'t> {
         rules: &RuleFile,
         goal: Option<usize>,
         lits: Vec<Lit>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, RlError> {
         let mut vi = RuleVi::new(task, rules, goal)?;
         vi.subgoal = Some(lits);
         Ok(vi)
@@ -193,13 +194,13 @@ impl<'t> RuleVi<'t> {
         self.states.len()
     }
 
-    fn id(&mut self, s: &[f64]) -> Result<u32, String> {
+    fn id(&mut self, s: &[f64]) -> Result<u32, RlError> {
         let k = self.coder.key(s);
         if let Some(&i) = self.index.get(&k) {
             return Ok(i);
         }
         if self.states.len() >= self.max_states {
-            return Err(format!("more than {} states", self.max_states));
+            return Err(RlError::TooManyStates(self.max_states));
         }
         let i = self.states.len() as u32;
         self.states.push(s.to_vec());
@@ -207,7 +208,7 @@ impl<'t> RuleVi<'t> {
         Ok(i)
     }
 
-    fn step(&mut self, s: u32, a: Option<usize>, v: &Vocab) -> Result<(), String> {
+    fn step(&mut self, s: u32, a: Option<usize>, v: &Vocab) -> Result<(), RlError> {
         let (codec, atoms, objects, fluent_of) = (&v.codec, &v.atoms, &v.objects, &v.fluent_of);
         let key = (s, a.map_or(0, |a| a as u32 + 1));
         if self.steps.contains_key(&key) {
@@ -284,7 +285,7 @@ impl<'t> RuleVi<'t> {
         mut v: f64,
         (disc, tail): (&[f64], &[f64]),
         vocab: &Vocab,
-    ) -> Result<f64, String> {
+    ) -> Result<f64, RlError> {
         for t in d..disc.len() {
             let ended = self.ended(s, vocab)?;
             let st = &self.steps[&(s, 0)];
@@ -307,7 +308,7 @@ impl<'t> RuleVi<'t> {
     /// reward reads the state: the goal's reward, a break's cost), and no
     /// bonus: an unknown rule tried after the goal would never be tried.
     /// Toward a subgoal nothing ends.
-    fn ended(&mut self, s: u32, vocab: &Vocab) -> Result<bool, String> {
+    fn ended(&mut self, s: u32, vocab: &Vocab) -> Result<bool, RlError> {
         let (Some(g), None) = (self.goal, &self.subgoal) else {
             return Ok(false);
         };
@@ -343,7 +344,7 @@ impl<'t> RuleVi<'t> {
         forbidden: &[usize],
         bonus: &dyn Fn(&[Part], usize, bool) -> f64,
         vocab: &Vocab,
-    ) -> Result<Choice, String> {
+    ) -> Result<Choice, RlError> {
         let n_actions = self.task.actions.len();
         let root = self.id(s0)?;
         let refused = self.refused_in(root);
@@ -492,7 +493,7 @@ impl<'t> RuleVi<'t> {
         goal: Option<&[Lit]>,
         bonus: &dyn Fn(&[Part], usize, bool) -> f64,
         vocab: &Vocab,
-    ) -> Result<Option<Vec<usize>>, String> {
+    ) -> Result<Option<Vec<usize>>, RlError> {
         let cap = self.max_states;
         self.max_states = cap.saturating_mul(50);
         let result = (|| {
@@ -601,7 +602,7 @@ impl<'t> RuleVi<'t> {
         vocab: &Vocab,
         iterations: usize,
         rng: &mut relplan_task::sim::SimRng,
-    ) -> Result<Choice, String> {
+    ) -> Result<Choice, RlError> {
         use rand::RngExt;
         let cap = self.max_states;
         self.max_states = cap.saturating_mul(50);

@@ -45,6 +45,20 @@ fn add_mass(d: &mut Dist, v: f64, p: f64) {
     }
 }
 
+/// Why a belief cannot be updated on a task.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BeliefError {
+    #[error("belief updates need boolean state fluents and actions")]
+    NotBoolean,
+    #[error("a cpf draws from a continuous distribution")]
+    Continuous,
+    #[error("a cpf has too many outcomes to enumerate")]
+    TooManyOutcomes,
+    /// The code failed where it was evaluated (a bad distribution parameter).
+    #[error("{0}")]
+    Sim(#[from] super::SimError),
+}
+
 /// The factored-frontier belief update of one task.
 pub struct Frontier<'t> {
     pub sim: Simulator<'t>,
@@ -127,9 +141,9 @@ impl<'t> Frontier<'t> {
     /// For tasks whose state fluents and actions are boolean (interm
     /// fluents may be enums or numbers computed from them). Continuous
     /// draws are refused when they are met.
-    pub fn new(task: &'t GroundTask) -> Result<Frontier<'t>, String> {
+    pub fn new(task: &'t GroundTask) -> Result<Frontier<'t>, BeliefError> {
         if !task.is_boolean() {
-            return Err("belief updates need boolean state fluents and actions".into());
+            return Err(BeliefError::NotBoolean);
         }
         let sim = Simulator::new(task);
         let refs = sim
@@ -263,7 +277,7 @@ impl<'t> Frontier<'t> {
         belief: &[f64],
         actions: &[f64],
         next: &mut [f64],
-    ) -> Result<f64, String> {
+    ) -> Result<f64, BeliefError> {
         let lay = self.sim.lay;
         let full = !self.valid;
         self.valid = false;
@@ -324,7 +338,7 @@ impl<'t> Frontier<'t> {
         belief: &[f64],
         actions: &[f64],
         i: usize,
-    ) -> Result<f64, String> {
+    ) -> Result<f64, BeliefError> {
         let lay = self.sim.lay;
         self.valid = false;
         self.ptrue[..belief.len()].copy_from_slice(belief);
@@ -339,7 +353,7 @@ impl<'t> Frontier<'t> {
         Ok(p_true(&d).clamp(0.0, 1.0))
     }
 
-    fn interms(&mut self) -> Result<(), String> {
+    fn interms(&mut self) -> Result<(), BeliefError> {
         let lay = self.sim.lay;
         for j in 0..self.sim.task.interms.len() {
             let k = self.sim.interm_k.start + j;
@@ -353,7 +367,12 @@ impl<'t> Frontier<'t> {
     /// The expected reward of a step from `belief` under `actions` to
     /// `next` (a next belief computed elsewhere, e.g. by NDR rules): interm
     /// fluents are computed only if the reward reads them.
-    pub fn reward(&mut self, belief: &[f64], actions: &[f64], next: &[f64]) -> Result<f64, String> {
+    pub fn reward(
+        &mut self,
+        belief: &[f64],
+        actions: &[f64],
+        next: &[f64],
+    ) -> Result<f64, BeliefError> {
         if self.tables_only {
             // Read the few slots the terms read, without loading buffers.
             let lay = self.sim.lay;
@@ -389,7 +408,7 @@ impl<'t> Frontier<'t> {
         self.reward_reads_next
     }
 
-    fn expected_reward(&mut self) -> Result<f64, String> {
+    fn expected_reward(&mut self) -> Result<f64, BeliefError> {
         let mut total = 0.0;
         for t in 0..self.terms.len() {
             total += self.term_expectation(t)?;
@@ -397,7 +416,7 @@ impl<'t> Frontier<'t> {
         Ok(total)
     }
 
-    fn term_expectation(&mut self, t: usize) -> Result<f64, String> {
+    fn term_expectation(&mut self, t: usize) -> Result<f64, BeliefError> {
         match &self.terms[t] {
             Term::Table { parents, table } => {
                 let ptrue = &self.ptrue;
@@ -415,7 +434,11 @@ impl<'t> Frontier<'t> {
     /// The probability that every action precondition and state-action
     /// constraint holds for `actions` under the belief (constraints taken
     /// as independent).
-    pub fn legal_probability(&mut self, belief: &[f64], actions: &[f64]) -> Result<f64, String> {
+    pub fn legal_probability(
+        &mut self,
+        belief: &[f64],
+        actions: &[f64],
+    ) -> Result<f64, BeliefError> {
         if self.sim.precond_k.is_empty() {
             return Ok(1.0);
         }
@@ -438,7 +461,7 @@ impl<'t> Frontier<'t> {
     }
 
     /// The distribution of kernel `k`'s value under the current marginals.
-    fn distribution(&mut self, k: usize) -> Result<Dist, String> {
+    fn distribution(&mut self, k: usize) -> Result<Dist, BeliefError> {
         let mut out = Dist::new();
         match &self.sim.kernels[k] {
             Kernel::Table {
@@ -538,7 +561,7 @@ impl<'t> Frontier<'t> {
         seed: u64,
         ops: &[Op],
         out: &mut Dist,
-    ) -> Result<(), String> {
+    ) -> Result<(), BeliefError> {
         let margs: Vec<(usize, Dist)> = refs.iter().map(|&r| self.marginal(r)).collect();
         let mut combos = 1usize;
         for (_, d) in &margs {
@@ -594,7 +617,13 @@ impl<'t> Frontier<'t> {
     }
 
     /// Adds the distribution of `ops` on the loaded values, times `w`.
-    fn draws(&mut self, ops: &[Op], random: bool, w: f64, out: &mut Dist) -> Result<(), String> {
+    fn draws(
+        &mut self,
+        ops: &[Op],
+        random: bool,
+        w: f64,
+        out: &mut Dist,
+    ) -> Result<(), BeliefError> {
         let lay = self.sim.lay;
         let mut r = rng(0);
         if !random {
@@ -604,8 +633,7 @@ impl<'t> Frontier<'t> {
                 &mut self.sim.stack,
                 &mut r,
                 Mode::Sample,
-            )
-            .map_err(|e| e.to_string())?;
+            )?;
             add_mass(out, v, w);
             return Ok(());
         }
@@ -622,9 +650,9 @@ impl<'t> Frontier<'t> {
                 Mode::Enumerate,
             );
             let b = super::end_path();
-            let v = v.map_err(|e| e.to_string())?;
+            let v = v?;
             if !b.enumerable {
-                return Err("a cpf draws from a continuous distribution".into());
+                return Err(BeliefError::Continuous);
             }
             add_mass(out, v, w * b.prob);
             match super::next_script(b.taken) {
@@ -632,7 +660,7 @@ impl<'t> Frontier<'t> {
                 Some(s) => script = s,
             }
         }
-        Err("a cpf has too many outcomes to enumerate".into())
+        Err(BeliefError::TooManyOutcomes)
     }
 
     /// The task's boolean state fluents as a belief of a known state.

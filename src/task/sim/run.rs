@@ -25,21 +25,7 @@ pub struct RunStats {
     pub steps_per_second: f64,
 }
 
-/// Mean, sample standard deviation and standard error.
-pub fn summary(xs: &[f64]) -> (f64, f64, f64) {
-    let n = xs.len() as f64;
-    if xs.is_empty() {
-        return (0.0, 0.0, 0.0);
-    }
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = if xs.len() > 1 {
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    let sd = var.sqrt();
-    (mean, sd, sd / n.sqrt())
-}
+pub use crate::stats::summary;
 
 /// Runs `rounds` rounds from the initial state. Round `r` samples from a
 /// generator seeded with `seed` and `r`, and the policy from another, so a
