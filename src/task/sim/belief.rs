@@ -641,7 +641,7 @@ impl<'t> Frontier<'t> {
         // a whole step.
         let mut script: Vec<usize> = Vec::new();
         for _ in 0..ENUMERATION_LIMIT {
-            super::begin_path(std::mem::take(&mut script));
+            super::enumerate::begin_path(std::mem::take(&mut script));
             let v = eval(
                 ops,
                 &super::Ctx::of(&self.sim.vals, lay),
@@ -649,13 +649,13 @@ impl<'t> Frontier<'t> {
                 &mut r,
                 Mode::Enumerate,
             );
-            let b = super::end_path();
+            let b = super::enumerate::end_path();
             let v = v?;
             if !b.enumerable {
                 return Err(BeliefError::Continuous);
             }
             add_mass(out, v, w * b.prob);
-            match super::next_script(b.taken) {
+            match super::enumerate::next_script(b.taken) {
                 None => return Ok(()),
                 Some(s) => script = s,
             }
