@@ -1,10 +1,13 @@
 //! Process plumbing shared by the binaries: logging, the worker thread's
 //! stack, and SIGPIPE.
 
-/// Sends `tracing` output to standard error, filtered by `RELPLAN_LOG`
-/// (for example `RELPLAN_LOG=debug`); quiet by default.
+/// Sends `tracing` output to standard error, filtered by `RUST_LOG` (for
+/// example `RUST_LOG=debug`, or `RUST_LOG=relplan_learn=trace` for one
+/// crate; `RELPLAN_LOG` is read when `RUST_LOG` is not set); warnings only
+/// by default.
 pub fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_env("RELPLAN_LOG")
+    let filter = tracing_subscriber::EnvFilter::try_from_env("RUST_LOG")
+        .or_else(|_| tracing_subscriber::EnvFilter::try_from_env("RELPLAN_LOG"))
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)

@@ -95,7 +95,7 @@ fn check_loaded(
 ) -> SetReport {
     let mut diags = Diagnostics::new();
     // Each pass is timed and logged, in the manner of PROST's parser
-    // (`RELPLAN_LOG=debug`).
+    // (`RUST_LOG=debug`).
     let t = std::time::Instant::now();
     let (ndr_ids, ids): (Vec<_>, Vec<_>) = ids
         .iter()

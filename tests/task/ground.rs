@@ -194,3 +194,54 @@ instance i { domain = d; non-fluents = nf; init-state { q(a1, b2); q(a2, b2); q(
     let p = |name: &str| next[t.state.iter().position(|f| f.name == name).unwrap()];
     assert_eq!((p("p(a1)"), p("p(a2)"), p("p(a3)")), (1.0, 0.0, 0.0));
 }
+
+/// Each pass of the grounder is logged with its time at debug level, in
+/// the order it runs (as PROST's parser prints `...finished`).
+#[test]
+fn the_grounders_passes_are_logged_in_order_with_their_times() {
+    use std::sync::{Arc, Mutex};
+    #[derive(Clone, Default)]
+    struct Buf(Arc<Mutex<Vec<u8>>>);
+    impl std::io::Write for Buf {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let buf = Buf::default();
+    let out = buf.clone();
+    let sub = tracing_subscriber::fmt()
+        .with_max_level(tracing::Level::DEBUG)
+        .with_ansi(false)
+        .with_writer(move || out.clone())
+        .finish();
+    let dir = crate::common::root().join("domains/triangle-tireworld");
+    tracing::subscriber::with_default(sub, || {
+        relplan_task::load::load(&[dir], Some("triangle_tireworld_1")).unwrap();
+    });
+    let log = String::from_utf8(buf.0.lock().unwrap().clone()).unwrap();
+    let passes = [
+        "fluents",
+        "initial state",
+        "instantiate",
+        "fixpoint",
+        "prune actions",
+        "order",
+        "emit",
+    ];
+    let mut at = 0;
+    for p in passes {
+        let line = format!("grounding: {p} ...finished");
+        let i = log[at..]
+            .find(&line)
+            .unwrap_or_else(|| panic!("no `{line}` after the passes before it:\n{log}"));
+        at += i + line.len();
+        assert!(
+            log[at..].split('\n').next().unwrap().contains("elapsed="),
+            "{log}"
+        );
+    }
+}

@@ -99,7 +99,64 @@ pub enum Op {
     Discrete(u32, bool),
 }
 
+/// A value as a truth value: anything but 0 is true (NaN included).
+#[inline(always)]
+pub(crate) fn truth(x: f64) -> bool {
+    x != 0.0
+}
+
+/// A truth value as a value.
+#[inline(always)]
+pub(crate) fn b(x: bool) -> f64 {
+    if x {
+        1.0
+    } else {
+        0.0
+    }
+}
+
 impl Op {
+    /// The value of a binary operator (`Add` to `Equiv`) on its operands,
+    /// `x op y`. The one definition of what the operators mean: the
+    /// grounder folds constants with it and the interpreter computes with
+    /// it. Other ops give NaN.
+    #[inline(always)]
+    pub fn apply2(self, x: f64, y: f64) -> f64 {
+        match self {
+            Op::Add => x + y,
+            Op::Sub => x - y,
+            Op::Mul => x * y,
+            Op::Div => x / y,
+            Op::Eq => b(x == y),
+            Op::Neq => b(x != y),
+            Op::Lt => b(x < y),
+            Op::Le => b(x <= y),
+            Op::Gt => b(x > y),
+            Op::Ge => b(x >= y),
+            Op::And => b(truth(x) && truth(y)),
+            Op::Or => b(truth(x) || truth(y)),
+            Op::Imply => b(!truth(x) || truth(y)),
+            Op::Equiv => b(truth(x) == truth(y)),
+            _ => f64::NAN,
+        }
+    }
+
+    /// The value of an n-ary fold (`Sum`, `Prod`, `Min`, `Max`, `All`,
+    /// `Any`) over its operands, whatever its count says; other ops give
+    /// NaN. An empty sum is 0, an empty minimum +∞, an empty `All` true.
+    #[inline]
+    pub fn fold(self, items: &[f64]) -> f64 {
+        match self {
+            Op::Sum(_) => items.iter().sum(),
+            Op::Prod(_) => items.iter().product(),
+            Op::Min(_) => items.iter().copied().fold(f64::INFINITY, f64::min),
+            Op::Max(_) => items.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            Op::All(_) => b(items.iter().all(|x| truth(*x))),
+            Op::Any(_) => b(items.iter().any(|x| truth(*x))),
+            _ => f64::NAN,
+        }
+    }
+
     /// Whether the op draws a random value.
     pub fn samples(&self) -> bool {
         matches!(

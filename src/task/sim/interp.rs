@@ -5,6 +5,7 @@
 use super::enumerate::{branch, unenumerable};
 use super::{Layout, SimError};
 use crate::ground::Op;
+pub(super) use crate::ground::{b, truth};
 use rand::{Rng, RngExt};
 use rand_distr::Distribution;
 
@@ -38,20 +39,6 @@ impl<'a> Ctx<'a> {
             interm: &vals[lay.interm..lay.next],
             next: &vals[lay.next..],
         }
-    }
-}
-
-#[inline]
-pub(super) fn truth(x: f64) -> bool {
-    x != 0.0
-}
-
-#[inline]
-pub(super) fn b(x: bool) -> f64 {
-    if x {
-        1.0
-    } else {
-        0.0
     }
 }
 
@@ -117,31 +104,23 @@ pub(super) fn eval<R: Rng + ?Sized>(
                 let x = pop!();
                 stack.push(-x);
             }
-            Op::Add => bin!(|x: f64, y: f64| x + y),
-            Op::Sub => bin!(|x: f64, y: f64| x - y),
-            Op::Mul => bin!(|x: f64, y: f64| x * y),
-            Op::Div => bin!(|x: f64, y: f64| x / y),
-            Op::Eq => bin!(|x: f64, y: f64| b(x == y)),
-            Op::Neq => bin!(|x: f64, y: f64| b(x != y)),
-            Op::Lt => bin!(|x: f64, y: f64| b(x < y)),
-            Op::Le => bin!(|x: f64, y: f64| b(x <= y)),
-            Op::Gt => bin!(|x: f64, y: f64| b(x > y)),
-            Op::Ge => bin!(|x: f64, y: f64| b(x >= y)),
-            Op::And => bin!(|x: f64, y: f64| b(truth(x) && truth(y))),
-            Op::Or => bin!(|x: f64, y: f64| b(truth(x) || truth(y))),
-            Op::Imply => bin!(|x: f64, y: f64| b(!truth(x) || truth(y))),
-            Op::Equiv => bin!(|x: f64, y: f64| b(truth(x) == truth(y))),
-            Op::Sum(n) | Op::Prod(n) | Op::Min(n) | Op::Max(n) | Op::All(n) | Op::Any(n) => {
+            op @ (Op::Add
+            | Op::Sub
+            | Op::Mul
+            | Op::Div
+            | Op::Eq
+            | Op::Neq
+            | Op::Lt
+            | Op::Le
+            | Op::Gt
+            | Op::Ge
+            | Op::And
+            | Op::Or
+            | Op::Imply
+            | Op::Equiv) => bin!(|x: f64, y: f64| op.apply2(x, y)),
+            op @ (Op::Sum(n) | Op::Prod(n) | Op::Min(n) | Op::Max(n) | Op::All(n) | Op::Any(n)) => {
                 let base = stack.len().saturating_sub(n as usize);
-                let items = &stack[base..];
-                let v = match ops[pc] {
-                    Op::Sum(_) => items.iter().sum(),
-                    Op::Prod(_) => items.iter().product(),
-                    Op::Min(_) => items.iter().copied().fold(f64::INFINITY, f64::min),
-                    Op::Max(_) => items.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                    Op::All(_) => b(items.iter().all(|x| truth(*x))),
-                    _ => b(items.iter().any(|x| truth(*x))),
-                };
+                let v = op.fold(&stack[base..]);
                 stack.truncate(base);
                 stack.push(v);
             }
