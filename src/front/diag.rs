@@ -19,176 +19,85 @@ pub enum Severity {
     Error,
 }
 
-/// Stable diagnostic codes. Errors are `E…`, warnings `W…`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Code {
-    /// The text does not follow the grammar.
-    Syntax,
-    /// A numeric literal that does not fit.
-    LiteralRange,
-    /// A section given twice where only one is allowed.
-    DuplicateSection,
-    /// Two definitions of the same name.
-    Duplicate,
-    UndefinedType,
-    UndefinedFluent,
-    UndefinedObject,
-    UndefinedEnumValue,
-    UndefinedVariable,
-    UndefinedFunction,
-    WrongArity,
-    ArgumentType,
-    ValueType,
-    MissingCpf,
-    CpfForUndeclared,
-    UnknownDomain,
-    UnknownNonFluents,
-    InstanceValue,
-    CyclicInterm,
-    ProbabilityRange,
-    CyclicType,
-    WrongFluentKind,
-    Priming,
-    BadDeclaration,
-    MissingField,
-    NestingTooDeep,
-    // warnings
-    /// (W0006, below) The same value given twice to one ground fluent.
-    UnusedNonFluent,
-    UnusedAction,
-    UnusedType,
-    StateNeverRead,
-    MaxNondefTooLarge,
-    RepeatedValue,
-    AggregationExtent,
-    UnusedPredicate,
+/// Declares the diagnostic codes from one table: each code's variant, its
+/// stable text and its explanation. `as_str`, `ALL`, `explain` and
+/// `from_str` all come from it, so a code cannot be listed in one place and
+/// missing from another.
+macro_rules! codes {
+    ($( $(#[doc = $doc:literal])* $variant:ident = $code:literal : $explain:literal, )+) => {
+        /// Stable diagnostic codes. Errors are `E…`, warnings `W…`.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Code {
+            $( $(#[doc = $doc])* $variant, )+
+        }
+
+        impl Code {
+            /// Every code, in order, for documentation and tests.
+            pub const ALL: &'static [Code] = &[$(Code::$variant),+];
+
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $(Code::$variant => $code,)+
+                }
+            }
+
+            /// A short explanation, for `rddl-check --explain CODE` and the docs.
+            pub fn explain(self) -> &'static str {
+                match self {
+                    $(Code::$variant => $explain,)+
+                }
+            }
+        }
+    };
+}
+
+codes! {
+        /// The text does not follow the grammar.
+        Syntax = "E0001": "The text does not follow the grammar (RDDL; PPDDL for `.pddl` files; NDR rules in libPRADA's format for `.rules` files). The message says what was expected at that point, in words; the help line names the usual cause (a missing `;`, `=` written for `==`, an unclosed bracket).",
+        /// A numeric literal that does not fit.
+        LiteralRange = "E0002": "A number does not fit: integers are 64-bit, reals must be finite (write `pos-inf` or `neg-inf` for infinities).",
+        /// A section given twice where only one is allowed.
+        DuplicateSection = "E0003": "A section or field that a block may have only once (the reward, a horizon, a default) is given twice.",
+        NestingTooDeep = "E0004": "An expression is nested more deeply than the checker accepts (500 levels, or 20 000 operators in one chain). Split it with interm-fluents.",
+        /// Two definitions of the same name.
+        Duplicate = "E0100": "Two definitions of one name: two domains, instances or non-fluents blocks, two types, pvariables, objects or enum values, two cpfs for one fluent, or two different values for one ground fluent.",
+        UndefinedType = "E0101": "A type name that the domain does not declare (or a parent type that is not an object type).",
+        UndefinedFluent = "E0102": "A fluent name that the domain does not declare. A bare name outside an argument list is always a fluent; objects there are written `$o`.",
+        UndefinedObject = "E0103": "An object name that the instance (with its non-fluents block and domain) does not declare.",
+        UndefinedEnumValue = "E0104": "An enum value `@v` that no enum type has, or that is not a value of the enum it is used with.",
+        UndefinedVariable = "E0105": "A variable `?x` that no cpf head or quantifier binds.",
+        UndefinedFunction = "E0106": "A function `f[...]` that is not one of RDDL's built-ins (div, mod, min, max, abs, sgn, round, floor, ceil, pow, log, exp, ln, sqrt and the trigonometric functions).",
+        WrongArity = "E0107": "A fluent, function, distribution or aggregation applied to the wrong number of arguments.",
+        ArgumentType = "E0108": "An argument of the wrong type: an object of another type, a value where a variable is needed, an object that is not an enum value.",
+        ValueType = "E0109": "An expression of the wrong type: a real for a bool fluent, a Normal in a bool cpf, a number under `^`, a constraint that is not a bool, branches of different types.",
+        MissingCpf = "E0110": "A state, interm, derived or observ fluent that no cpf defines.",
+        CpfForUndeclared = "E0111": "A cpf for a fluent that the domain does not declare.",
+        UnknownDomain = "E0112": "A non-fluents block or instance names a domain that is not in the files checked with it.",
+        UnknownNonFluents = "E0113": "An instance names a non-fluents block that is not in the files checked with it, or one that belongs to another domain.",
+        InstanceValue = "E0114": "A value in a non-fluents block or an init-state that does not fit its fluent, or a horizon, discount or max-nondef-actions out of range.",
+        CyclicInterm = "E0115": "Interm fluents whose cpfs depend on each other in a cycle, so that no order computes them.",
+        ProbabilityRange = "E0116": "A constant probability outside [0, 1] (Bernoulli, Geometric, Binomial, Discrete), constant Discrete probabilities that do not add up to 1, or PPDDL or NDR outcome probabilities that are negative or add up to more than 1.",
+        CyclicType = "E0117": "Object types whose parents form a cycle.",
+        WrongFluentKind = "E0118": "A fluent of the wrong kind for its place: a cpf for an action or non-fluent, a non-fluent in an init-state, a state fluent in a non-fluents block.",
+        Priming = "E0119": "A prime in the wrong place: a state fluent's cpf must define `s'`, other cpfs are unprimed, and only state fluents have a next value.",
+        BadDeclaration = "E0120": "A pvariable declaration that is not well formed: no default for a state, action or non-fluent, a default for an interm or observ fluent, a level on a fluent that is not interm.",
+        MissingField = "E0121": "A block lacks a field it needs: a domain for a non-fluents block or instance, a horizon or a discount for an instance.",
+        UnusedNonFluent = "W0001": "A non-fluent that no expression reads.",
+        UnusedAction = "W0002": "An action fluent that no expression reads: taking it changes nothing.",
+        UnusedType = "W0003": "A type that no pvariable, quantifier, distribution or subtype refers to.",
+        StateNeverRead = "W0004": "A state fluent that no cpf, reward or constraint reads.",
+        MaxNondefTooLarge = "W0005": "max-nondef-actions is larger than the number of ground actions of the instance, so it constrains nothing.",
+        RepeatedValue = "W0006": "The same value given twice to one ground fluent (rddlsim keeps the last; the IPPC 2014 triangle-tireworld files do this).",
+        AggregationExtent = "W0007": "`sum_{?x : t} [a] + b` sums `[a] + b`: quantifiers and aggregations take the longest expression after them, brackets notwithstanding. Reported when what follows does not use the bound variables, so the long body is unlikely to be meant. Bracket the whole aggregation to end it: `[sum_{?x : t} a] + b`.",
+        UnusedPredicate = "W0008": "(PPDDL) A predicate that no action's precondition or effect mentions: it can never change and no action depends on it.",
 }
 
 impl Code {
-    pub fn as_str(self) -> &'static str {
-        use Code::*;
-        match self {
-            Syntax => "E0001",
-            LiteralRange => "E0002",
-            DuplicateSection => "E0003",
-            NestingTooDeep => "E0004",
-            Duplicate => "E0100",
-            UndefinedType => "E0101",
-            UndefinedFluent => "E0102",
-            UndefinedObject => "E0103",
-            UndefinedEnumValue => "E0104",
-            UndefinedVariable => "E0105",
-            UndefinedFunction => "E0106",
-            WrongArity => "E0107",
-            ArgumentType => "E0108",
-            ValueType => "E0109",
-            MissingCpf => "E0110",
-            CpfForUndeclared => "E0111",
-            UnknownDomain => "E0112",
-            UnknownNonFluents => "E0113",
-            InstanceValue => "E0114",
-            CyclicInterm => "E0115",
-            ProbabilityRange => "E0116",
-            CyclicType => "E0117",
-            WrongFluentKind => "E0118",
-            Priming => "E0119",
-            BadDeclaration => "E0120",
-            MissingField => "E0121",
-            UnusedNonFluent => "W0001",
-            UnusedAction => "W0002",
-            UnusedType => "W0003",
-            StateNeverRead => "W0004",
-            MaxNondefTooLarge => "W0005",
-            RepeatedValue => "W0006",
-            AggregationExtent => "W0007",
-            UnusedPredicate => "W0008",
-        }
-    }
-
     pub fn severity(self) -> Severity {
         if self.as_str().starts_with('W') {
             Severity::Warning
         } else {
             Severity::Error
-        }
-    }
-
-    /// Every code, in order, for documentation and tests.
-    pub const ALL: &'static [Code] = &[
-        Code::Syntax,
-        Code::LiteralRange,
-        Code::DuplicateSection,
-        Code::NestingTooDeep,
-        Code::Duplicate,
-        Code::UndefinedType,
-        Code::UndefinedFluent,
-        Code::UndefinedObject,
-        Code::UndefinedEnumValue,
-        Code::UndefinedVariable,
-        Code::UndefinedFunction,
-        Code::WrongArity,
-        Code::ArgumentType,
-        Code::ValueType,
-        Code::MissingCpf,
-        Code::CpfForUndeclared,
-        Code::UnknownDomain,
-        Code::UnknownNonFluents,
-        Code::InstanceValue,
-        Code::CyclicInterm,
-        Code::ProbabilityRange,
-        Code::CyclicType,
-        Code::WrongFluentKind,
-        Code::Priming,
-        Code::BadDeclaration,
-        Code::MissingField,
-        Code::UnusedNonFluent,
-        Code::UnusedAction,
-        Code::UnusedType,
-        Code::StateNeverRead,
-        Code::MaxNondefTooLarge,
-        Code::RepeatedValue,
-        Code::AggregationExtent,
-        Code::UnusedPredicate,
-    ];
-
-    /// A short explanation, for `rddl-check --explain CODE` and the docs.
-    pub fn explain(self) -> &'static str {
-        use Code::*;
-        match self {
-            Syntax => "The text does not follow the grammar (RDDL; PPDDL for `.pddl` files; NDR rules in libPRADA's format for `.rules` files). The message says what was expected at that point, in words; the help line names the usual cause (a missing `;`, `=` written for `==`, an unclosed bracket).",
-            LiteralRange => "A number does not fit: integers are 64-bit, reals must be finite (write `pos-inf` or `neg-inf` for infinities).",
-            DuplicateSection => "A section or field that a block may have only once (the reward, a horizon, a default) is given twice.",
-            NestingTooDeep => "An expression is nested more deeply than the checker accepts (500 levels, or 20 000 operators in one chain). Split it with interm-fluents.",
-            Duplicate => "Two definitions of one name: two domains, instances or non-fluents blocks, two types, pvariables, objects or enum values, two cpfs for one fluent, or two different values for one ground fluent.",
-            UndefinedType => "A type name that the domain does not declare (or a parent type that is not an object type).",
-            UndefinedFluent => "A fluent name that the domain does not declare. A bare name outside an argument list is always a fluent; objects there are written `$o`.",
-            UndefinedObject => "An object name that the instance (with its non-fluents block and domain) does not declare.",
-            UndefinedEnumValue => "An enum value `@v` that no enum type has, or that is not a value of the enum it is used with.",
-            UndefinedVariable => "A variable `?x` that no cpf head or quantifier binds.",
-            UndefinedFunction => "A function `f[...]` that is not one of RDDL's built-ins (div, mod, min, max, abs, sgn, round, floor, ceil, pow, log, exp, ln, sqrt and the trigonometric functions).",
-            WrongArity => "A fluent, function, distribution or aggregation applied to the wrong number of arguments.",
-            ArgumentType => "An argument of the wrong type: an object of another type, a value where a variable is needed, an object that is not an enum value.",
-            ValueType => "An expression of the wrong type: a real for a bool fluent, a Normal in a bool cpf, a number under `^`, a constraint that is not a bool, branches of different types.",
-            MissingCpf => "A state, interm, derived or observ fluent that no cpf defines.",
-            CpfForUndeclared => "A cpf for a fluent that the domain does not declare.",
-            UnknownDomain => "A non-fluents block or instance names a domain that is not in the files checked with it.",
-            UnknownNonFluents => "An instance names a non-fluents block that is not in the files checked with it, or one that belongs to another domain.",
-            InstanceValue => "A value in a non-fluents block or an init-state that does not fit its fluent, or a horizon, discount or max-nondef-actions out of range.",
-            CyclicInterm => "Interm fluents whose cpfs depend on each other in a cycle, so that no order computes them.",
-            ProbabilityRange => "A constant probability outside [0, 1] (Bernoulli, Geometric, Binomial, Discrete), constant Discrete probabilities that do not add up to 1, or PPDDL or NDR outcome probabilities that are negative or add up to more than 1.",
-            CyclicType => "Object types whose parents form a cycle.",
-            WrongFluentKind => "A fluent of the wrong kind for its place: a cpf for an action or non-fluent, a non-fluent in an init-state, a state fluent in a non-fluents block.",
-            Priming => "A prime in the wrong place: a state fluent's cpf must define `s'`, other cpfs are unprimed, and only state fluents have a next value.",
-            BadDeclaration => "A pvariable declaration that is not well formed: no default for a state, action or non-fluent, a default for an interm or observ fluent, a level on a fluent that is not interm.",
-            MissingField => "A block lacks a field it needs: a domain for a non-fluents block or instance, a horizon or a discount for an instance.",
-            UnusedNonFluent => "A non-fluent that no expression reads.",
-            UnusedAction => "An action fluent that no expression reads: taking it changes nothing.",
-            UnusedType => "A type that no pvariable, quantifier, distribution or subtype refers to.",
-            StateNeverRead => "A state fluent that no cpf, reward or constraint reads.",
-            MaxNondefTooLarge => "max-nondef-actions is larger than the number of ground actions of the instance, so it constrains nothing.",
-            RepeatedValue => "The same value given twice to one ground fluent (rddlsim keeps the last; the IPPC 2014 triangle-tireworld files do this).",
-            UnusedPredicate => "(PPDDL) A predicate that no action's precondition or effect mentions: it can never change and no action depends on it.",
-            AggregationExtent => "`sum_{?x : t} [a] + b` sums `[a] + b`: quantifiers and aggregations take the longest expression after them, brackets notwithstanding. Reported when what follows does not use the bound variables, so the long body is unlikely to be meant. Bracket the whole aggregation to end it: `[sum_{?x : t} a] + b`.",
         }
     }
 
@@ -434,4 +343,23 @@ pub fn short(d: &Diagnostic, sources: &SourceMap) -> String {
         "{}:{}:{}: {}[{}]: {}",
         f.name, line, col, sev, d.code, d.message
     )
+}
+
+/// The candidate closest to `name` (case-insensitive Damerau-Levenshtein,
+/// similarity at least 0.6), for "did you mean" help lines; ties go to the
+/// smaller name.
+pub fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let mut best: Option<(f64, &str)> = None;
+    for c in candidates {
+        if c == name {
+            continue;
+        }
+        let score = strsim::normalized_damerau_levenshtein(&name.to_lowercase(), &c.to_lowercase());
+        // Ties go to the smaller name, so the answer does not depend on
+        // the order of the candidates (some come from hash maps).
+        if score >= 0.6 && best.is_none_or(|(b, n)| score > b || (score == b && c < n)) {
+            best = Some((score, c));
+        }
+    }
+    best.map(|(_, c)| c)
 }

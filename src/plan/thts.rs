@@ -16,6 +16,7 @@
 use super::actions::ActionSpace;
 use super::{check_actions_boolean, reward_is_deterministic, KeyCoder, PlanError, StateKey};
 use rand::RngExt;
+use relplan_front::syntax::ast::DistKind;
 use relplan_task::ground::{Code, GroundTask, Op};
 use relplan_task::sim::policy::Policy;
 use relplan_task::sim::{exact_form, SimRng, Simulator};
@@ -300,7 +301,7 @@ fn discrete_draws_only(task: &GroundTask) -> bool {
         .chain(&task.next_cpfs)
         .chain(&task.reward)
         .flat_map(|c| c.ops.iter())
-        .all(|o| !o.samples() || matches!(o, Op::Bernoulli | Op::Discrete(..)))
+        .all(|o| !o.samples() || matches!(o, Op::Draw(DistKind::Bernoulli) | Op::Discrete(..)))
 }
 
 impl Thts {

@@ -155,7 +155,10 @@ fn ground_writes_a_task_file_and_dbn_draws_dot() {
     );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    assert_eq!(v["version"], 1);
+    // Version 2: draws are `{"Draw": name}`; the format's document says so.
+    assert_eq!(v["version"], 2);
+    let doc = std::fs::read_to_string(crate::common::root().join("docs/ground-task.md")).unwrap();
+    assert!(doc.starts_with("# The grounded task format (version 2)"));
     assert_eq!(v["instance"], "triangle_tireworld_1");
     assert_eq!(v["horizon"], 40);
     let _ = std::fs::remove_file(&out);

@@ -322,3 +322,31 @@ fn vector_distributions_parse_as_rddlsim_writes_them() {
         assert_eq!(printer::expr(&e), src);
     }
 }
+
+/// The grammar's distribution keywords and the distribution table name the
+/// same distributions: a keyword without a row (or a row without a
+/// keyword) fails here, not silently at run time.
+#[test]
+fn the_grammar_and_the_distribution_table_name_the_same_distributions() {
+    use relplan_front::syntax::ast::DistKind;
+    let grammar = std::fs::read_to_string(crate::common::root().join("grammar/rddl.pest")).unwrap();
+    let mut in_grammar = std::collections::BTreeSet::new();
+    for rule in ["dist_name", "typed_dist_name"] {
+        let start = grammar
+            .find(&format!("\n{rule} = "))
+            .unwrap_or_else(|| panic!("no rule `{rule}` in the grammar"));
+        let body = &grammar[start..];
+        let body = &body[..body.find("~ !name_char").unwrap()];
+        for name in body.split('"').skip(1).step_by(2) {
+            in_grammar.insert(name.to_string());
+        }
+    }
+    let in_table: std::collections::BTreeSet<String> =
+        DistKind::ALL.iter().map(|d| d.name().to_string()).collect();
+    assert_eq!(in_grammar, in_table);
+    for d in DistKind::ALL {
+        assert_eq!(DistKind::from_name(d.name()), Some(*d));
+        let s = d.spec();
+        assert!(s.usage.contains(d.name()), "{}: {}", d.name(), s.usage);
+    }
+}

@@ -14,22 +14,3 @@ pub mod types;
 
 pub use check::{check, CheckOptions};
 pub use types::*;
-
-/// The candidate closest to `name` (case-insensitive Damerau-Levenshtein,
-/// similarity at least 0.6), for "did you mean" help lines; ties go to the
-/// smaller name.
-pub fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    let mut best: Option<(f64, &str)> = None;
-    for c in candidates {
-        if c == name {
-            continue;
-        }
-        let score = strsim::normalized_damerau_levenshtein(&name.to_lowercase(), &c.to_lowercase());
-        // Ties go to the smaller name, so the answer does not depend on
-        // the order of the candidates (some come from hash maps).
-        if score >= 0.6 && best.is_none_or(|(b, n)| score > b || (score == b && c < n)) {
-            best = Some((score, c));
-        }
-    }
-    best.map(|(_, c)| c)
-}

@@ -233,7 +233,7 @@ fn with_suggestion<'a>(
     candidates: impl Iterator<Item = &'a str>,
     fallback: &str,
 ) -> Diagnostic {
-    match crate::model::suggest(name, candidates) {
+    match crate::diag::suggest(name, candidates) {
         Some(s) => d.with_help(format!("did you mean `{s}`?")),
         None => d.with_help(fallback),
     }

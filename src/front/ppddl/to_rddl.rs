@@ -87,7 +87,8 @@ impl Translation {
     }
 }
 
-/// Words that cannot be RDDL fluent or type names.
+/// Words that cannot be RDDL fluent or type names (besides the
+/// distributions' names, which [`reserved`] adds from their table).
 const RESERVED: &[&str] = &[
     "if",
     "then",
@@ -125,26 +126,15 @@ const RESERVED: &[&str] = &[
     "horizon",
     "discount",
     "level",
-    "KronDelta",
-    "DiracDelta",
-    "Bernoulli",
-    "Normal",
-    "Uniform",
-    "Exponential",
-    "Poisson",
-    "Gamma",
-    "Weibull",
-    "Binomial",
-    "Geometric",
-    "Beta",
-    "Discrete",
-    "UnnormDiscrete",
-    "Dirichlet",
-    "Multinomial",
     "outcome",
     "goal-reached",
     "obj",
 ];
+
+/// Whether a name is an RDDL keyword or a distribution's name.
+fn reserved(name: &str) -> bool {
+    RESERVED.contains(&name) || crate::syntax::ast::DistKind::from_name(name).is_some()
+}
 
 struct Names {
     used: HashSet<String>,
@@ -154,7 +144,7 @@ impl Names {
     fn fresh(&mut self, want: &str) -> String {
         let mut n = want.to_string();
         let mut k = 1;
-        while RESERVED.contains(&n.as_str()) || self.used.contains(&n) {
+        while reserved(&n) || self.used.contains(&n) {
             k += 1;
             n = format!("{want}_{k}");
         }

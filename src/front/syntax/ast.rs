@@ -325,65 +325,102 @@ pub struct SwitchCase {
     pub span: Span,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum DistKind {
-    KronDelta,
-    DiracDelta,
-    Bernoulli,
-    Normal,
-    Uniform,
-    Exponential,
-    Poisson,
-    Gamma,
-    Weibull,
-    Binomial,
-    Geometric,
-    Beta,
-    Discrete,
-    UnnormDiscrete,
-    Dirichlet,
-    Multinomial,
+/// What a draw of a distribution is, for the checker.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DistResult {
+    Bool,
+    Int,
+    Real,
+    /// The argument's own type (KronDelta, DiracDelta).
+    Argument,
+    /// A member of the type argument (Discrete, UnnormDiscrete).
+    Member,
+}
+
+/// How the grounder turns a distribution into code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lowering {
+    /// Its argument (KronDelta, DiracDelta).
+    Identity,
+    /// One draw instruction over its arguments (the task's `Op::Draw`),
+    /// whose meaning is the interpreter's arm for it.
+    Draw,
+    /// A choice among cases (`Op::Discrete`).
+    Cases,
+    /// One member per ground fluent of a fluent with a parameter of the
+    /// type (Dirichlet, Multinomial; `docs/ground-task.md`).
+    Vector,
+}
+
+/// Everything the front end and the grounder know about one distribution.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DistSpec {
+    pub name: &'static str,
+    /// Value arguments (after the type argument of a typed distribution;
+    /// not counting cases).
+    pub arity: usize,
+    /// Whether the first argument names a type.
+    pub typed: bool,
+    /// The argument that is a probability (checked in [0, 1] when constant).
+    pub prob_arg: Option<usize>,
+    pub result: DistResult,
+    pub lowering: Lowering,
+    /// How to write it, for the help line of an error.
+    pub usage: &'static str,
+}
+
+/// Declares the distributions from one table: a new distribution is a
+/// grammar keyword (`grammar/rddl.pest`; a test checks the two agree), a
+/// row here, and the interpreter's arm for its draw.
+macro_rules! distributions {
+    ($( $variant:ident { $($field:ident : $value:expr),+ $(,)? } )+) => {
+        /// The distributions of RDDL, as rddlsim's grammar names them.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+        pub enum DistKind {
+            $($variant,)+
+        }
+
+        impl DistKind {
+            pub const ALL: &'static [DistKind] = &[$(DistKind::$variant),+];
+
+            /// The distribution's row of the table.
+            pub fn spec(self) -> DistSpec {
+                match self {
+                    $(DistKind::$variant => DistSpec {
+                        name: stringify!($variant),
+                        $($field: $value,)+
+                    },)+
+                }
+            }
+        }
+    };
+}
+
+use DistResult as R;
+use Lowering as W;
+
+distributions! {
+    KronDelta { arity: 1, typed: false, prob_arg: None, result: R::Argument, lowering: W::Identity, usage: "write `KronDelta(value)`" }
+    DiracDelta { arity: 1, typed: false, prob_arg: None, result: R::Argument, lowering: W::Identity, usage: "write `DiracDelta(value)`" }
+    Bernoulli { arity: 1, typed: false, prob_arg: Some(0), result: R::Bool, lowering: W::Draw, usage: "write `Bernoulli(probability)`" }
+    Normal { arity: 2, typed: false, prob_arg: None, result: R::Real, lowering: W::Draw, usage: "write `Normal(mean, variance)`" }
+    Uniform { arity: 2, typed: false, prob_arg: None, result: R::Real, lowering: W::Draw, usage: "write `Uniform(lower, upper)`" }
+    Exponential { arity: 1, typed: false, prob_arg: None, result: R::Real, lowering: W::Draw, usage: "write `Exponential(rate)`" }
+    Poisson { arity: 1, typed: false, prob_arg: None, result: R::Int, lowering: W::Draw, usage: "write `Poisson(mean)`" }
+    Gamma { arity: 2, typed: false, prob_arg: None, result: R::Real, lowering: W::Draw, usage: "write `Gamma(shape, scale)`" }
+    Weibull { arity: 2, typed: false, prob_arg: None, result: R::Real, lowering: W::Draw, usage: "write `Weibull(shape, scale)`" }
+    Binomial { arity: 2, typed: false, prob_arg: Some(1), result: R::Int, lowering: W::Draw, usage: "write `Binomial(trials, probability)`" }
+    Geometric { arity: 1, typed: false, prob_arg: Some(0), result: R::Int, lowering: W::Draw, usage: "write `Geometric(probability)`" }
+    Beta { arity: 2, typed: false, prob_arg: None, result: R::Real, lowering: W::Draw, usage: "write `Beta(alpha, beta)`" }
+    Discrete { arity: 0, typed: true, prob_arg: None, result: R::Member, lowering: W::Cases, usage: "write `Discrete(type, @a : p1, @b : p2)`" }
+    UnnormDiscrete { arity: 0, typed: true, prob_arg: None, result: R::Member, lowering: W::Cases, usage: "write `UnnormDiscrete(type, @a : p1, @b : p2)`" }
+    Dirichlet { arity: 1, typed: true, prob_arg: None, result: R::Real, lowering: W::Vector, usage: "write `Dirichlet(type, alpha)`" }
+    Multinomial { arity: 1, typed: true, prob_arg: None, result: R::Int, lowering: W::Vector, usage: "write `Multinomial(type, count, @a : p, @b : q, ...)`" }
 }
 
 impl DistKind {
-    pub const ALL: &'static [DistKind] = &[
-        DistKind::KronDelta,
-        DistKind::DiracDelta,
-        DistKind::Bernoulli,
-        DistKind::Normal,
-        DistKind::Uniform,
-        DistKind::Exponential,
-        DistKind::Poisson,
-        DistKind::Gamma,
-        DistKind::Weibull,
-        DistKind::Binomial,
-        DistKind::Geometric,
-        DistKind::Beta,
-        DistKind::Discrete,
-        DistKind::UnnormDiscrete,
-        DistKind::Dirichlet,
-        DistKind::Multinomial,
-    ];
-
     pub fn name(self) -> &'static str {
-        match self {
-            DistKind::KronDelta => "KronDelta",
-            DistKind::DiracDelta => "DiracDelta",
-            DistKind::Bernoulli => "Bernoulli",
-            DistKind::Normal => "Normal",
-            DistKind::Uniform => "Uniform",
-            DistKind::Exponential => "Exponential",
-            DistKind::Poisson => "Poisson",
-            DistKind::Gamma => "Gamma",
-            DistKind::Weibull => "Weibull",
-            DistKind::Binomial => "Binomial",
-            DistKind::Geometric => "Geometric",
-            DistKind::Beta => "Beta",
-            DistKind::Discrete => "Discrete",
-            DistKind::UnnormDiscrete => "UnnormDiscrete",
-            DistKind::Dirichlet => "Dirichlet",
-            DistKind::Multinomial => "Multinomial",
-        }
+        self.spec().name
     }
 
     pub fn from_name(s: &str) -> Option<DistKind> {
@@ -392,13 +429,7 @@ impl DistKind {
 
     /// Distributions whose first argument names a type.
     pub fn is_typed(self) -> bool {
-        matches!(
-            self,
-            DistKind::Discrete
-                | DistKind::UnnormDiscrete
-                | DistKind::Dirichlet
-                | DistKind::Multinomial
-        )
+        self.spec().typed
     }
 }
 

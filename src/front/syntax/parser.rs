@@ -1150,7 +1150,21 @@ impl Builder<'_> {
                 let typed = d.as_rule() == Rule::typed_distribution;
                 let mut it = d.into_inner();
                 let name = it.next().expect("grammar: dist name");
-                let kind = DistKind::from_name(name.as_str()).unwrap_or(DistKind::KronDelta);
+                let Some(kind) = DistKind::from_name(name.as_str()) else {
+                    // The grammar names a distribution the table
+                    // (`ast::DistKind`) does not have: a bug, which a test
+                    // guards against; report it rather than guess.
+                    let span = self.span(&name);
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::Syntax,
+                            span,
+                            format!("`{}` is not a known distribution", name.as_str()),
+                        )
+                        .with_help("this is a bug in relplan (grammar and distribution table disagree); please report it"),
+                    );
+                    return Expr::new(ExprKind::Bool(false));
+                };
                 let mut type_arg = None;
                 let mut args = Vec::new();
                 let mut cases = Vec::new();

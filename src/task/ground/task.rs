@@ -2,10 +2,11 @@
 //! compiler and everything that runs (simulator, planners, server). Its
 //! format is documented in `docs/ground-task.md`.
 
+pub use relplan_front::syntax::ast::DistKind;
 use serde::{Deserialize, Serialize};
 
 /// Bumped whenever the serialized form changes incompatibly.
-pub const TASK_VERSION: u32 = 1;
+pub const TASK_VERSION: u32 = 2;
 
 /// The type of a ground fluent's value. Every value is stored as an `f64`:
 /// bools as 0 and 1, ints exactly (up to 2^53), objects and enum values as
@@ -78,22 +79,13 @@ pub enum Op {
     JumpIfZero(u32),
     Jump(u32),
     Func(Builtin),
-    Bernoulli,
-    /// Normal(mean, variance).
-    Normal,
-    Uniform,
-    /// Exponential with the given mean (scale), as rddlsim and pyRDDLGym read it.
-    Exponential,
-    Poisson,
-    /// Gamma(shape, scale).
-    Gamma,
-    /// Weibull(shape, scale).
-    Weibull,
-    /// Binomial(trials, probability).
-    Binomial,
-    /// Geometric(probability): the number of trials up to the first success (≥ 1).
-    Geometric,
-    Beta,
+    /// A draw of a parametric distribution: pops its parameters (the last
+    /// on top) and pushes the draw. Bernoulli(p): 1 with probability p;
+    /// Normal(mean, variance); Uniform(lower, upper); Exponential(mean, the
+    /// scale, as rddlsim and pyRDDLGym read it); Poisson(mean); Gamma and
+    /// Weibull (shape, scale); Binomial(trials, probability); Geometric(p),
+    /// the trials up to the first success (≥ 1); Beta(alpha, beta).
+    Draw(DistKind),
     /// Pops n (value, probability) pairs; samples a value. `true` normalises
     /// the weights (UnnormDiscrete).
     Discrete(u32, bool),
@@ -159,20 +151,7 @@ impl Op {
 
     /// Whether the op draws a random value.
     pub fn samples(&self) -> bool {
-        matches!(
-            self,
-            Op::Bernoulli
-                | Op::Normal
-                | Op::Uniform
-                | Op::Exponential
-                | Op::Poisson
-                | Op::Gamma
-                | Op::Weibull
-                | Op::Binomial
-                | Op::Geometric
-                | Op::Beta
-                | Op::Discrete(..)
-        )
+        matches!(self, Op::Draw(_) | Op::Discrete(..))
     }
 }
 

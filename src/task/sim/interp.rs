@@ -8,6 +8,7 @@ use crate::ground::Op;
 pub(super) use crate::ground::{b, truth};
 use rand::{Rng, RngExt};
 use rand_distr::Distribution;
+use relplan_front::syntax::ast::DistKind;
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub(super) enum Mode {
@@ -156,7 +157,7 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     stack.push(f.apply(x, 0.0));
                 }
             }
-            Op::Bernoulli => {
+            Op::Draw(DistKind::Bernoulli) => {
                 let p = pop!();
                 if mode == Mode::Probability {
                     stack.push(p.clamp(0.0, 1.0));
@@ -179,7 +180,7 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     stack.push(b(rng.random::<f64>() < p));
                 }
             }
-            Op::Normal => {
+            Op::Draw(DistKind::Normal) => {
                 let var = pop!();
                 let mean = pop!();
                 if !(var >= 0.0) {
@@ -189,7 +190,7 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     .map_err(|e| bad("Normal", e.to_string()))?;
                 stack.push(draw(mode, mean, &d, rng));
             }
-            Op::Uniform => {
+            Op::Draw(DistKind::Uniform) => {
                 let hi = pop!();
                 let lo = pop!();
                 if !(lo <= hi) {
@@ -209,13 +210,13 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     lo + (hi - lo) * rng.random::<f64>()
                 });
             }
-            Op::Exponential => {
+            Op::Draw(DistKind::Exponential) => {
                 let mean = pop!();
                 let d = rand_distr::Exp::new(1.0 / mean)
                     .map_err(|e| bad("Exponential", e.to_string()))?;
                 stack.push(draw(mode, mean, &d, rng));
             }
-            Op::Poisson => {
+            Op::Draw(DistKind::Poisson) => {
                 let l = pop!();
                 if l == 0.0 {
                     stack.push(0.0);
@@ -225,14 +226,14 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     stack.push(draw(mode, l.floor(), &d, rng));
                 }
             }
-            Op::Gamma => {
+            Op::Draw(DistKind::Gamma) => {
                 let scale = pop!();
                 let shape = pop!();
                 let d = rand_distr::Gamma::new(shape, scale)
                     .map_err(|e| bad("Gamma", e.to_string()))?;
                 stack.push(draw(mode, shape * scale, &d, rng));
             }
-            Op::Weibull => {
+            Op::Draw(DistKind::Weibull) => {
                 let scale = pop!();
                 let shape = pop!();
                 let d = rand_distr::Weibull::new(scale, shape)
@@ -245,7 +246,7 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     rng,
                 ));
             }
-            Op::Binomial => {
+            Op::Draw(DistKind::Binomial) => {
                 let p = pop!();
                 let n = pop!();
                 if !(n >= 0.0) {
@@ -262,7 +263,7 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     d.sample(rng) as f64
                 });
             }
-            Op::Geometric => {
+            Op::Draw(DistKind::Geometric) => {
                 let p = pop!();
                 let d =
                     rand_distr::Geometric::new(p).map_err(|e| bad("Geometric", e.to_string()))?;
@@ -275,12 +276,18 @@ pub(super) fn eval<R: Rng + ?Sized>(
                     d.sample(rng) as f64 + 1.0
                 });
             }
-            Op::Beta => {
+            Op::Draw(DistKind::Beta) => {
                 let beta = pop!();
                 let alpha = pop!();
                 let d =
                     rand_distr::Beta::new(alpha, beta).map_err(|e| bad("Beta", e.to_string()))?;
                 stack.push(draw(mode, alpha / (alpha + beta), &d, rng));
+            }
+            // Distributions that are not one draw instruction never reach
+            // the code (see `ast::Lowering`); a task file that has one is
+            // refused here rather than misread.
+            Op::Draw(other) => {
+                return Err(bad(other.name(), "not a draw instruction".into()));
             }
             Op::Discrete(n, normalise) => {
                 let base = stack.len().saturating_sub(2 * n as usize);

@@ -30,6 +30,7 @@ pub use table::{default_table_index, MAX_TABLE_BITS, TABLE_BUDGET};
 use crate::ground::{Code, GroundTask, Op};
 use interp::{eval, Ctx, Mode};
 use rand::Rng;
+use relplan_front::syntax::ast::DistKind;
 use table::{default_bit_index, kernel_value, Kernel, Lookup, REWARD_GROUP_BITS};
 
 /// The random generator of simulations: PCG (MCG 128/64), fast and
@@ -425,7 +426,7 @@ pub fn exact_form(task: &GroundTask) -> bool {
 pub(super) fn leaf_random_only(ops: &[Op]) -> bool {
     for (i, op) in ops.iter().enumerate() {
         match op {
-            Op::Bernoulli => {
+            Op::Draw(DistKind::Bernoulli) => {
                 let mut j = i + 1;
                 let mut hops = 0;
                 while j < ops.len() {

@@ -4,6 +4,7 @@
 
 use super::tree::*;
 use super::*;
+use relplan_front::syntax::ast::Lowering;
 
 impl<'a> Grounder<'a> {
     /// Grounds an expression under a variable binding. Every node is
@@ -189,21 +190,12 @@ impl<'a> Grounder<'a> {
                 cases,
             } => {
                 let gs: Vec<G> = args.iter().map(|a| self.expr(a, env)).collect();
-                let op = match kind {
-                    DistKind::KronDelta | DistKind::DiracDelta => {
+                match kind.spec().lowering {
+                    Lowering::Identity => {
                         return gs.into_iter().next().unwrap_or(G::Const(0.0));
                     }
-                    DistKind::Bernoulli => Op::Bernoulli,
-                    DistKind::Normal => Op::Normal,
-                    DistKind::Uniform => Op::Uniform,
-                    DistKind::Exponential => Op::Exponential,
-                    DistKind::Poisson => Op::Poisson,
-                    DistKind::Gamma => Op::Gamma,
-                    DistKind::Weibull => Op::Weibull,
-                    DistKind::Binomial => Op::Binomial,
-                    DistKind::Geometric => Op::Geometric,
-                    DistKind::Beta => Op::Beta,
-                    DistKind::Discrete | DistKind::UnnormDiscrete => {
+                    Lowering::Draw => {}
+                    Lowering::Cases => {
                         let mut cs: Vec<(f64, G)> = Vec::with_capacity(cases.len());
                         for c in cases {
                             let v = match &c.value.kind {
@@ -215,10 +207,11 @@ impl<'a> Grounder<'a> {
                         }
                         return shallow(G::Discrete(*kind == DistKind::UnnormDiscrete, cs));
                     }
-                    DistKind::Dirichlet | DistKind::Multinomial => {
+                    Lowering::Vector => {
                         return self.vector_component(e, *kind, type_arg.as_ref(), gs, cases, env);
                     }
-                };
+                }
+                let op = Op::Draw(*kind);
                 G::Dist(op, gs)
             }
         };

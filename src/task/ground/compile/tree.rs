@@ -4,6 +4,7 @@
 
 use crate::ground::task::*;
 use relplan_front::syntax::ast::BinOp;
+use relplan_front::syntax::ast::DistKind;
 
 /// A ground expression tree, before code generation.
 #[derive(Clone, Debug, PartialEq)]
@@ -259,7 +260,7 @@ pub(crate) fn shallow(g: G) -> G {
             G::Func(f, args)
         }
         G::Dist(op, args) => {
-            if op == Op::Bernoulli {
+            if op == Op::Draw(DistKind::Bernoulli) {
                 if let [G::Const(p)] = args.as_slice() {
                     if *p <= 0.0 {
                         return G::Const(0.0);

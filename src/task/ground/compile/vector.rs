@@ -4,6 +4,7 @@
 
 use super::tree::*;
 use super::*;
+use relplan_front::syntax::ast::DistKind;
 
 impl<'a> Grounder<'a> {
     /// One component of a Dirichlet or Multinomial sample. RDDL's are
@@ -114,7 +115,7 @@ impl<'a> Grounder<'a> {
                     Box::new(G::Const((k - 1 - i) as f64)),
                     Box::new(alpha.clone()),
                 ));
-                let stick = shallow(G::Dist(Op::Beta, vec![alpha, others]));
+                let stick = shallow(G::Dist(Op::Draw(DistKind::Beta), vec![alpha, others]));
                 shallow(G::Bin(BinOp::Mul, Box::new(rest), Box::new(stick)))
             }
             _ => {
@@ -146,7 +147,7 @@ impl<'a> Grounder<'a> {
                         ))),
                     ],
                 ));
-                let draw = shallow(G::Dist(Op::Binomial, vec![left, p]));
+                let draw = shallow(G::Dist(Op::Draw(DistKind::Binomial), vec![left, p]));
                 shallow(G::If(
                     Box::new(shallow(G::Bin(
                         BinOp::Le,
