@@ -12,6 +12,7 @@
 //! the task, the state, the steps left and the seed.
 
 pub mod actions;
+pub mod mdp;
 pub mod prada;
 pub mod report;
 pub mod thts;

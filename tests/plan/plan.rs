@@ -202,7 +202,7 @@ fn uct_root_value_approaches_the_optimum_as_the_budget_grows() {
                         ..iterations(n)
                     };
                     let (p, _) = decide(&task, cfg, seed);
-                    err += (p.last.root_value - opt).abs() / seeds as f64;
+                    err += (p.last().root_value - opt).abs() / seeds as f64;
                 }
                 errors.push((n, err));
             }
@@ -369,9 +369,9 @@ fn search_is_deterministic_for_a_seed() {
     let (a, x) = decide(&task, iterations(700), 9);
     let (b, y) = decide(&task, iterations(700), 9);
     assert_eq!(x, y);
-    assert_eq!(a.last.root_value, b.last.root_value);
-    assert_eq!(a.last.decision_nodes, b.last.decision_nodes);
-    assert_eq!(a.last.sim_steps, b.last.sim_steps);
+    assert_eq!(a.last().root_value, b.last().root_value);
+    assert_eq!(a.last().decision_nodes, b.last().decision_nodes);
+    assert_eq!(a.last().sim_steps, b.last().sim_steps);
     let mut p = Thts::new(&task, iterations(200)).unwrap();
     let r1 = run(&task, &mut p, 5, 3).unwrap();
     let mut q = Thts::new(&task, iterations(200)).unwrap();
@@ -389,8 +389,8 @@ fn budgets_stop_the_search() {
         ..iterations(1_000_000)
     };
     let (p, a) = decide(&task, cfg, 1);
-    assert_eq!(p.last.stopped_by, "memory");
-    assert!(p.last.trials < 1_000_000);
+    assert_eq!(p.last().stopped_by, "memory");
+    assert!(p.last().trials < 1_000_000);
     assert!(Simulator::new(&task).check_actions(&task.init, &a).is_ok());
     // Time: 30 ms (a lower bound on the time taken is safe to test).
     let cfg = Config {
@@ -399,11 +399,11 @@ fn budgets_stop_the_search() {
         ..Config::default()
     };
     let (p, _) = decide(&task, cfg, 1);
-    assert_eq!(p.last.stopped_by, "time");
-    assert!(p.last.seconds >= 0.03);
+    assert_eq!(p.last().stopped_by, "time");
+    assert!(p.last().seconds >= 0.03);
     // Iterations.
     let (p, _) = decide(&task, iterations(17), 1);
-    assert_eq!((p.last.stopped_by, p.last.trials), ("iterations", 17));
+    assert_eq!((p.last().stopped_by, p.last().trials), ("iterations", 17));
 }
 
 #[test]
@@ -478,9 +478,9 @@ fn partial_bellman_backups_run_on_correlated_draws() {
         let (p, _) = decide(&t, cfg, seed);
         assert!(p.notes.is_empty(), "{:?}", p.notes);
         assert!(
-            (p.last.root_value - opt).abs() < 0.05,
+            (p.last().root_value - opt).abs() < 0.05,
             "seed {seed}: root value {} against the optimum {opt}",
-            p.last.root_value
+            p.last().root_value
         );
     }
 }
@@ -561,7 +561,7 @@ fn the_ids_cache_scales_a_state_s_values_to_the_steps_left() {
             planner.act(&mut sim, &task.init, left, &mut rng(1), &mut out);
             let d = planner.last_decision().unwrap();
             values.push(d["root_value"].as_f64().unwrap());
-            steps.push(planner.last.sim_steps);
+            steps.push(planner.last().sim_steps);
         }
         (values, steps)
     };
