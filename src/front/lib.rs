@@ -18,6 +18,7 @@ pub mod diag;
 pub mod frontend;
 pub mod model;
 pub mod ndr;
+mod pest_error;
 pub mod ppddl;
 pub mod source;
 pub mod syntax;

@@ -6,6 +6,7 @@
 
 use super::ast::*;
 use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::pest_error;
 use crate::source::{FileId, Span};
 use pest::iterators::Pair;
 use pest::Parser as _;
@@ -195,44 +196,14 @@ fn syntax_error(
     chunk: &str,
     err: pest::error::Error<Rule>,
 ) -> Diagnostic {
-    let mut pos = match err.location {
-        pest::error::InputLocation::Pos(p) => p,
-        pest::error::InputLocation::Span((p, _)) => p,
-    };
-    let mut rules: Vec<Rule> = match &err.variant {
-        pest::error::ErrorVariant::ParsingError { positives, .. } => positives.clone(),
-        _ => Vec::new(),
-    };
     // pest's error names rules only; re-parsing with error detail on also
     // gives the literal tokens (`)`) and the true farthest position.
-    pest::set_error_detail(true);
-    let detailed = PpddlParser::parse(Rule::file, chunk).err();
-    pest::set_error_detail(false);
-    let mut literal: Vec<String> = Vec::new();
-    if let Some(attempts) = detailed.as_ref().and_then(|e| e.parse_attempts()) {
-        let wanted: Vec<String> = attempts
-            .expected_tokens()
-            .iter()
-            .map(|t| t.to_string())
-            .filter(|t| {
-                !(t.trim().is_empty()
-                    || t == "\u{feff}"
-                    || t == ";"
-                    || t.contains("..")
-                    || t == "BUILTIN_RULE")
-            })
-            .collect();
-        if attempts.max_position >= pos && !wanted.is_empty() {
-            if attempts.max_position > pos {
-                rules.clear();
-            }
-            pos = attempts.max_position;
-            literal = wanted;
-        }
-    }
+    let detailed = pest_error::detailed(|| PpddlParser::parse(Rule::file, chunk));
+    let tried = pest_error::attempt(&err, detailed, |t| t == ";" || t.contains(".."));
     let mut words: Vec<String> = Vec::new();
-    for t in &literal {
-        // Keyword literals are spelled as the grammar's case-insensitive strings.
+    for t in &tried.tokens {
+        // Keyword literals are spelled as the grammar's case-insensitive
+        // strings; only the parentheses read well as they are.
         let w = if t == ")" || t == "(" {
             format!("`{t}`")
         } else {
@@ -243,7 +214,7 @@ fn syntax_error(
         }
     }
     let mut named: Vec<String> = Vec::new();
-    for r in &rules {
+    for r in &tried.rules {
         if let Some(w) = rule_words(*r) {
             let w = w.to_string();
             if !named.contains(&w) {
@@ -257,39 +228,16 @@ fn syntax_error(
     }
     // Rules first, then the closing parenthesis.
     named.extend(words);
-    let mut words = named;
-    let abs = base + pos;
+    let words = named;
+    let abs = base + tried.pos;
     let n = token_len(full, abs);
     let found = if abs >= full.len() {
         None
     } else {
         Some(format!("`{}`", &full[abs..abs + n]))
     };
-    let expected = match words.len() {
-        0 => None,
-        1 => Some(words[0].to_string()),
-        _ => {
-            let last = words.pop().unwrap_or_default();
-            Some(format!("{} or {}", words.join(", "), last))
-        }
-    };
-    let (message, label) = match (&expected, &found) {
-        (Some(e), Some(f)) => (
-            format!("expected {e}, found {f}"),
-            format!("expected {e} here"),
-        ),
-        (Some(e), None) => (
-            format!("expected {e}, found end of file"),
-            format!("expected {e} here"),
-        ),
-        (None, Some(f)) => (format!("unexpected {f}"), "not expected here".to_string()),
-        (None, None) => (
-            "unexpected end of file".to_string(),
-            "the text ends here".to_string(),
-        ),
-    };
-    let mut d =
-        Diagnostic::new(Code::Syntax, Span::new(file, abs, abs + n), message).with_label(label);
+    let expected = pest_error::or_list(&words);
+    let mut d = pest_error::diagnostic((file, abs, abs + n), expected.as_deref(), found.as_deref());
     let rest = &full[abs.min(full.len())..];
     let help = if rest.starts_with(|c: char| c.is_ascii_digit())
         && words.iter().any(|w| w.contains("section"))
