@@ -259,6 +259,65 @@ pub fn convert_to_ppddl(
     Ok(vec![(format!("{}.ppddl", task.instance), text)])
 }
 
+/// One instance of a set, grounded, with the text it is written in (the
+/// server sends that text in session-init).
+pub struct SetInstance {
+    /// The text of the domain's file; a PPDDL problem's is its RDDL
+    /// translation's domain.
+    pub domain_text: String,
+    /// The text of the non-fluents' file (when it is not the instance's),
+    /// then the instance's file.
+    pub instance_text: String,
+    pub task: GroundTask,
+}
+
+/// Every instance of the files as one set, RDDL instances then PPDDL
+/// problems (through their RDDL translation), each grounded or with the
+/// reason it is not. A set with errors is refused as a whole.
+pub fn every_instance(
+    paths: &[PathBuf],
+) -> Result<Vec<(String, Result<SetInstance, LoadError>)>, LoadError> {
+    let report = checked(paths, "serve")?;
+    let file_text = |span: relplan_front::source::Span| report.sources.get(span.file).text.clone();
+    let mut out = Vec::new();
+    for (i, inst) in report.model.instances.iter().enumerate() {
+        let loaded = ground_report(&report, i).map(|task| {
+            let domain_text = inst
+                .domain
+                .map(|d| file_text(report.model.domains[d].ast.span))
+                .unwrap_or_default();
+            let inst_file = inst.ast.span.file;
+            let mut instance_text = String::new();
+            if let Some(nf) = inst.non_fluents {
+                let nf_file = report.model.non_fluents[nf].ast.span.file;
+                if nf_file != inst_file {
+                    instance_text.push_str(&report.sources.get(nf_file).text);
+                    instance_text.push_str("\n\n");
+                }
+            }
+            instance_text.push_str(&report.sources.get(inst_file).text);
+            SetInstance {
+                domain_text,
+                instance_text,
+                task,
+            }
+        });
+        out.push((inst.name.clone(), loaded));
+    }
+    for m in &report.ppddl.problems {
+        let loaded =
+            ppddl_to_rddl(m, &Default::default(), &report.sources).and_then(|(tr, rddl)| {
+                Ok(SetInstance {
+                    task: ground_report(&rddl, 0)?,
+                    domain_text: tr.domain_text,
+                    instance_text: tr.instance_text,
+                })
+            });
+        out.push((m.problem.name.name.clone(), loaded));
+    }
+    Ok(out)
+}
+
 /// Checks RDDL texts given directly (name, text) as one set and grounds
 /// the named instance: for commands that generate instances on the fly.
 pub fn load_texts(texts: &[(&str, &str)], instance: &str) -> Result<GroundTask, LoadError> {

@@ -16,7 +16,7 @@ fn the_results_summary_groups_by_client_and_instance() {
             turns: 40,
             time_used_ms: 1,
             errors: 0,
-            ended: "horizon".into(),
+            ended: relplan_server::Ended::Horizon,
             // Client y's rounds were valued against the optimum, x's not.
             regret: (i >= 2).then_some(i as f64 * 2.0),
         })

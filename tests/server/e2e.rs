@@ -4,31 +4,14 @@
 //! time limit on tokio's paused clock. Every test is bounded in count and
 //! time (client read timeouts, tokio timeouts).
 
+use crate::common::{catalog, records, recv_async, send_async, temp_log, AsyncFrames};
 use relplan_client::Connection;
 use relplan_protocol::{ClientMessage, ServerMessage};
-use relplan_server::{Catalog, Config, RoundRecord};
+use relplan_server::{Catalog, Config};
 use relplan_task::ground::GroundTask;
 use relplan_task::sim::{rng, Simulator};
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
 use std::time::Duration;
-
-fn repo() -> PathBuf {
-    crate::common::root()
-}
-
-fn catalog() -> Catalog {
-    let mut cat = Catalog::default();
-    for dir in [
-        repo().join("../shared/corpus/rddl/ippc2011/sysadmin/mdp"),
-        repo().join("domains/triangle-tireworld"),
-    ] {
-        let (c, problems) = Catalog::load(&dir).unwrap();
-        assert!(problems.is_empty(), "{problems:?}");
-        cat.instances.extend(c.instances);
-    }
-    cat
-}
 
 fn task(cat: &Catalog, name: &str) -> GroundTask {
     cat.instances[name].task.clone()
@@ -53,19 +36,6 @@ fn noop_replay(task: &GroundTask, seed: u64, rounds: u64) -> Vec<f64> {
         out.push(acc);
     }
     out
-}
-
-fn temp_log(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!(
-        "relplan-e2e-{name}-{}-{}.jsonl",
-        std::process::id(),
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_nanos()
-    ));
-    let _ = std::fs::remove_file(&p);
-    p
 }
 
 /// Runs `f` (blocking client code) against a server on an ephemeral port.
@@ -103,12 +73,6 @@ fn client_cfg(addr: SocketAddr, instance: &str, planner: &str) -> relplan_client
         read_timeout: Duration::from_secs(30),
         ..relplan_client::Config::default()
     }
-}
-
-fn records(log: &Path) -> Vec<RoundRecord> {
-    let (r, bad) = relplan_server::read_log(log).unwrap();
-    assert_eq!(bad, 0);
-    r
 }
 
 #[test]
@@ -449,8 +413,8 @@ fn strict_mode_ends_the_round_as_rddlsim_does() {
     });
     let recs = records(&log);
     assert_eq!(recs.len(), 2);
-    assert_eq!(recs[0].ended, "error");
-    assert_eq!(recs[1].ended, "horizon");
+    assert_eq!(recs[0].ended, relplan_server::Ended::Error);
+    assert_eq!(recs[1].ended, relplan_server::Ended::Horizon);
     let _ = std::fs::remove_file(&log);
 }
 
@@ -474,9 +438,9 @@ fn stalled_and_vanished_peers_end_only_their_sessions() {
         start_round(&mut c);
         assert!(matches!(next(&mut c), ServerMessage::Turn { .. }));
         c.send_raw(b"<actions><action>").unwrap();
-        let t = std::time::Instant::now();
+        // When (after the message timeout) is checked on the paused clock
+        // in `session::a_peer_stalled_mid_message_is_dropped_after_the_message_timeout`.
         assert!(c.recv().is_err(), "the server closes the stalled session");
-        assert!(t.elapsed() < Duration::from_secs(9));
         // A peer that disconnects mid-round.
         let mut c = Connection::open(&host, addr.port(), Duration::from_secs(10)).unwrap();
         start_session(&mut c, "sysadmin_inst_mdp__1");
@@ -563,32 +527,6 @@ fn unknown_instances_and_a_full_server_get_an_answer() {
     });
 }
 
-/// A minimal async client for the paused-clock test (it must run on the
-/// server's runtime for tokio's clock to be shared).
-async fn send_async(s: &mut tokio::net::TcpStream, m: &ClientMessage) {
-    use tokio::io::AsyncWriteExt;
-    s.write_all(&m.encode()).await.unwrap();
-}
-
-struct AsyncFrames {
-    framer: relplan_protocol::Framer,
-    ready: std::collections::VecDeque<relplan_protocol::Frame>,
-}
-
-async fn recv_async(s: &mut tokio::net::TcpStream, f: &mut AsyncFrames) -> ServerMessage {
-    use tokio::io::AsyncReadExt;
-    let mut buf = vec![0u8; 65536];
-    loop {
-        if let Some(relplan_protocol::Frame::Message(b)) = f.ready.pop_front() {
-            return ServerMessage::decode(&b).unwrap();
-        }
-        let n = s.read(&mut buf).await.unwrap();
-        assert!(n > 0, "closed");
-        let frames = f.framer.push(&buf[..n]);
-        f.ready.extend(frames);
-    }
-}
-
 #[tokio::test(start_paused = true)]
 async fn the_session_time_limit_ends_the_session_on_the_paused_clock() {
     let cfg = Config {
@@ -599,10 +537,7 @@ async fn the_session_time_limit_ends_the_session_on_the_paused_clock() {
     };
     let running = relplan_server::start(cfg, catalog()).await.unwrap();
     let mut s = tokio::net::TcpStream::connect(running.addr).await.unwrap();
-    let mut f = AsyncFrames {
-        framer: relplan_protocol::Framer::new(1 << 20),
-        ready: Default::default(),
-    };
+    let mut f = AsyncFrames::default();
     send_async(
         &mut s,
         &ClientMessage::SessionRequest {
@@ -666,7 +601,8 @@ async fn the_session_time_limit_ends_the_session_on_the_paused_clock() {
 /// minus its reward.
 #[test]
 fn the_server_logs_each_round_s_regret_against_the_optimum() {
-    let (mut cat, _) = Catalog::load(&repo().join("domains/triangle-tireworld")).unwrap();
+    let (mut cat, _) =
+        Catalog::load(&crate::common::root().join("domains/triangle-tireworld")).unwrap();
     let only = [
         "triangle_tireworld_1".to_string(),
         "no_such_instance".to_string(),

@@ -1,0 +1,96 @@
+//! One client's socket: sending messages (with or without rddlsim's header)
+//! and reading whole messages through the protocol's [`Framer`], with a
+//! deadline for a message to start and a shorter one for a started message
+//! to finish. The buffer is the connection's own; an oversized message is
+//! counted and dropped by the framer, never stored.
+
+use relplan_protocol::{ClientMessage, Frame, Framer, ServerMessage};
+use std::collections::VecDeque;
+use std::time::Duration;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::TcpStream;
+// Tokio's clock, so that tests can pause and advance it.
+use tokio::time::Instant;
+
+/// What waiting for a message gave.
+#[derive(Debug)]
+pub(crate) enum Read {
+    Msg(ClientMessage),
+    /// Not a message the protocol knows (the reason, for the log and the
+    /// peer).
+    Bad(String),
+    Closed,
+    TimedOut,
+}
+
+/// A connection to one client.
+pub(crate) struct Connection {
+    stream: TcpStream,
+    /// The client sent `<no-header/>`: messages go without declaration and NUL.
+    pub(crate) no_header: bool,
+    framer: Framer,
+    /// Messages read but not yet asked for (one read can bring several).
+    ready: VecDeque<Frame>,
+    buf: Vec<u8>,
+}
+
+impl Connection {
+    pub(crate) fn new(stream: TcpStream, max_message: usize) -> Connection {
+        Connection {
+            stream,
+            no_header: false,
+            framer: Framer::new(max_message),
+            ready: VecDeque::new(),
+            buf: vec![0; 64 * 1024],
+        }
+    }
+
+    pub(crate) async fn send(&mut self, m: &ServerMessage) -> std::io::Result<()> {
+        let bytes = if self.no_header {
+            m.encode_without_header()
+        } else {
+            m.encode()
+        };
+        self.stream.write_all(&bytes).await
+    }
+
+    /// Waits for the next message until `idle` passes (for a message to
+    /// start) or, once one has started, `partial` more.
+    ///
+    /// Cancel-safe: dropped while waiting, it loses nothing (bytes are
+    /// moved to the framer only after a read completes).
+    pub(crate) async fn read(&mut self, idle: Duration, partial: Duration) -> Read {
+        let start = Instant::now();
+        let mut partial_since: Option<Instant> = None;
+        loop {
+            if let Some(f) = self.ready.pop_front() {
+                return match f {
+                    Frame::Message(bytes) => match ClientMessage::decode(&bytes) {
+                        Ok(m) => Read::Msg(m),
+                        Err(e) => Read::Bad(e.to_string()),
+                    },
+                    Frame::TooLarge { bytes } => Read::Bad(format!(
+                        "a message of {bytes} bytes is over the limit; refused"
+                    )),
+                };
+            }
+            if self.framer.pending() && partial_since.is_none() {
+                partial_since = Some(Instant::now());
+            }
+            let deadline = match partial_since {
+                Some(p) => p + partial,
+                None => start + idle,
+            };
+            let n = match tokio::time::timeout_at(deadline, self.stream.read(&mut self.buf)).await {
+                Err(_) => return Read::TimedOut,
+                Ok(Err(_)) | Ok(Ok(0)) => return Read::Closed,
+                Ok(Ok(n)) => n,
+            };
+            let frames = self.framer.push(&self.buf[..n]);
+            if !frames.is_empty() {
+                partial_since = None;
+            }
+            self.ready.extend(frames);
+        }
+    }
+}
