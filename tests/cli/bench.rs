@@ -2,10 +2,10 @@
 //! (speed is measured by running them for real, never asserted here), and
 //! inputs that give nothing to measure get an answer, not a panic.
 
-use crate::common::run_relplan;
+use crate::common::relplan;
 
 fn ok(args: &[&str], says: &str) {
-    let o = run_relplan(args);
+    let o = relplan(args);
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(
         o.status.code(),
@@ -121,7 +121,7 @@ fn a_serve_benchmark_without_rounds_reports_no_turns() {
         &["bench", "serve", "--rounds", "0", "--sessions", "1"],
         "no turns were played",
     );
-    let o = run_relplan(&["bench", "serve", "--instance", "no_such_instance"]);
+    let o = relplan(&["bench", "serve", "--instance", "no_such_instance"]);
     assert_eq!(o.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no_such_instance"));
 }

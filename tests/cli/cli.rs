@@ -1,25 +1,8 @@
 //! The binaries as a user runs them: exit codes, output formats, sets.
 
-use std::path::{Path, PathBuf};
+use crate::common::{data, rddl_check, relplan};
+use std::path::Path;
 use std::process::{Command, Output};
-
-fn data(rel: &str) -> PathBuf {
-    crate::common::root().join("tests/data").join(rel)
-}
-
-fn rddl_check(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rddl-check"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn relplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_relplan"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn p(path: &Path) -> &str {
     path.to_str().unwrap()

@@ -1,16 +1,9 @@
 //! `relplan learn` and `rddl-check` on what it writes, end to end.
 
-use crate::common::{root, tmp};
+use crate::common::relplan;
+use crate::common::tmp;
 use std::path::Path;
 use std::process::Command;
-
-fn relplan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_relplan"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap()
-}
 
 fn rddl_check_passes(file: &Path) {
     let check = Command::new(env!("CARGO_BIN_EXE_rddl-check"))
@@ -26,7 +19,8 @@ fn rddl_check_passes(file: &Path) {
 
 #[test]
 fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
-    let dir = tmp("cli");
+    let tmp = tmp("cli");
+    let dir = tmp.path().to_path_buf();
     let exp = dir.join("exp.jsonl");
     let out = dir.join("learned.rddl");
     let o = relplan(&[

@@ -5,7 +5,8 @@ use crate::common::{load, root, tmp};
 #[test]
 fn learning_curve_writes_its_files_and_falls() {
     let t = load(&[root().join("domains/cleaning")], Some("cleaning_2"));
-    let dir = tmp("curve");
+    let tmp = tmp("curve");
+    let dir = tmp.path().to_path_buf();
     let cfg = relplan_experiment::curves::CurveConfig {
         learners: vec![relplan_learn::rl::LearnerKind::Pasula],
         lfit: Default::default(),

@@ -5,6 +5,7 @@
 //! or from independent sources (the IPPC 2008 problem files, the PPDDL
 //! reference semantics), never from the code under test.
 
+use crate::common::{corpus, root};
 use relplan_domains as domains;
 use relplan_front::frontend;
 use relplan_front::model::CheckOptions;
@@ -16,10 +17,6 @@ use relplan_task::sim::policy::{Policy, RandomBool};
 use relplan_task::sim::{rng, Simulator};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    crate::common::root().to_path_buf()
-}
 
 fn domain_dirs() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("domains"))
@@ -34,10 +31,6 @@ fn domain_dirs() -> Vec<PathBuf> {
 fn task(domain: &str, instance: &str) -> GroundTask {
     load(&[root().join("domains").join(domain)], Some(instance))
         .unwrap_or_else(|e| panic!("{domain}/{instance}: {e}"))
-}
-
-fn corpus(rel: &str) -> PathBuf {
-    root().join("../shared/corpus").join(rel)
 }
 
 #[test]

@@ -1,13 +1,4 @@
-//! Helpers shared by this binary's tests.
+//! Helpers shared by this binary's tests: the workspace's own
+//! (`relplan-test-support`) and those only these tests need.
 
-use std::path::{Path, PathBuf};
-
-/// The top of the repository (the corpus is at `../shared` beside it).
-pub fn root() -> PathBuf {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest
-        .parent()
-        .and_then(Path::parent)
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| manifest.to_path_buf())
-}
+pub use relplan_test_support::*;

@@ -10,7 +10,7 @@ use relplan_front::syntax::{parse_file, printer, sexpr};
 use std::path::PathBuf;
 
 fn corpus() -> PathBuf {
-    crate::common::root().join("../shared/corpus/rddl")
+    crate::common::corpus("rddl")
 }
 
 fn all_files() -> Vec<PathBuf> {

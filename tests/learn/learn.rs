@@ -2,26 +2,12 @@
 //! and NDR rules written as PPDDL (checked against the rules' own ground
 //! semantics through the PPDDL front end and simulator).
 
+use crate::common::{load, root, tmp};
 use relplan_front::ndr::semantics::{transition, NState};
 use relplan_learn::experience::{self, Codec, Experience};
-use relplan_task::ground::GroundTask;
 use relplan_task::sim::{rng, Simulator};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    crate::common::root().to_path_buf()
-}
-
-fn load(files: &[PathBuf], instance: Option<&str>) -> GroundTask {
-    relplan_task::load::load(files, instance).unwrap_or_else(|e| panic!("{}", e.message()))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("relplan-learn-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::path::Path;
 
 /// `pred(a, b)` -> ("pred", ["a", "b"]).
 fn parse_atom(name: &str) -> (String, Vec<String>) {
@@ -56,7 +42,8 @@ fn experiences_round_trip_and_bad_lines_are_located() {
     // At least half of them change the state (the thesis's bias).
     let changed = exps.iter().filter(|e| e.state != e.next).count();
     assert!(changed >= 100, "{changed}");
-    let dir = tmp("exp");
+    let tmp = tmp("exp");
+    let dir = tmp.path().to_path_buf();
     let p = dir.join("exp.jsonl");
     experience::write(&p, &exps).unwrap();
     assert_eq!(experience::read(&p).unwrap(), exps);
@@ -145,7 +132,8 @@ fn rules_and_ppddl_agree(
         "(define (problem learned-p1) (:domain learned) (:objects {}) (:init {init}) (:goal {goal}))\n",
         objects.join(" ")
     );
-    let dir = tmp("ppddl");
+    let tmp = tmp("ppddl");
+    let dir = tmp.path().to_path_buf();
     std::fs::write(dir.join("domain.pddl"), &domain).unwrap();
     std::fs::write(dir.join("p1.pddl"), &problem).unwrap();
     let t = load(&[dir.clone()], Some("learned-p1"));

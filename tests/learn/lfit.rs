@@ -2,21 +2,12 @@
 //! learns on the thesis's domains, judged against the domains' own
 //! descriptions (their READMEs and RDDL), and the RDDL it writes.
 
+use crate::common::{load_dir as load, root};
 use relplan_learn::experience::{self, Experience};
 use relplan_learn::lfit::{self, Params};
 use relplan_learn::operators::{Act, Operator};
 use relplan_learn::skeleton::Skeleton;
 use relplan_task::ground::GroundTask;
-use std::path::PathBuf;
-
-fn root() -> PathBuf {
-    crate::common::root().to_path_buf()
-}
-
-fn load(dir: &str, instance: &str) -> GroundTask {
-    relplan_task::load::load(&[root().join(dir)], Some(instance))
-        .unwrap_or_else(|e| panic!("{}", e.message()))
-}
 
 fn skeleton(dir: &str) -> Skeleton {
     Skeleton::from_paths(&[root().join(dir).join("domain.rddl")]).unwrap()

@@ -4,3 +4,4 @@ mod common;
 mod learn;
 mod lfit;
 mod rl;
+mod seeded_trajectories;

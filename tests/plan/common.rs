@@ -1,13 +1,12 @@
-//! Helpers shared by this binary's tests.
+//! Helpers shared by this binary's tests: the workspace's own
+//! (`relplan-test-support`) and those only these tests need.
 
-use std::path::{Path, PathBuf};
+pub use relplan_test_support::*;
 
-/// The top of the repository (the corpus is at `../shared` beside it).
-pub fn root() -> PathBuf {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest
-        .parent()
-        .and_then(Path::parent)
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| manifest.to_path_buf())
+use std::path::PathBuf;
+
+/// Checks the files as one set and grounds the instance (or the only one),
+/// or panics with the rendered diagnostics.
+pub fn load(files: &[PathBuf], instance: Option<&str>) -> relplan_task::ground::GroundTask {
+    relplan_task::load::load(files, instance).unwrap_or_else(|e| panic!("{}", e.message()))
 }

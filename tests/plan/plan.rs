@@ -2,21 +2,13 @@
 //! simulation, THTS against value iteration, legality, concurrency,
 //! determinism, budgets and reward locks.
 
+use crate::common::{load, root};
 use relplan_plan::vi::Limits;
 use relplan_plan::{Backup, Config, Initializer, Recommendation, Thts, ValueIteration};
 use relplan_task::ground::GroundTask;
 use relplan_task::sim::policy::{Noop, Policy, RandomBool};
 use relplan_task::sim::run::run;
 use relplan_task::sim::{rng, Simulator};
-use std::path::PathBuf;
-
-fn root() -> PathBuf {
-    crate::common::root().to_path_buf()
-}
-
-fn load(files: &[PathBuf], instance: Option<&str>) -> GroundTask {
-    relplan_task::load::load(files, instance).unwrap_or_else(|e| panic!("{}", e.message()))
-}
 
 fn lights(instance: &str) -> GroundTask {
     load(

@@ -3,6 +3,7 @@
 //! against each other, determinism, "no plan", and planning quality on the
 //! cleaning domain against value iteration.
 
+use crate::common::{load, root};
 use relplan_front::ndr::RuleFile;
 use relplan_plan::prada::{
     a_prada, evaluate, prada, shorten, BeliefModel, DbnModel, Params, Plan, RuleModel,
@@ -12,14 +13,6 @@ use relplan_task::sim::belief::Frontier;
 use relplan_task::sim::{rng, Simulator};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    crate::common::root().to_path_buf()
-}
-
-fn load(files: &[PathBuf], instance: Option<&str>) -> GroundTask {
-    relplan_task::load::load(files, instance).unwrap_or_else(|e| panic!("{}", e.message()))
-}
 
 fn data(name: &str) -> PathBuf {
     root().join("tests/data/prada").join(name)

@@ -3,16 +3,12 @@
 //! writes them, the framing splits and refuses as documented, and the task
 //! text of session-init is what rddlsim sends.
 
+use crate::common::shared;
 use proptest::prelude::*;
 use relplan_protocol::task::{self as ptask, ActionError, Names};
 use relplan_protocol::{
     java_double, ActionValue, ClientMessage, FluentValue, Frame, Framer, ServerMessage,
 };
-use std::path::PathBuf;
-
-fn shared() -> PathBuf {
-    crate::common::root().join("../shared")
-}
 
 /// The raw capture: a header line `C->S 161 t=1.95`, that many bytes, a
 /// newline.

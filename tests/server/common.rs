@@ -1,16 +1,10 @@
-//! Helpers shared by this binary's tests.
+//! Helpers shared by this binary's tests: the workspace's own
+//! (`relplan-test-support`) and those only these tests need.
+
+pub use relplan_test_support::*;
 
 use relplan_server::{Catalog, RoundRecord};
 use std::path::{Path, PathBuf};
-
-/// The top of the repository (the corpus is at `../shared` beside it).
-pub fn root() -> PathBuf {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    manifest
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| manifest.to_path_buf())
-}
 
 /// A minimal async client for the paused-clock tests (it must run on the
 /// server's runtime for tokio's clock to be shared).

@@ -6,7 +6,7 @@ use relplan_front::model::CheckOptions;
 use relplan_task::ground::{self, dbn::Dbn, GroundTask, Op};
 
 fn corpus() -> std::path::PathBuf {
-    crate::common::root().join("../shared/corpus/rddl")
+    crate::common::corpus("rddl")
 }
 
 #[test]

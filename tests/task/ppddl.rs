@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 /// The PPDDL corpus.
 fn corpus() -> PathBuf {
-    crate::common::root().join("../shared/corpus/ppddl")
+    crate::common::corpus("ppddl")
 }
 const KNOWN_BAD: &str = "ippc2006/elevators/p07.pddl";
 

@@ -2,17 +2,13 @@
 //! reproducibility, the exact next-state distribution, distributions'
 //! moments, and legal-action checks.
 
+use crate::common::shared;
 use relplan_front::frontend::{check_files, check_texts};
 use relplan_front::model::CheckOptions;
 use relplan_task::ground::{self, GroundTask};
 use relplan_task::sim::policy::{Noop, Policy, RandomBool};
 use relplan_task::sim::run::{run, summary};
 use relplan_task::sim::{rng, Simulator, Violation};
-use std::path::PathBuf;
-
-fn shared() -> PathBuf {
-    crate::common::root().join("../shared")
-}
 
 /// One row of the rddlsim table in `../shared/reference/anchors.md`:
 /// (instance, year, noop (mean, sd), random (mean, sd)).
