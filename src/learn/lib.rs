@@ -1,6 +1,11 @@
-//! Learning planning models from experience (thesis chapter 5): the
-//! experiences themselves (`experience`), and how far a learned model is
-//! from the true one (the average variational distance of Eq. 5.4).
+//! Learning planning models from experience (thesis chapters 4 and 5): the
+//! experiences themselves ([`experience`]); Pasula et al.'s learner of NDR
+//! rules ([`pasula`]); the thesis learner of operators with action and
+//! exogenous effects ([`index`], [`lfit`], [`select`], [`operators`]);
+//! learned models written into a [`skeleton`] domain ([`rules_rddl`],
+//! [`write`]); the learning agent with a teacher in the loop ([`rl`]); and
+//! how far a learned model is from the true one (the average variational
+//! distance of Eq. 5.4).
 //!
 //! Invariants: experiences on disk are JSON lines whose literals are the
 //! task's fluent names; a model's probability of an experience is computed

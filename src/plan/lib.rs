@@ -1,5 +1,9 @@
-//! Planners: THTS (UCT and its DP-UCT relatives, shaped as PROST's), exact
-//! finite-horizon value iteration for small instances, and the baselines.
+//! Planners: THTS (UCT and its DP-UCT relatives, shaped as PROST's, in
+//! [`thts`]), exact finite-horizon value iteration for small instances
+//! ([`vi`]), PRADA and A-PRADA ([`prada`]), planning on a model given step
+//! by step such as learned rules ([`mdp`]), and the baselines; [`build`]
+//! makes any of them by [`PlannerKind`], and [`report`] says what a
+//! search did.
 //!
 //! Every planner is a [`Policy`]: it is asked for the actions of one step
 //! given the state and the steps left, and runs its search on the same
@@ -9,7 +13,8 @@
 //! Invariants: planners search only legal action sets (as
 //! [`RandomBool`](relplan_task::sim::policy::RandomBool) enumerates them); with an
 //! iteration budget and no time budget, a planner's choices depend only on
-//! the task, the state, the steps left and the seed.
+//! the task, the state, the steps left, the seed and the states it searched
+//! before (IDS's cache lives as long as the planner).
 
 pub mod actions;
 pub mod mdp;

@@ -1,5 +1,6 @@
 //! The integration tests of `relplan-cli`, in one binary.
 
+mod architecture;
 mod bench;
 mod cli;
 mod common;

@@ -409,8 +409,62 @@ fn server_message() -> impl Strategy<Value = ServerMessage> {
                     }
                 }
             ),
+        (number(), text()).prop_map(|(time_left, memory_left)| {
+            ServerMessage::ResourceNotification {
+                time_left,
+                memory_left,
+            }
+        }),
         text().prop_map(|message| ServerMessage::Error { message }),
     ]
+}
+
+/// Which message a client message is. No wildcard: a new message does not
+/// compile here until the strategies above generate it too.
+fn client_kind(m: &ClientMessage) -> usize {
+    match m {
+        ClientMessage::SessionRequest { .. } => 0,
+        ClientMessage::RoundRequest { .. } => 1,
+        ClientMessage::Actions(_) => 2,
+        ClientMessage::ResourceRequest => 3,
+    }
+}
+const CLIENT_KINDS: usize = 4;
+
+/// Which message a server message is (no wildcard, as [`client_kind`]).
+fn server_kind(m: &ServerMessage) -> usize {
+    match m {
+        ServerMessage::SessionInit { .. } => 0,
+        ServerMessage::RoundInit { .. } => 1,
+        ServerMessage::Turn { .. } => 2,
+        ServerMessage::RoundEnd { .. } => 3,
+        ServerMessage::SessionEnd { .. } => 4,
+        ServerMessage::ResourceNotification { .. } => 5,
+        ServerMessage::Error { .. } => 6,
+    }
+}
+const SERVER_KINDS: usize = 7;
+
+/// The round-trip properties cover every message of both directions.
+#[test]
+fn the_round_trip_strategies_generate_every_message() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let (mut client, mut server) = (vec![false; CLIENT_KINDS], vec![false; SERVER_KINDS]);
+    for _ in 0..500 {
+        let c = client_message().new_tree(&mut runner).unwrap().current();
+        client[client_kind(&c)] = true;
+        let m = server_message().new_tree(&mut runner).unwrap().current();
+        server[server_kind(&m)] = true;
+    }
+    assert!(
+        client.iter().all(|&x| x),
+        "client messages never generated: {client:?}"
+    );
+    assert!(
+        server.iter().all(|&x| x),
+        "server messages never generated: {server:?}"
+    );
 }
 
 proptest! {

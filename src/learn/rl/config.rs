@@ -367,7 +367,7 @@ impl Default for Config {
             excuses: true,
             dead_ends: false,
             subgoals: true,
-            alpha: 0.5,
+            alpha: crate::pasula::Params::default().alpha,
             vi_states: vi::DEFAULT_MAX_STATES,
             constants: true,
             constant_cost: DEFAULT_CONSTANT_COST,

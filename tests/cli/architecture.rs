@@ -1,0 +1,117 @@
+//! ARCHITECTURE.md stays the true map: every path it names exists, and
+//! every source file of the workspace is named in it (a module folder's
+//! `mod.rs` or `lib.rs` by its folder).
+
+use crate::common::root;
+use std::path::Path;
+
+fn map() -> String {
+    std::fs::read_to_string(root().join("ARCHITECTURE.md")).unwrap()
+}
+
+/// The backticked words of the text.
+fn quoted(text: &str) -> Vec<String> {
+    text.split('`')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn every_path_the_map_names_exists() {
+    let tops = [
+        "src/", "server/", "client/", "benches/", "grammar/", "tests/", "docs/", "domains/",
+    ];
+    let mut missing = Vec::new();
+    let mut n = 0;
+    for q in quoted(&map()) {
+        // `server/src/session.rs` and `src/cli/bin/relplan.rs`, not
+        // `tests/<crate>/main.rs` or `relplan bench ...`.
+        let path = q.trim_end_matches(['.', ',']);
+        if !tops.iter().any(|t| path.starts_with(t)) || path.contains(['<', ' ', '*', '|']) {
+            continue;
+        }
+        n += 1;
+        if !root().join(path).exists() {
+            missing.push(path.to_string());
+        }
+    }
+    assert!(n > 50, "only {n} paths found: is the map still there?");
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md names paths that do not exist: {missing:?}"
+    );
+}
+
+fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            sources(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The map's sections, by the folder their heading names (`### `x` (`src/x/`)`).
+fn sections(text: &str) -> Vec<(String, String)> {
+    text.split("\n### ")
+        .skip(1)
+        .filter_map(|sec| {
+            let heading = sec.lines().next()?;
+            let folder = quoted(heading).into_iter().rfind(|q| q.ends_with('/'))?;
+            Some((folder, sec.to_string()))
+        })
+        .collect()
+}
+
+#[test]
+fn every_source_file_is_on_the_map() {
+    let secs = sections(&map());
+    assert!(secs.len() > 8, "{} sections", secs.len());
+    let mut files = Vec::new();
+    for d in [
+        "src",
+        "server/src",
+        "client/src",
+        "benches",
+        "tests/support",
+    ] {
+        sources(&root().join(d), &mut files);
+    }
+    assert!(files.len() > 100);
+    let mut missing = Vec::new();
+    for f in &files {
+        let rel = f
+            .strip_prefix(root())
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
+        // The section of the longest folder that holds the file.
+        let Some((_, sec)) = secs
+            .iter()
+            .filter(|(folder, _)| rel.starts_with(folder.as_str()))
+            .max_by_key(|(folder, _)| folder.len())
+        else {
+            missing.push(format!("{rel} (no section)"));
+            continue;
+        };
+        let words = quoted(sec).join(" ");
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        let named = if name == "mod.rs" || name == "lib.rs" {
+            let folder = f.parent().unwrap().file_name().unwrap().to_string_lossy();
+            words.contains(&format!("{folder}/"))
+        } else {
+            words.contains(&name)
+        };
+        if !named {
+            missing.push(rel);
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "source files ARCHITECTURE.md does not name in their crate's section: {missing:?}"
+    );
+}
