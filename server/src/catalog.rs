@@ -55,7 +55,7 @@ impl Catalog {
             let instances = match relplan_task::load::every_instance(&files) {
                 Ok(x) => x,
                 Err(e) => {
-                    problems.push(format!("{folder}: {e}"));
+                    problems.push(format!("{folder} is not served:\n{e}"));
                     continue;
                 }
             };
@@ -63,7 +63,7 @@ impl Catalog {
                 let loaded = match loaded {
                     Ok(x) => x,
                     Err(e) => {
-                        problems.push(format!("{name}: {e}"));
+                        problems.push(format!("{name} is not served: {e}"));
                         continue;
                     }
                 };

@@ -1,5 +1,6 @@
 //! The integration tests of `relplan-server`, in one binary.
 
+mod catalog;
 mod common;
 mod e2e;
 mod session;
