@@ -37,7 +37,8 @@ pub struct Running {
 }
 
 impl Running {
-    /// Stops accepting and tells every session: a session between rounds
+    /// Stops accepting and tells every session (dropping the `Running`
+    /// does the same, without waiting): a session between rounds
     /// ends at once (with session-end), one in a round plays it out. After
     /// `grace`, sessions still running are dropped (an unfinished round is
     /// not logged). Returns when all is done.
@@ -81,7 +82,6 @@ pub async fn start_with_grace(
     });
     let (stop, _) = broadcast::channel(1);
     let mut stopping = Shutdown::new(stop.subscribe());
-    let stop_sessions = stop.clone();
     let handle = tokio::spawn(async move {
         let mut tasks = JoinSet::new();
         loop {
@@ -93,7 +93,7 @@ pub async fn start_with_grace(
                     match slots.clone().try_acquire_owned() {
                         Ok(permit) => {
                             let shared = shared.clone();
-                            let shutdown = Shutdown::new(stop_sessions.subscribe());
+                            let shutdown = stopping.subscribe();
                             tasks.spawn(async move {
                                 let _permit = permit;
                                 if let Err(e) = session::run(stream, &shared, shutdown).await {

@@ -1,6 +1,7 @@
-//! Telling sessions the server is stopping: the listener holds the sending
-//! side of a broadcast channel, each session a [`Shutdown`] that it selects
-//! on where it waits for a client (as mini-redis's handlers do).
+//! Telling sessions the server is stopping: [`crate::Running`] holds the
+//! one sending side of a broadcast channel; the listener and each session
+//! hold a [`Shutdown`] that they select on where they wait (as mini-redis's
+//! handlers do). Sending, or dropping the `Running`, is the signal.
 
 use tokio::sync::broadcast;
 
@@ -17,6 +18,15 @@ impl Shutdown {
         Shutdown {
             is_shutdown: false,
             notify,
+        }
+    }
+
+    /// Another view of the same shutdown, for a new session (a session
+    /// that starts after the signal sees it at once).
+    pub(crate) fn subscribe(&self) -> Shutdown {
+        Shutdown {
+            is_shutdown: self.is_shutdown,
+            notify: self.notify.resubscribe(),
         }
     }
 
