@@ -1,6 +1,6 @@
-//! ARCHITECTURE.md stays the true map: every path it names exists, and
-//! every source file of the workspace is named in it (a module folder's
-//! `mod.rs` or `lib.rs` by its folder).
+//! ARCHITECTURE.md stays the true map: every path it (or the README, or a
+//! page of docs/) names exists, and every source file of the workspace is
+//! named in it (a module folder's `mod.rs` or `lib.rs` by its folder).
 
 use crate::common::root;
 use std::path::Path;
@@ -19,13 +19,26 @@ fn quoted(text: &str) -> Vec<String> {
 }
 
 #[test]
-fn every_path_the_map_names_exists() {
+fn every_path_the_map_and_the_docs_name_exists() {
     let tops = [
         "src/", "server/", "client/", "benches/", "grammar/", "tests/", "docs/", "domains/",
     ];
     let mut missing = Vec::new();
     let mut n = 0;
-    for q in quoted(&map()) {
+    let mut texts = vec![("ARCHITECTURE.md".to_string(), map())];
+    for f in std::iter::once(root().join("README.md")).chain(
+        std::fs::read_dir(root().join("docs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "md")),
+    ) {
+        let name = f.strip_prefix(root()).unwrap().display().to_string();
+        texts.push((name, std::fs::read_to_string(&f).unwrap()));
+    }
+    for (file, q) in texts
+        .iter()
+        .flat_map(|(file, text)| quoted(text).into_iter().map(move |q| (file, q)))
+    {
         // `server/src/session.rs` and `src/cli/bin/relplan.rs`, not
         // `tests/<crate>/main.rs` or `relplan bench ...`.
         let path = q.trim_end_matches(['.', ',']);
@@ -34,13 +47,13 @@ fn every_path_the_map_names_exists() {
         }
         n += 1;
         if !root().join(path).exists() {
-            missing.push(path.to_string());
+            missing.push(format!("{file}: {path}"));
         }
     }
     assert!(n > 50, "only {n} paths found: is the map still there?");
     assert!(
         missing.is_empty(),
-        "ARCHITECTURE.md names paths that do not exist: {missing:?}"
+        "paths named that do not exist: {missing:?}"
     );
 }
 
