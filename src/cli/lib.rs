@@ -3,7 +3,7 @@
 //! arguments and its `run`; they share the argument groups of [`args`],
 //! the one error type [`CliError`] (whose variants map to the exit codes
 //! of [`exit`], the only place they live), [`progress`] bars and the
-//! atomic writes of [`output`]. [`bench`] is `relplan bench`.
+//! atomic writes of [`output`]. [`bench`](mod@bench) is `relplan bench`.
 
 pub mod args;
 pub mod bench;

@@ -1,5 +1,5 @@
 //! Named choices: the planners, learners, algorithms and formats a user
-//! picks by name on the command line or from Python. [`choices!`] declares
+//! picks by name on the command line or from Python. [`choices!`](crate::choices) declares
 //! one as an enum from a single table (variant, name, aliases, help), and
 //! derives from it the names, `Display`, `FromStr` and, in a crate built
 //! with its `clap` feature, `clap::ValueEnum`, so that the command line's

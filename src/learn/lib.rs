@@ -3,7 +3,7 @@
 //! rules ([`pasula`]); the thesis learner of operators with action and
 //! exogenous effects ([`index`], [`lfit`], [`select`], [`operators`]);
 //! learned models written into a [`skeleton`] domain ([`rules_rddl`],
-//! [`write`]); the learning agent with a teacher in the loop ([`rl`]); and
+//! [`write`](mod@write)); the learning agent with a teacher in the loop ([`rl`]); and
 //! how far a learned model is from the true one (the average variational
 //! distance of Eq. 5.4).
 //!

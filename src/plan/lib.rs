@@ -7,7 +7,7 @@
 //!
 //! Every planner is a [`Policy`]: it is asked for the actions of one step
 //! given the state and the steps left, and runs its search on the same
-//! [`Simulator`] the caller steps the world with (a search never changes the
+//! [`Simulator`](relplan_task::sim::Simulator) the caller steps the world with (a search never changes the
 //! world: the caller loads its state afresh for every real step).
 //!
 //! Invariants: planners search only legal action sets (as

@@ -91,7 +91,7 @@ pub struct Choice {
     pub idle: f64,
 }
 
-/// `disc[t]` = γ^t for `steps` steps, and `tail[t]` = Σ_{k ≥ t} disc[k]
+/// `disc[t]` = γ^t for `steps` steps, and `tail[t]` = Σ_{k ≥ t} disc\[k\]
 /// (one longer, ending in 0).
 pub fn discounts(steps: usize, discount: f64) -> (Vec<f64>, Vec<f64>) {
     let mut disc = vec![1.0; steps];
@@ -106,7 +106,7 @@ pub fn discounts(steps: usize, discount: f64) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Doing nothing from state `s` at depth `d` to depth `disc.len()`, added
-/// to `v` (`disc[t]` = γ^t, `tail[t]` = Σ_{k ≥ t} disc[k]): step by step
+/// to `v` (`disc[t]` = γ^t, `tail[t]` = Σ_{k ≥ t} disc\[k\]): step by step
 /// until the state stays as it is (a goal marker may change once) or the
 /// episode has ended.
 pub fn stop_value<M: StepModel>(

@@ -93,7 +93,7 @@ pub enum Command {
     /// Generate instances of the bundled domains (domains/), of any size.
     ///
     /// Prints one instance (RDDL non-fluents and instance blocks, or a PPDDL
-    /// problem) for the domain files in domains/<DOMAIN>/. With --bundled,
+    /// problem) for the domain files in `domains/<DOMAIN>/`. With --bundled,
     /// rewrites every generated file of domains/ instead.
     #[command(
         after_help = "Examples:\n  relplan generate triangle-tireworld --size 12 -o domains/triangle-tireworld/instance12.rddl\n  relplan generate exploding-blocksworld --size 7 --seed 3 --to ppddl\n  relplan generate cranfield --variant exp5\n  relplan generate --bundled domains"

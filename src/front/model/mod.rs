@@ -1,6 +1,6 @@
 //! Model: RDDL with names resolved and types checked.
 //!
-//! [`check`] takes the parsed files of one set (domains, non-fluents blocks
+//! [`check()`](fn@check) takes the parsed files of one set (domains, non-fluents blocks
 //! and instances matched by name) and builds a [`Model`] together with every
 //! diagnostic it finds; it never stops at the first problem.
 //!

@@ -13,7 +13,7 @@
 //!   that a rule is the unique covering one, `u_r = φ_r Π (1 − φ_r')`, and
 //!   `P'(v) = P(v) + Σ_r u_r (I_r(v) − (I_r(v) + I_r(¬v)) P(v))`.
 //! - [`DbnModel`]: the grounded DBN of an RDDL or PPDDL task, through the
-//!   factored frontier of [`Frontier`].
+//!   factored frontier of [`Frontier`](relplan_task::sim::belief::Frontier).
 //!
 //! A plan's value is `Σ_t γ^t r_t` over the horizon, `r_t` the expected
 //! reward of step t: the task's reward over the belief (each term's

@@ -1,6 +1,6 @@
 //! NDR rules grounded over a task's objects: PRADA's model of chapter 3.
-//! Grounding is here; the belief update is in [`update`] and what the
-//! learning agent sets on the model (bonuses, refusals) in [`agent`].
+//! Grounding is here; the belief update is in `update` and what the
+//! learning agent sets on the model (bonuses, refusals) in `agent`.
 
 mod agent;
 mod update;

@@ -1,13 +1,13 @@
 //! Trial-based heuristic tree search (Keller and Helmert, ICAPS 2013) in the
 //! shape PROST gives it: decision nodes (a state and its steps to go) and
 //! chance nodes (a decision node's action), each ingredient in a file of
-//! its own as PROST lays them out: [`action_selection`] (UCB1),
-//! [`outcome_selection`] (Monte-Carlo, or Monte-Carlo over unsolved
-//! outcomes), [`backup`] (Monte-Carlo or partial Bellman), [`initializer`]
+//! its own as PROST lays them out: `action_selection` (UCB1),
+//! `outcome_selection` (Monte-Carlo, or Monte-Carlo over unsolved
+//! outcomes), `backup` (Monte-Carlo or partial Bellman), `initializer`
 //! (none, one random walk, or iterative-deepening search on the most-likely
-//! determinization) and [`recommendation`] (most visited or best value).
+//! determinization) and `recommendation` (most visited or best value).
 //! Decision nodes are shared through a transposition table keyed by state
-//! and steps to go, so the tree is a DAG ([`tree`]).
+//! and steps to go, so the tree is a DAG (`tree`).
 //!
 //! A trial walks down from the root, choosing an action at each decision
 //! node and sampling its outcome, until it reaches a node that is solved or

@@ -2,11 +2,11 @@
 //! checks, the exact next-state distribution of boolean DBNs, policies and
 //! seeded runs.
 //!
-//! [`Simulator`] and its step are here; the parts are apart: [`table`]
+//! [`Simulator`] and its step are here; the parts are apart: `table`
 //! (the precomputed tables, the step's plan of lookups and every `unsafe`
-//! function), [`interp`] (the code's interpreter), [`enumerate`] (exact
-//! outcome distributions), [`legal`] (preconditions and invariants),
-//! [`lock`] (reward locks, inert actions), [`error`], and beside them
+//! function), `interp` (the code's interpreter), `enumerate` (exact
+//! outcome distributions), `legal` (preconditions and invariants),
+//! `lock` (reward locks, inert actions), `error`, and beside them
 //! [`belief`] (the factored frontier), [`policy`] and [`run`].
 //!
 //! Invariants: the simulator does no I/O; the same task, seed and policy give

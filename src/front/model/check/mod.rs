@@ -3,7 +3,7 @@
 //! Each block is checked on its own, then instances are matched with their
 //! domain and non-fluents block by name. Every problem becomes a diagnostic
 //! and checking goes on, so one run reports everything. Expressions get a
-//! type ([`Ty`]); `Ty::Unknown` marks an expression whose error has already
+//! type (`Ty`); `Ty::Unknown` marks an expression whose error has already
 //! been reported, so that one mistake does not cascade into many.
 
 mod consts;
