@@ -196,33 +196,36 @@ instance i { domain = d; non-fluents = nf; init-state { q(a1, b2); q(a2, b2); q(
 }
 
 /// Each pass of the grounder is logged with its time at debug level, in
-/// the order it runs (as PROST's parser prints `...finished`).
+/// the order it runs (as PROST's parser prints `...finished`). The logging
+/// runs in a child process of this test binary that runs only this test:
+/// tracing caches each log site's interest process-wide, so a subscriber
+/// scoped to one test thread can miss sites that other tests' threads hit
+/// first.
 #[test]
 fn the_grounders_passes_are_logged_in_order_with_their_times() {
-    use std::sync::{Arc, Mutex};
-    #[derive(Clone, Default)]
-    struct Buf(Arc<Mutex<Vec<u8>>>);
-    impl std::io::Write for Buf {
-        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-            self.0.lock().unwrap().extend_from_slice(b);
-            Ok(b.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
-    let buf = Buf::default();
-    let out = buf.clone();
-    let sub = tracing_subscriber::fmt()
-        .with_max_level(tracing::Level::DEBUG)
-        .with_ansi(false)
-        .with_writer(move || out.clone())
-        .finish();
+    const CHILD: &str = "RELPLAN_TEST_GROUNDING_LOG";
     let dir = crate::common::root().join("domains/triangle-tireworld");
-    tracing::subscriber::with_default(sub, || {
+    if std::env::var_os(CHILD).is_some() {
+        tracing_subscriber::fmt()
+            .with_max_level(tracing::Level::DEBUG)
+            .with_ansi(false)
+            .with_writer(std::io::stderr)
+            .init();
         relplan_task::load::load(&[dir], Some("triangle_tireworld_1")).unwrap();
-    });
-    let log = String::from_utf8(buf.0.lock().unwrap().clone()).unwrap();
+        return;
+    }
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "ground::the_grounders_passes_are_logged_in_order_with_their_times",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(CHILD, "1")
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "the child failed:\n{log}");
     let passes = [
         "fluents",
         "initial state",
