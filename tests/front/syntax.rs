@@ -15,8 +15,9 @@ fn tree(src: &str) -> String {
 }
 
 /// Expected trees written from rddlsim's grammar (rddl.cup precedence:
-/// quantifiers and aggregations loosest, then <=>, =>, |, ^, ~, comparisons,
-/// + -, * /, unary minus; all left-associative).
+/// quantifiers and aggregations loosest, then <=>, =>, |, ^, comparisons,
+/// + -, * /, and `~` with unary minus tightest, since both productions say
+/// `%prec UMINUS`; all left-associative).
 #[test]
 fn precedence_follows_rddlsim() {
     let cases = [
@@ -32,7 +33,17 @@ fn precedence_follows_rddlsim() {
             "a ^ exists_{?x : t} p(?x) | q",
             "(^ (pvar a) (exists ((?x t)) (| (pvar p (?x)) (pvar q))))",
         ),
-        ("~a == b", "(not (== (pvar a) (pvar b)))"),
+        // `NOT EXPR %prec UMINUS`: `~` binds as tightly as unary minus.
+        ("~a == b", "(== (not (pvar a)) (pvar b))"),
+        ("~a < n", "(< (not (pvar a)) (pvar n))"),
+        ("~a * b", "(* (not (pvar a)) (pvar b))"),
+        ("~a + b < c", "(< (+ (not (pvar a)) (pvar b)) (pvar c))"),
+        ("~(a < n)", "(not (< (pvar a) (pvar n)))"),
+        ("-a < ~b", "(< (neg (pvar a)) (not (pvar b)))"),
+        (
+            "~exists_{?x : t} p(?x) ^ q",
+            "(not (exists ((?x t)) (^ (pvar p (?x)) (pvar q))))",
+        ),
         ("~a ^ b", "(^ (not (pvar a)) (pvar b))"),
         ("a | b ^ c", "(| (pvar a) (^ (pvar b) (pvar c)))"),
         ("a => b => c", "(=> (=> (pvar a) (pvar b)) (pvar c))"),
@@ -136,7 +147,7 @@ fn printer_adds_the_parentheses_precedence_needs() {
                 UnOp::Not,
                 Box::new(bin(BinOp::Eq, v("a"), v("b"))),
             )),
-            "~a == b",
+            "~(a == b)",
         ),
         (
             bin(

@@ -27,6 +27,10 @@ impl Ident {
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct RddlFile {
     pub blocks: Vec<Block>,
+    /// Blocks that did not parse (their syntax errors are reported), as
+    /// (keyword, name): the checker does not report a reference to one of
+    /// them as unknown on top of its syntax error.
+    pub unparsed: Vec<(String, String)>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -69,6 +73,9 @@ pub struct Domain {
     pub state_action_constraints: Vec<Expr>,
     pub action_preconditions: Vec<Expr>,
     pub state_invariants: Vec<Expr>,
+    /// pyRDDLGym's `termination { ... };`: the round ends in a state where
+    /// any of these holds.
+    pub termination: Vec<Expr>,
 }
 
 impl Default for Ident {
@@ -237,8 +244,8 @@ pub enum BinOp {
 }
 
 impl BinOp {
-    /// Binding strength: larger binds tighter. `~` sits at 5, unary minus
-    /// at 9, quantifiers, aggregations and if-then-else below all of them.
+    /// Binding strength: larger binds tighter. `~` and unary minus sit at
+    /// 9 (above every binary operator), quantifiers, aggregations and if-then-else below all of them.
     /// All binary operators associate to the left, as in rddlsim.
     pub fn precedence(self) -> u8 {
         match self {
@@ -280,7 +287,11 @@ impl BinOp {
     }
 }
 
-pub const NOT_PRECEDENCE: u8 = 5;
+/// rddl.cup lists `NOT` between `AND` and the comparisons, but its
+/// negation production carries `%prec UMINUS`, and a production's `%prec`
+/// is what decides: `~` binds as tightly as unary minus, so `~a < n` is
+/// `(~a) < n`.
+pub const NOT_PRECEDENCE: u8 = NEG_PRECEDENCE;
 pub const NEG_PRECEDENCE: u8 = 9;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -532,6 +543,9 @@ pub struct Instance {
     pub span: Span,
     pub domain: Option<Ident>,
     pub non_fluents: Option<Ident>,
+    /// The instance's own `non-fluents { ... };` (IPPC 2018; rddlsim's
+    /// INSTANCE productions), in place of a named non-fluents block.
+    pub inline_non_fluents: Option<Vec<PVarInst>>,
     pub objects: Vec<ObjectsDef>,
     /// `None` when there is no init-state section.
     pub init_state: Option<Vec<PVarInst>>,

@@ -85,6 +85,7 @@ pub fn print_domain(out: &mut String, d: &Domain) {
         ("state-action-constraints", &d.state_action_constraints),
         ("action-preconditions", &d.action_preconditions),
         ("state-invariants", &d.state_invariants),
+        ("termination", &d.termination),
     ] {
         if !list.is_empty() {
             let mut s = format!("{INDENT}{kw} {{\n");
@@ -155,6 +156,13 @@ pub fn print_instance(out: &mut String, i: &Instance) {
     }
     if !i.objects.is_empty() {
         out.push_str(&objects_section(&i.objects, 1));
+    }
+    if let Some(vals) = &i.inline_non_fluents {
+        let _ = writeln!(out, "{INDENT}non-fluents {{");
+        for v in vals {
+            let _ = writeln!(out, "{INDENT}{INDENT}{}", pvar_inst(v));
+        }
+        let _ = writeln!(out, "{INDENT}}};");
     }
     if let Some(vals) = &i.init_state {
         let _ = writeln!(out, "{INDENT}init-state {{");
@@ -269,11 +277,18 @@ fn statement(lead: &str, e: &Expr, level: usize) -> String {
     s
 }
 
+/// Where `~` sits in rddl.cup's precedence list: between `^` and the comparisons.
+const NOT_AS_OPERAND: u8 = 5;
+
 /// Binding strength of the node at the top of `e` (see [`BinOp::precedence`]).
 fn precedence(e: &Expr) -> u8 {
     match &e.kind {
         ExprKind::Binary(op, _, _) => op.precedence(),
-        ExprKind::Unary(UnOp::Not, _) => NOT_PRECEDENCE,
+        // `~` binds tightest (rddl.cup's `%prec UMINUS`), but a negation
+        // under a comparison or arithmetic is still bracketed, `(~a) == b`,
+        // so the text means the same to a reader (or a tool) that takes
+        // `~` to bind as loosely as its place in rddl.cup's precedence list.
+        ExprKind::Unary(UnOp::Not, _) => NOT_AS_OPERAND,
         ExprKind::Unary(UnOp::Neg, _) => NEG_PRECEDENCE,
         // Their bodies run to the end of the enclosing expression.
         ExprKind::Aggregation { .. } | ExprKind::If { .. } => 0,

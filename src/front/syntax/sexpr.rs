@@ -85,6 +85,13 @@ fn domain(s: &mut String, d: &Domain) {
         }
         let _ = writeln!(s, "  )");
     }
+    if !d.termination.is_empty() {
+        let _ = writeln!(s, "  (termination");
+        for e in &d.termination {
+            let _ = writeln!(s, "    {}", expr(e));
+        }
+        let _ = writeln!(s, "  )");
+    }
     let _ = writeln!(s, ")");
 }
 
@@ -139,6 +146,9 @@ fn instance(s: &mut String, i: &Instance) {
         let _ = writeln!(s, "  (non-fluents {})", n.name);
     }
     objects(s, &i.objects);
+    if i.inline_non_fluents.is_some() {
+        insts(s, "non-fluents", &i.inline_non_fluents);
+    }
     insts(s, "init-state", &i.init_state);
     if let Some((m, _)) = &i.max_nondef_actions {
         let v = match m {

@@ -373,7 +373,7 @@ pub(super) fn check_instance(
     diags: &mut Diagnostics,
     opts: &CheckOptions,
     find_domain: impl Fn(&Ident, &mut Diagnostics, &str) -> Option<usize>,
-) -> InstanceModel {
+) -> (InstanceModel, Option<Vec<Assignment>>) {
     let missing = |diags: &mut Diagnostics, what: &str, example: &str| {
         diags.push(
             Diagnostic::new(
@@ -500,7 +500,7 @@ pub(super) fn check_instance(
         };
     }
     let Some(di) = domain else {
-        return im;
+        return (im, None);
     };
     let dm = &model.domains[di];
     let nf_objects: Vec<ObjectsDef> = non_fluents
@@ -515,6 +515,10 @@ pub(super) fn check_instance(
     if let Some(vals) = &inst.init_state {
         im.init_state = check_assignments(dm, &objects, vals, FluentKind::State, diags);
     }
+    let inline = inst
+        .inline_non_fluents
+        .as_ref()
+        .map(|vals| check_assignments(dm, &objects, vals, FluentKind::NonFluent, diags));
     if let Some((ast::Horizon::TerminateWhen(e), _)) = &inst.horizon {
         // Checked as a domain-level bool expression.
         let mut tmp = Diagnostics::new();
@@ -565,5 +569,5 @@ pub(super) fn check_instance(
         }
     }
     im.objects = objects;
-    im
+    (im, inline)
 }

@@ -56,6 +56,12 @@ pub fn check(files: &[ast::RddlFile], diags: &mut Diagnostics, opts: &CheckOptio
             }
         }
     }
+    // Names of blocks whose text did not parse: their syntax errors are
+    // reported, so a reference to one is not reported again as unknown.
+    let unparsed: HashSet<(&str, &str)> = files
+        .iter()
+        .flat_map(|f| f.unparsed.iter().map(|(k, n)| (k.as_str(), n.as_str())))
+        .collect();
     report_duplicates(diags, "domain", domains.iter().map(|d| &d.name));
     report_duplicates(diags, "non-fluents block", nfs.iter().map(|d| &d.name));
     report_duplicates(diags, "instance", insts.iter().map(|d| &d.name));
@@ -69,7 +75,7 @@ pub fn check(files: &[ast::RddlFile], diags: &mut Diagnostics, opts: &CheckOptio
     }
     let find_domain = |name: &Ident, diags: &mut Diagnostics, what: &str| -> Option<usize> {
         let i = model.domains.iter().position(|d| d.name == name.name);
-        if i.is_none() {
+        if i.is_none() && !unparsed.contains(&("domain", name.name.as_str())) {
             let known: Vec<&str> = model.domains.iter().map(|d| d.name.as_str()).collect();
             let mut diag = Diagnostic::new(
                 Code::UnknownDomain,
@@ -119,7 +125,24 @@ pub fn check(files: &[ast::RddlFile], diags: &mut Diagnostics, opts: &CheckOptio
         });
     }
     for inst in &insts {
-        let im = check_instance(inst, &model, &facts, &nfs, diags, opts, find_domain);
+        let (mut im, inline) = check_instance(inst, &model, &facts, &nfs, diags, opts, find_domain);
+        if let Some(values) = inline {
+            // The instance's own non-fluents (IPPC 2018) become a block of
+            // the instance's name, so grounding reads one kind of source.
+            im.non_fluents = Some(model.non_fluents.len());
+            model.non_fluents.push(NonFluentsModel {
+                name: inst.name.name.clone(),
+                domain: im.domain,
+                ast: ast::NonFluents {
+                    name: inst.name.clone(),
+                    span: inst.span,
+                    domain: inst.domain.clone(),
+                    objects: Vec::new(),
+                    values: inst.inline_non_fluents.clone(),
+                },
+                values,
+            });
+        }
         model.instances.push(im);
     }
     if opts.warnings {
@@ -251,6 +274,7 @@ impl<'a> DomainChecker<'a> {
             (&d.state_action_constraints, "state-action constraint"),
             (&d.action_preconditions, "action precondition"),
             (&d.state_invariants, "state invariant"),
+            (&d.termination, "termination condition"),
         ] {
             for e in list.iter() {
                 let t = c.expr(e, &mut Vec::new());

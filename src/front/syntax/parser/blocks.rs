@@ -41,6 +41,7 @@ impl Builder<'_> {
                             Rule::enum_def => TypeDefKind::Enum(
                                 k.into_inner().map(|v| self.enum_ident(v)).collect(),
                             ),
+                            Rule::enum_range => TypeDefKind::Enum(self.enum_range(k)),
                             _ => TypeDefKind::Sub(self.ident(k)),
                         };
                         d.types.push(TypeDef {
@@ -91,7 +92,10 @@ impl Builder<'_> {
                     }
                     d.reward = Some(e);
                 }
-                Rule::sac_section | Rule::precond_section | Rule::invariant_section => {
+                Rule::sac_section
+                | Rule::precond_section
+                | Rule::invariant_section
+                | Rule::termination_section => {
                     let rule = s.as_rule();
                     let exprs: Vec<Expr> = s
                         .into_inner()
@@ -101,6 +105,7 @@ impl Builder<'_> {
                     let target = match rule {
                         Rule::sac_section => &mut d.state_action_constraints,
                         Rule::precond_section => &mut d.action_preconditions,
+                        Rule::termination_section => &mut d.termination,
                         _ => &mut d.state_invariants,
                     };
                     target.extend(exprs);
@@ -113,6 +118,35 @@ impl Builder<'_> {
             }
         }
         d
+    }
+
+    /// `{@1 .. @5}`: the values `@1`, `@2`, ..., `@5`, as rddlsim expands
+    /// an integer range of enum values.
+    fn enum_range(&mut self, p: P) -> Vec<Ident> {
+        let span = self.span(&p);
+        let mut it = p.into_inner();
+        let lo = self.enum_ident(it.next().expect("grammar: range start"));
+        let hi = self.enum_ident(it.next().expect("grammar: range end"));
+        match (lo.name.parse::<i64>(), hi.name.parse::<i64>()) {
+            (Ok(a), Ok(b)) if a <= b && b - a < 1_000_000 => (a..=b)
+                .map(|i| Ident {
+                    name: i.to_string(),
+                    span,
+                })
+                .collect(),
+            _ => {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::Syntax,
+                        span,
+                        format!("`@{} .. @{}` is not a range of integers", lo.name, hi.name),
+                    )
+                    .with_label("expected `{@m .. @n}` with integers m <= n")
+                    .with_help("list the values instead: `{@a, @b, @c}`"),
+                );
+                vec![lo, hi]
+            }
+        }
     }
 
     pub(super) fn enum_ident(&self, p: P) -> Ident {
@@ -375,10 +409,28 @@ impl Builder<'_> {
                 }
                 Rule::nf_ref => {
                     let id = self.ident(s.into_inner().nth(1).expect("grammar: non-fluents name"));
-                    if inst.non_fluents.is_some() {
+                    if inst.non_fluents.is_some() || inst.inline_non_fluents.is_some() {
                         self.dup_section(sspan, "non-fluents");
                     }
                     inst.non_fluents = Some(id);
+                }
+                Rule::nf_values => {
+                    let v = self.pvar_insts(s);
+                    if inst.non_fluents.is_some() || inst.inline_non_fluents.is_some() {
+                        self.dup_section(sspan, "non-fluents");
+                    }
+                    inst.inline_non_fluents = Some(v);
+                }
+                Rule::terminal => {
+                    let e = s
+                        .into_inner()
+                        .find(|x| x.as_rule() == Rule::expr)
+                        .expect("grammar: terminal expr");
+                    let h = Horizon::TerminateWhen(self.expr(e, 0));
+                    if inst.horizon.is_some() {
+                        self.dup_section(sspan, "horizon");
+                    }
+                    inst.horizon = Some((h, sspan));
                 }
                 Rule::objects_section => {
                     let o = self.objects_section(s);

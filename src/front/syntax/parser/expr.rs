@@ -237,6 +237,7 @@ impl Builder<'_> {
                 let mut type_arg = None;
                 let mut args = Vec::new();
                 let mut cases = Vec::new();
+                let mut otherwise = Vec::new();
                 for x in it {
                     match x.as_rule() {
                         Rule::ident if typed && type_arg.is_none() => {
@@ -252,7 +253,18 @@ impl Builder<'_> {
                                 Rule::object => LitKind::Object(v.as_str()[1..].to_string()),
                                 _ => LitKind::Name(v.as_str().to_string()),
                             };
-                            let prob = self.expr(ci.next().expect("grammar: case prob"), depth + 1);
+                            let pp = ci.next().expect("grammar: case prob");
+                            let prob = if pp.as_rule() == Rule::otherwise_kw {
+                                // rddlsim's `otherwise`: one minus the cases before it,
+                                // filled in below once they are all read.
+                                otherwise.push((cases.len(), self.span(&pp)));
+                                Expr {
+                                    kind: ExprKind::Real(1.0),
+                                    span: self.span(&pp),
+                                }
+                            } else {
+                                self.expr(pp, depth + 1)
+                            };
                             cases.push(DistCase {
                                 value: Literal {
                                     kind: vk,
@@ -264,6 +276,7 @@ impl Builder<'_> {
                         _ => {}
                     }
                 }
+                self.fill_otherwise(&mut cases, &otherwise);
                 ExprKind::Dist {
                     kind,
                     type_arg,
@@ -349,6 +362,34 @@ impl Builder<'_> {
             primed,
             args,
             span,
+        }
+    }
+
+    /// Replaces the `otherwise` of the last case by one minus the other
+    /// cases' probabilities, as rddlsim does (`((1 - p1) - p2) - ...`);
+    /// `otherwise` anywhere else is an error.
+    fn fill_otherwise(&mut self, cases: &mut [DistCase], otherwise: &[(usize, Span)]) {
+        let last = cases.len().saturating_sub(1);
+        for &(i, span) in otherwise {
+            if i != last {
+                self.diags.push(
+                    Diagnostic::new(Code::Syntax, span, "`otherwise` is not the last case")
+                        .with_label("only the last case may take the rest of the probability")
+                        .with_help("move this case to the end, or write its probability"),
+                );
+                continue;
+            }
+            let mut prob = Expr {
+                kind: ExprKind::Real(1.0),
+                span,
+            };
+            for c in cases[..last].iter() {
+                prob = Expr {
+                    kind: ExprKind::Binary(BinOp::Sub, Box::new(prob), Box::new(c.prob.clone())),
+                    span,
+                };
+            }
+            cases[last].prob = prob;
         }
     }
 }

@@ -55,7 +55,12 @@ pub fn parse_file(file: FileId, text: &str, diags: &mut Diagnostics) -> RddlFile
                         };
                         out.blocks.extend(b.file(pairs).blocks);
                     }
-                    Err(e) => diags.push(syntax_error(file, text, lo, chunk, e)),
+                    Err(e) => {
+                        diags.push(syntax_error(file, text, lo, chunk, e));
+                        if let Some(head) = block_head(chunk) {
+                            out.unparsed.push(head);
+                        }
+                    }
                 }
             }
             out
@@ -115,6 +120,19 @@ fn shift_spans(e: &mut Expr, by: usize) {
 /// Splits text into top-level chunks, each starting at a `domain`,
 /// `non-fluents` or `instance` keyword outside braces (comments skipped).
 /// Text before the first keyword forms a chunk of its own.
+/// The keyword and name a block's text starts with (`domain sysadmin {`),
+/// comments skipped.
+fn block_head(chunk: &str) -> Option<(String, String)> {
+    let mut words = chunk
+        .lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .flat_map(|l| l.split(|c: char| c.is_whitespace() || c == '{'))
+        .filter(|w| !w.is_empty());
+    let kw = words.next()?;
+    let name = words.next()?;
+    matches!(kw, "domain" | "non-fluents" | "instance").then(|| (kw.to_string(), name.to_string()))
+}
+
 pub fn split_blocks(text: &str) -> Vec<(usize, usize)> {
     let bytes = text.as_bytes();
     let mut starts = Vec::new();

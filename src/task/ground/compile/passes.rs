@@ -197,12 +197,22 @@ impl<'a> Grounder<'a> {
                 constraints.push((kind, text, g));
             }
         }
-        let terminate = match &self.im.ast.horizon {
-            Some((ast::Horizon::TerminateWhen(e), _)) => {
-                self.context = "the terminate-when condition".into();
-                Some(self.expr(e, &mut Vec::new()))
-            }
-            _ => None,
+        // The round ends when the instance's terminate-when or any of the
+        // domain's termination conditions (pyRDDLGym) holds: one condition,
+        // their disjunction.
+        let mut conditions: Vec<&ast::Expr> = dm.ast.termination.iter().collect();
+        if let Some((ast::Horizon::TerminateWhen(e), _)) = &self.im.ast.horizon {
+            conditions.push(e);
+        }
+        self.context = "the termination condition".into();
+        let mut grounded: Vec<G> = conditions
+            .into_iter()
+            .map(|e| self.expr(e, &mut Vec::new()))
+            .collect();
+        let terminate = match grounded.len() {
+            0 => None,
+            1 => grounded.pop(),
+            _ => Some(G::Nary(Nary::Any, grounded)),
         };
         Trees {
             next,
