@@ -272,19 +272,37 @@ pub struct Code {
     pub ops: Vec<Op>,
 }
 
+/// Appends to `out` the fluent references of `ops` that it does not hold
+/// yet, in order of first appearance. Linear: a set answers "seen?" once
+/// the list is long (RecSim's sums read 400 000 fluents; a scan of the
+/// list for each was quadratic).
+pub fn push_new_refs(out: &mut Vec<Op>, ops: &[Op]) {
+    let is_ref = |op: &Op| {
+        matches!(
+            op,
+            Op::State(_) | Op::Next(_) | Op::Action(_) | Op::Interm(_)
+        )
+    };
+    let key = |op: &Op| match *op {
+        Op::State(i) => (0u8, i),
+        Op::Next(i) => (1, i),
+        Op::Action(i) => (2, i),
+        Op::Interm(i) => (3, i),
+        _ => (4, 0),
+    };
+    let mut seen: rustc_hash::FxHashSet<(u8, u32)> = out.iter().map(key).collect();
+    for op in ops.iter().filter(|op| is_ref(op)) {
+        if seen.insert(key(op)) {
+            out.push(*op);
+        }
+    }
+}
+
 impl Code {
     /// The fluents this code reads, in order of first appearance.
     pub fn refs(&self) -> Vec<Op> {
         let mut out = Vec::new();
-        for op in &self.ops {
-            if matches!(
-                op,
-                Op::State(_) | Op::Next(_) | Op::Action(_) | Op::Interm(_)
-            ) && !out.contains(op)
-            {
-                out.push(*op);
-            }
-        }
+        push_new_refs(&mut out, &self.ops);
         out
     }
 

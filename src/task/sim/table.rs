@@ -481,11 +481,7 @@ impl<'t> Simulator<'t> {
     pub(super) fn kernel(&mut self, codes: &[&'t Code]) -> Kernel<'t> {
         let mut refs: Vec<Op> = Vec::new();
         for c in codes {
-            for r in c.refs() {
-                if !refs.contains(&r) {
-                    refs.push(r);
-                }
-            }
+            crate::ground::push_new_refs(&mut refs, &c.ops);
         }
         let fallback = |codes: &[&'t Code]| {
             debug_assert_eq!(codes.len(), 1);

@@ -426,3 +426,279 @@ pub(super) fn neutral_conjuncts(op: AggOp, body: &Expr) -> Vec<&Expr> {
     }
     conjuncts
 }
+
+/// The factors of a product: `a ^ b ^ c` or `a * b * c` (bools are 0 and 1,
+/// so a conjunction is a product).
+fn factors(e: &Expr) -> Vec<&Expr> {
+    match &e.kind {
+        ExprKind::Binary(ast::BinOp::And | ast::BinOp::Mul, a, b) => {
+            let mut out = factors(a);
+            out.extend(factors(b));
+            out
+        }
+        _ => vec![e],
+    }
+}
+
+/// The variables an expression mentions (bound inside it or not).
+fn mentioned(e: &Expr) -> Vec<&str> {
+    let mut out = Vec::new();
+    relplan_front::syntax::visit::walk_expr(e, &mut |x| {
+        if let ExprKind::Var(v) = &x.kind {
+            if !out.contains(&v.as_str()) {
+                out.push(v.as_str());
+            }
+        }
+    });
+    out
+}
+
+/// Whether hoisting an expression into a fluent computed once per step
+/// keeps its meaning: it draws nothing (a shared draw would correlate what
+/// were independent draws) and reads no next-state value.
+fn hoistable(e: &Expr) -> bool {
+    let mut ok = true;
+    relplan_front::syntax::visit::walk_expr(e, &mut |x| match &x.kind {
+        ExprKind::Dist { .. } => ok = false,
+        ExprKind::PVar(p) if p.primed => ok = false,
+        _ => {}
+    });
+    ok
+}
+
+impl<'a> Grounder<'a> {
+    /// A sum over several variables of a product whose factors do not all
+    /// read every variable, grounded by variable elimination:
+    /// `sum_{?c, ?i} [A(?c, ?i) ^ B(?p, ?i)]` is `sum_{?i} [B(?p, ?i) *
+    /// S(?i)]` with `S(?i) = sum_{?c} [A(?c, ?i)]`, and `S` becomes an
+    /// interm fluent of its own, computed once per step and shared by every
+    /// `?p`. Grounded directly, RecSim's provider satisfaction is a sum of
+    /// providers x consumers x items terms (40 million on its instance 5);
+    /// this way it is items x (providers + consumers). `None` when the
+    /// rewrite does not apply or would share nothing.
+    pub(super) fn factored_sum(
+        &mut self,
+        e: &'a Expr,
+        plan: &AggPlan<'a>,
+        env: &mut Vec<(&'a str, u32)>,
+    ) -> Option<G> {
+        if plan.op != AggOp::Sum || plan.vars.len() < 2 || plan.types.len() != plan.vars.len() {
+            return None;
+        }
+        let fs = factors(plan.body);
+        if fs.len() < 2 || fs.len() > 64 {
+            return None;
+        }
+        let names: Vec<&'a str> = plan.vars.iter().map(|v| v.var.name.as_str()).collect();
+        if (1..names.len()).any(|i| names[..i].contains(&names[i])) {
+            return None;
+        }
+        let reads: Vec<Vec<&str>> = fs.iter().map(|f| mentioned(f)).collect();
+        let mask = |v: &str| -> u64 {
+            reads
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.contains(&v))
+                .fold(0u64, |m, (i, _)| m | (1 << i))
+        };
+        let all: u64 = if fs.len() == 64 {
+            u64::MAX
+        } else {
+            (1u64 << fs.len()) - 1
+        };
+        // The inner group: the factors of a variable that some factor does
+        // not read; the variables read only there are summed inside.
+        let group = names
+            .iter()
+            .map(|v| mask(v))
+            .find(|&m| m != 0 && m != all)?;
+        let inner_vars: Vec<usize> = (0..names.len())
+            .filter(|&k| mask(names[k]) & !group == 0)
+            .collect();
+        let outer_vars: Vec<usize> = (0..names.len())
+            .filter(|k| !inner_vars.contains(k))
+            .collect();
+        let inner: Vec<&'a Expr> = (0..fs.len())
+            .filter(|i| group >> i & 1 == 1)
+            .map(|i| fs[i])
+            .collect();
+        let rest: Vec<&'a Expr> = (0..fs.len())
+            .filter(|i| group >> i & 1 == 0)
+            .map(|i| fs[i])
+            .collect();
+        if !inner.iter().all(|f| hoistable(f)) {
+            return None;
+        }
+        // The inner sum's free variables, in a fixed order.
+        let mut free: Vec<&str> = Vec::new();
+        for r in (0..fs.len())
+            .filter(|i| group >> i & 1 == 1)
+            .map(|i| &reads[i])
+        {
+            for v in r {
+                if !inner_vars.iter().any(|&k| names[k] == *v) && !free.contains(v) {
+                    free.push(v);
+                }
+            }
+        }
+        // Worth it only if some bound variable is not among them, so that
+        // one inner sum serves several bindings.
+        let bound_elsewhere = env
+            .iter()
+            .map(|(n, _)| *n)
+            .chain(outer_vars.iter().map(|&k| names[k]))
+            .any(|n| !free.contains(&n));
+        if !bound_elsewhere {
+            return None;
+        }
+        let mut items = Vec::new();
+        self.factored_outer(
+            e,
+            plan,
+            &outer_vars,
+            &inner_vars,
+            &inner,
+            &rest,
+            &free,
+            0,
+            env,
+            &mut items,
+        );
+        Some(shallow(G::Nary(Nary::Sum, items)))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn factored_outer(
+        &mut self,
+        e: &'a Expr,
+        plan: &AggPlan<'a>,
+        outer_vars: &[usize],
+        inner_vars: &[usize],
+        inner: &[&'a Expr],
+        rest: &[&'a Expr],
+        free: &[&str],
+        k: usize,
+        env: &mut Vec<(&'a str, u32)>,
+        items: &mut Vec<G>,
+    ) {
+        if k < outer_vars.len() {
+            let v = outer_vars[k];
+            let t = plan.types[v].0 as usize;
+            for j in 0..self.members[t].len() {
+                let m = self.members[t][j];
+                env.push((plan.vars[v].var.name.as_str(), m));
+                self.factored_outer(
+                    e,
+                    plan,
+                    outer_vars,
+                    inner_vars,
+                    inner,
+                    rest,
+                    free,
+                    k + 1,
+                    env,
+                    items,
+                );
+                env.pop();
+            }
+            return;
+        }
+        let mut prod: Vec<G> = Vec::with_capacity(rest.len() + 1);
+        for f in rest {
+            let g = self.expr(f, env);
+            if g == G::Const(0.0) {
+                return;
+            }
+            prod.push(g);
+        }
+        let binding: Vec<u32> = free
+            .iter()
+            .map(|v| {
+                env.iter()
+                    .rev()
+                    .find(|(n, _)| n == v)
+                    .map_or(u32::MAX, |x| x.1)
+            })
+            .collect();
+        let key = (e as *const Expr as usize, binding);
+        let s = match self.hoisted_memo.get(&key) {
+            Some(g) => g.clone(),
+            None => {
+                let mut terms = Vec::new();
+                self.factored_inner(plan, inner_vars, inner, 0, env, &mut terms);
+                let g = shallow(G::Nary(Nary::Sum, terms));
+                let g = if matches!(g, G::Const(_)) || g.is_ref() {
+                    g
+                } else {
+                    let slot = self.interms.len() as u32;
+                    let n = self.hoisted.len() + 1;
+                    let args: Vec<String> = key
+                        .1
+                        .iter()
+                        .map(|&a| self.symbols.get(a as usize).cloned().unwrap_or_default())
+                        .collect();
+                    self.interms.push(Fluent {
+                        name: if args.is_empty() {
+                            format!("_sum{n}")
+                        } else {
+                            format!("_sum{n}({})", args.join(", "))
+                        },
+                        fluent: format!("_sum{n}"),
+                        args,
+                        range: Range::Real,
+                        default: 0.0,
+                    });
+                    self.hoisted.push(g);
+                    G::Interm(slot)
+                };
+                self.hoisted_memo.insert(key, g.clone());
+                g
+            }
+        };
+        if s == G::Const(0.0) {
+            return;
+        }
+        prod.push(s);
+        let g = shallow(if prod.len() == 1 {
+            prod.pop().expect("one factor")
+        } else {
+            G::Nary(Nary::Prod, prod)
+        });
+        items.push(g);
+    }
+
+    fn factored_inner(
+        &mut self,
+        plan: &AggPlan<'a>,
+        inner_vars: &[usize],
+        inner: &[&'a Expr],
+        k: usize,
+        env: &mut Vec<(&'a str, u32)>,
+        terms: &mut Vec<G>,
+    ) {
+        if k < inner_vars.len() {
+            let v = inner_vars[k];
+            let t = plan.types[v].0 as usize;
+            for j in 0..self.members[t].len() {
+                let m = self.members[t][j];
+                env.push((plan.vars[v].var.name.as_str(), m));
+                self.factored_inner(plan, inner_vars, inner, k + 1, env, terms);
+                env.pop();
+            }
+            return;
+        }
+        let mut prod: Vec<G> = Vec::with_capacity(inner.len());
+        for f in inner {
+            let g = self.expr(f, env);
+            if g == G::Const(0.0) {
+                return;
+            }
+            prod.push(g);
+        }
+        terms.push(shallow(if prod.len() == 1 {
+            prod.pop().expect("one factor")
+        } else {
+            G::Nary(Nary::Prod, prod)
+        }));
+    }
+}

@@ -108,6 +108,9 @@ impl<'a> Grounder<'a> {
                         return g.clone();
                     }
                 }
+                if let Some(g) = self.factored_sum(e, &plan, env) {
+                    return g;
+                }
                 let g = shallow(self.aggregation(e, &plan, env));
                 if plan.closed {
                     self.closed_ground.insert(key, g.clone());

@@ -105,6 +105,12 @@ struct Grounder<'a> {
     /// Dirichlet and Multinomial nodes already checked (by address), and
     /// whether they can be grounded.
     vector_ok: rustc_hash::FxHashMap<usize, bool>,
+    /// Interm fluents the grounder adds (inner sums of a factored
+    /// aggregation, see `factored_sum`), their trees in order.
+    hoisted: Vec<G>,
+    /// The hoisted fluent (or constant) of each (aggregation, binding of
+    /// the inner sum's free variables).
+    hoisted_memo: rustc_hash::FxHashMap<(usize, Vec<u32>), G>,
 }
 
 impl<'a> Grounder<'a> {
@@ -138,6 +144,8 @@ impl<'a> Grounder<'a> {
             cpf_vars: Vec::new(),
             cpf_body: None,
             vector_ok: Default::default(),
+            hoisted: Vec::new(),
+            hoisted_memo: Default::default(),
         };
         for (ti, t) in dm.types.iter().enumerate() {
             let names: Vec<String> = match &t.kind {

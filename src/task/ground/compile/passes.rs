@@ -214,6 +214,10 @@ impl<'a> Grounder<'a> {
             1 => grounded.pop(),
             _ => Some(G::Nary(Nary::Any, grounded)),
         };
+        // The grounder's own interms (factored sums) come after the
+        // declared ones; `order` puts each before its readers.
+        interm.append(&mut self.hoisted);
+        debug_assert_eq!(interm.len(), self.interms.len());
         Trees {
             next,
             interm,
