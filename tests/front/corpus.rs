@@ -1,6 +1,6 @@
-//! Conformance on the IPPC 2011 and 2014 RDDL corpus in `../shared/corpus`:
-//! every file parses, checks without errors and round-trips through the
-//! printer.
+//! Conformance on the RDDL corpus in `../shared/corpus` (IPPC 2011 and
+//! 2014 in `rddl/`, IPPC 2018 and 2023 in `rddl-newer/`): every file
+//! parses, checks without errors and round-trips through the printer.
 
 use relplan_front::diag::{self, Diagnostics};
 use relplan_front::frontend::{check_files, collect_sets};
@@ -13,22 +13,55 @@ fn corpus() -> PathBuf {
     crate::common::corpus("rddl")
 }
 
+fn roots() -> Vec<PathBuf> {
+    crate::common::rddl_roots()
+}
+
 fn all_files() -> Vec<PathBuf> {
-    let sets = collect_sets(&[corpus()]).expect("the corpus is at ../shared/corpus/rddl");
+    let sets = collect_sets(&roots()).expect("the corpus is at ../shared/corpus");
     sets.into_iter().flatten().collect()
 }
 
 #[test]
 fn the_whole_corpus_is_there() {
-    // The issue names 352 files: 16 domains, each with an MDP and a POMDP
-    // folder of one domain file and ten instances.
-    assert_eq!(all_files().len(), 352);
+    // IPPC 2011 and 2014: 352 files, 16 domains, each with an MDP and a
+    // POMDP folder of one domain file and ten instances.
+    assert_eq!(
+        collect_sets(&[corpus()])
+            .unwrap()
+            .into_iter()
+            .flatten()
+            .count(),
+        352
+    );
     assert_eq!(collect_sets(&[corpus()]).unwrap().len(), 32);
+    // IPPC 2018: 7 folders of a domain and 20 instances, and wildlife
+    // preserve's 20 folders of a domain and one instance; IPPC 2023: 8
+    // domains with 49 instances between them.
+    let newer = crate::common::corpus("rddl-newer");
+    assert_eq!(
+        collect_sets(&[newer.join("ippc2018")])
+            .unwrap()
+            .into_iter()
+            .flatten()
+            .count(),
+        187
+    );
+    assert_eq!(
+        collect_sets(&[newer.join("ippc2023")])
+            .unwrap()
+            .into_iter()
+            .flatten()
+            .count(),
+        57
+    );
+    assert_eq!(all_files().len(), 352 + 187 + 57);
+    assert_eq!(collect_sets(&roots()).unwrap().len(), 32 + 27 + 8);
 }
 
 #[test]
 fn every_file_checks_without_errors() {
-    for set in collect_sets(&[corpus()]).unwrap() {
+    for set in collect_sets(&roots()).unwrap() {
         let r = check_files(&set, &CheckOptions::default()).unwrap();
         let errors: Vec<String> = r
             .diags

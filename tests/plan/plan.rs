@@ -319,7 +319,7 @@ fn only_legal_action_sets_are_searched() {
                 a
             })
             .collect();
-        let theirs = RandomBool::candidates(&mut sim, &task.init);
+        let theirs = RandomBool::candidates(&mut sim, &task.init).expect("few legal sets");
         let key = |v: &Vec<f64>| format!("{v:?}");
         ours.sort_by_key(key);
         // Every child is legal ...

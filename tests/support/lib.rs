@@ -47,3 +47,9 @@ pub fn tmp(name: &str) -> tempfile::TempDir {
         .tempdir()
         .expect("a temporary folder")
 }
+
+/// The roots of the shared RDDL corpus: IPPC 2011 and 2014 (`rddl/`), and
+/// IPPC 2018 and 2023 (`rddl-newer/`).
+pub fn rddl_roots() -> Vec<PathBuf> {
+    vec![corpus("rddl"), corpus("rddl-newer")]
+}

@@ -5,14 +5,24 @@ use relplan_front::frontend::{check_files, check_texts, collect_sets};
 use relplan_front::model::CheckOptions;
 use relplan_task::ground::{self, dbn::Dbn, GroundTask, Op};
 
-fn corpus() -> std::path::PathBuf {
-    crate::common::corpus("rddl")
+/// Tasks with more code than this are grounded and checked once, not
+/// twice and serialized (RecSim's largest instance has 27 million
+/// instructions: its JSON is gigabytes).
+const LARGE: usize = 2_000_000;
+
+fn code_size(t: &GroundTask) -> usize {
+    t.next_cpfs
+        .iter()
+        .chain(&t.interm_cpfs)
+        .chain(&t.reward)
+        .map(|c| c.ops.len())
+        .sum()
 }
 
 #[test]
 fn every_corpus_instance_grounds_deterministically() {
     let mut n = 0;
-    for set in collect_sets(&[corpus()]).unwrap() {
+    for set in collect_sets(&crate::common::rddl_roots()).unwrap() {
         let pomdp = set[0].to_string_lossy().contains("/pomdp/");
         let r = check_files(&set, &CheckOptions::default()).unwrap();
         for i in 0..r.model.instances.len() {
@@ -29,6 +39,10 @@ fn every_corpus_instance_grounds_deterministically() {
                 );
                 assert_eq!(t.observ_cpfs.len(), t.observs.len());
             }
+            n += 1;
+            if code_size(&t) > LARGE {
+                continue;
+            }
             // Grounding twice gives byte-identical output.
             let again = ground::ground(&r.model, i).unwrap();
             let (a, b) = (
@@ -39,10 +53,10 @@ fn every_corpus_instance_grounds_deterministically() {
             // And the file form reads back to the same task.
             let back: GroundTask = serde_json::from_str(&a).unwrap();
             assert_eq!(back, t);
-            n += 1;
         }
     }
-    assert_eq!(n, 320);
+    // 320 of IPPC 2011 and 2014, 160 of 2018 and 49 of 2023.
+    assert_eq!(n, 320 + 160 + 49);
 }
 
 fn ground_text(text: &str) -> GroundTask {

@@ -2,6 +2,7 @@
 
 mod common;
 mod ground;
+mod newer;
 mod ppddl;
 mod robustness;
 mod sim;

@@ -308,7 +308,7 @@ fn illegal_actions_name_the_violated_constraint() {
         Err(Violation::TooManyActions { set: 2, max: 1 })
     );
     // Noop and the two moves out of l-1-1 are the legal choices of the random policy.
-    let cands = RandomBool::candidates(&mut sim, &task.init);
+    let cands = RandomBool::candidates(&mut sim, &task.init).expect("few legal sets");
     assert_eq!(cands.len(), 3);
 }
 
@@ -336,6 +336,7 @@ fn legal_action_enumeration_matches_checking_every_set() {
         let key = |x: &[f64]| -> Vec<usize> { (0..n).filter(|&i| x[i] != 0.0).collect() };
         for step in 0..120 {
             let mut ours: Vec<Vec<usize>> = RandomBool::candidates(&mut sim, &s)
+                .expect("few legal sets")
                 .iter()
                 .map(|x| key(x))
                 .collect();
@@ -388,7 +389,7 @@ fn random_policy_shortcut_chooses_what_the_walk_would() {
     let mut s = t.init.clone();
     let mut a = t.noop();
     for _ in 0..300 {
-        let cands = RandomBool::candidates(&mut sim, &s);
+        let cands = RandomBool::candidates(&mut sim, &s).expect("few legal sets");
         let mut r2 = r.clone();
         let pick = r2.random_range(0..=(cands.len() as u64 - 1)) as usize;
         pol.act(&mut sim, &s, 10, &mut r, &mut a);
@@ -576,15 +577,24 @@ fn both_table_indices_give_the_same_steps() {
     // The corpus, and our own domains, whose interm fluents the corpus lacks.
     let roots = [
         shared().join("corpus/rddl"),
+        shared().join("corpus/rddl-newer"),
         crate::common::root().join("domains"),
     ];
     for set in relplan_front::frontend::collect_sets(&roots).unwrap() {
         let r = check_files(&set, &CheckOptions::default()).unwrap();
         for i in 0..r.model.instances.len() {
             let task = ground::ground(&r.model, i).unwrap();
-            if set[0].starts_with(&roots[0]) {
+            if !set[0].starts_with(&roots[2]) {
                 corpus += 1;
             }
+            // RecSim's largest instances step in a tenth of a second each.
+            let code: usize = task
+                .next_cpfs
+                .iter()
+                .chain(&task.interm_cpfs)
+                .map(|c| c.ops.len())
+                .sum();
+            let steps = if code > 1_000_000 { 3 } else { 60 };
             let mut gather = Simulator::new(&task);
             let mut extract = Simulator::new(&task);
             gather.set_bit_index(false);
@@ -593,7 +603,7 @@ fn both_table_indices_give_the_same_steps() {
             let mut pick = rng(7 + n as u64);
             let mut state = task.init.clone();
             let mut actions = task.noop();
-            for step in 0..60 {
+            for step in 0..steps {
                 if step % 20 == 0 {
                     state.copy_from_slice(&task.init);
                 }
@@ -668,7 +678,7 @@ fn both_table_indices_give_the_same_steps() {
             n += 1;
         }
     }
-    assert_eq!(corpus, 320);
+    assert_eq!(corpus, 320 + 160 + 49);
     assert!(n > corpus);
     // The runs reach both kinds of step.
     assert!(violations > 0);

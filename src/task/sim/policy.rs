@@ -51,19 +51,46 @@ impl Policy for Noop {
 }
 
 /// rddlsim's RandomBoolPolicy: uniform over noop and every legal set of at
-/// most max-nondef-actions boolean actions set to true (a set counts when
-/// it can be built one action at a time through legal sets, as rddlsim's
-/// ActionGenerator builds it). With max-nondef-actions = 1 this is noop and
-/// every legal single action.
+/// most max-nondef-actions boolean actions set to true, where a set counts
+/// when it can be built one action at a time through legal sets in some
+/// order (rddlsim's ActionGenerator tries every order; so `{a, b}` counts
+/// under `a => b` whichever of the two is declared first). Without
+/// max-nondef-actions (IPPC 2018's instances) any number may be on.
+///
+/// The sets are enumerated level by level (by size) and cached per state
+/// signature (the values of the state fluents the preconditions read).
+/// When a state has more than [`MAX_ACTION_SETS`] of them, or enumerating
+/// them would take more than [`MAX_SET_CHECKS`] legality checks, the policy
+/// does not enumerate: it draws a size k uniformly from 0 to the limit,
+/// then adds actions in a uniformly random order, keeping each that leaves
+/// the set legal, until k are on or every action was tried. That draw is
+/// not uniform over the sets (a set reachable in more orders is likelier),
+/// but it costs one pass over the actions, and every set it returns is one
+/// rddlsim could return.
 #[derive(Default)]
 pub struct RandomBool {
     switchable: Vec<usize>,
-    chosen: Vec<usize>,
+    /// Which state values the preconditions read (`None`: they read interm
+    /// fluents, so no signature is sound and nothing is cached).
+    signature: Option<Option<Vec<usize>>>,
+    cache: rustc_hash::FxHashMap<Vec<u64>, std::rc::Rc<Enumerated>>,
+    warned: bool,
+    order: Vec<usize>,
 }
 
-/// Enumerations larger than this fall back to single actions, so a step
-/// stays bounded on instances with many concurrent actions.
-pub const MAX_ACTION_SETS: u64 = 1_000_000;
+/// The legal sets of one state signature, or too many to list.
+enum Enumerated {
+    Sets(Vec<Vec<u32>>),
+    TooMany,
+}
+
+/// A state with more legal sets than this is not enumerated (see
+/// [`RandomBool`]).
+pub const MAX_ACTION_SETS: u64 = 10_000;
+/// Nor one whose enumeration would take more legality checks than this.
+pub const MAX_SET_CHECKS: u64 = 5_000;
+/// Cached state signatures above this are forgotten.
+const CACHE_CAP: usize = 4096;
 
 impl RandomBool {
     pub fn new() -> RandomBool {
@@ -81,9 +108,11 @@ impl RandomBool {
             .collect()
     }
 
-    /// Visits the legal non-empty action sets (as the indices set, in
-    /// increasing order), each once; stops when `visit` returns false or
-    /// after [`MAX_ACTION_SETS`]. Returns whether it finished.
+    /// Visits the legal non-empty action sets that can be built in
+    /// increasing index order (the indices set, in increasing order), each
+    /// once; stops when `visit` returns false or after 1 000 000 sets.
+    /// Returns whether it finished. The planners' action spaces use this;
+    /// the random policy enumerates every order ([`RandomBool::legal_sets`]).
     pub fn walk(
         sim: &mut Simulator,
         cands: &[usize],
@@ -110,6 +139,7 @@ impl RandomBool {
         count: &mut u64,
         legal: bool,
     ) -> bool {
+        const WALK_CAP: u64 = 1_000_000;
         if left == 0 {
             return true;
         }
@@ -124,7 +154,7 @@ impl RandomBool {
             };
             let go_on = !ok || {
                 *count += 1;
-                *count <= MAX_ACTION_SETS
+                *count <= WALK_CAP
                     && visit(set)
                     && Self::walk_in(sim, cands, k + 1, left - 1, set, visit, count, true)
             };
@@ -146,32 +176,164 @@ impl RandomBool {
             .min(cands)
     }
 
-    /// Noop (first) and the legal action sets, as action vectors. For tests
-    /// and small instances; `act` does not build this list.
-    pub fn candidates(sim: &mut Simulator, state: &[f64]) -> Vec<Vec<f64>> {
+    /// rddlsim's candidate sets in the state `begin_action_checks` loaded:
+    /// every non-empty set of at most `limit` of `cands` that some order
+    /// builds through legal sets. Level by level (all sets of one size,
+    /// each in increasing index order, the sets sorted), so the result does
+    /// not depend on the order the actions are declared in. `None` when
+    /// there are more than [`MAX_ACTION_SETS`] or the enumeration would
+    /// take more than [`MAX_SET_CHECKS`] legality checks.
+    pub fn legal_sets(sim: &mut Simulator, cands: &[usize], limit: usize) -> Option<Vec<Vec<u32>>> {
+        let mut checks = 0u64;
+        let noop_legal = sim.preconditions_hold();
+        let mut level: Vec<Vec<u32>> = Vec::new();
+        for &i in cands {
+            sim.set_action(i, 1.0);
+            checks += 1;
+            let ok = if noop_legal {
+                sim.preconditions_hold_with(i)
+            } else {
+                sim.preconditions_hold()
+            };
+            sim.set_action(i, 0.0);
+            if ok {
+                level.push(vec![i as u32]);
+            }
+        }
+        let mut all: Vec<Vec<u32>> = Vec::new();
+        let mut size = 1;
+        while !level.is_empty() {
+            if all.len() as u64 + level.len() as u64 > MAX_ACTION_SETS {
+                return None;
+            }
+            if size == limit {
+                all.append(&mut level);
+                break;
+            }
+            if checks + (level.len() * cands.len()) as u64 > MAX_SET_CHECKS {
+                return None;
+            }
+            let mut next: rustc_hash::FxHashSet<Vec<u32>> = Default::default();
+            for set in &level {
+                for &a in set {
+                    sim.set_action(a as usize, 1.0);
+                }
+                for &i in cands {
+                    if set.binary_search(&(i as u32)).is_ok() {
+                        continue;
+                    }
+                    sim.set_action(i, 1.0);
+                    checks += 1;
+                    // `set` is legal, so only the constraints reading `i` can fail.
+                    if sim.preconditions_hold_with(i) {
+                        let mut bigger = set.clone();
+                        let at = bigger.partition_point(|&x| x < i as u32);
+                        bigger.insert(at, i as u32);
+                        next.insert(bigger);
+                    }
+                    sim.set_action(i, 0.0);
+                    if next.len() as u64 + all.len() as u64 + level.len() as u64 > MAX_ACTION_SETS {
+                        for &a in set {
+                            sim.set_action(a as usize, 0.0);
+                        }
+                        return None;
+                    }
+                }
+                for &a in set {
+                    sim.set_action(a as usize, 0.0);
+                }
+            }
+            all.append(&mut level);
+            level = next.into_iter().collect();
+            level.sort_unstable();
+            size += 1;
+        }
+        Some(all)
+    }
+
+    /// Noop (first) and rddlsim's candidate sets, as action vectors (see
+    /// [`RandomBool::legal_sets`]); `None` when there are too many.
+    pub fn candidates(sim: &mut Simulator, state: &[f64]) -> Option<Vec<Vec<f64>>> {
         let cands = Self::switchable(sim);
         let limit = Self::limit(sim, cands.len());
         let noop = sim.task.noop();
-        let mut out = vec![noop.clone()];
         sim.begin_action_checks(state);
-        let mut set = Vec::new();
-        Self::walk(
-            sim,
-            &cands,
-            0,
-            limit,
-            &mut set,
-            &mut |s| {
-                let mut a = noop.clone();
-                for &i in s {
-                    a[i] = 1.0;
+        let sets = Self::legal_sets(sim, &cands, limit)?;
+        let mut out = vec![noop.clone()];
+        for s in sets {
+            let mut a = noop.clone();
+            for i in s {
+                a[i as usize] = 1.0;
+            }
+            out.push(a);
+        }
+        Some(out)
+    }
+
+    /// The state fluents the preconditions read, or `None` when they read
+    /// interm fluents (which depend on the actions and the state at large).
+    fn signature_of(sim: &Simulator) -> Option<Vec<usize>> {
+        let mut refs = Vec::new();
+        for c in &sim.task.preconditions {
+            crate::ground::push_new_refs(&mut refs, &c.code.ops);
+        }
+        let mut out = Vec::new();
+        for r in refs {
+            match r {
+                crate::ground::Op::State(i) => out.push(i as usize),
+                crate::ground::Op::Action(_) => {}
+                _ => return None,
+            }
+        }
+        out.sort_unstable();
+        Some(out)
+    }
+
+    /// The documented fallback: a size drawn uniformly, then actions added
+    /// in a random order while the set stays legal.
+    fn greedy(
+        &mut self,
+        sim: &mut Simulator,
+        cands: &[usize],
+        limit: usize,
+        rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
+        let target = rng.random_range(0..=limit as u64) as usize;
+        if target == 0 {
+            return;
+        }
+        self.order.clear();
+        self.order.extend_from_slice(cands);
+        // Fisher-Yates, drawn from the policy's generator.
+        for k in (1..self.order.len()).rev() {
+            let j = rng.random_range(0..=k as u64) as usize;
+            self.order.swap(k, j);
+        }
+        let mut legal = sim.preconditions_hold();
+        let mut on = 0;
+        for k in 0..self.order.len() {
+            let i = self.order[k];
+            sim.set_action(i, 1.0);
+            let ok = if legal {
+                sim.preconditions_hold_with(i)
+            } else {
+                sim.preconditions_hold()
+            };
+            if ok {
+                out[i] = 1.0;
+                legal = true;
+                on += 1;
+                if on == target {
+                    break;
                 }
-                out.push(a);
-                true
-            },
-            &mut 0,
-        );
-        out
+            } else {
+                sim.set_action(i, 0.0);
+            }
+        }
+        for k in 0..self.order.len() {
+            sim.set_action(self.order[k], 0.0);
+        }
     }
 }
 
@@ -192,11 +354,10 @@ impl Policy for RandomBool {
             self.switchable = Self::switchable(sim);
         }
         let cands = std::mem::take(&mut self.switchable);
-        let mut limit = Self::limit(sim, cands.len());
+        let limit = Self::limit(sim, cands.len());
         if limit == 1 && !sim.has_preconditions() {
-            // Every single action is legal: the walk would count them all
-            // and visit them in order; choose the same one directly.
-            // Drawn as a u64, as the walk's count is, for the same choices.
+            // Every single action is legal: choose one directly (drawn as
+            // a u64, as the general case draws, for the same choices).
             let pick = rng.random_range(0..=cands.len() as u64) as usize;
             if pick > 0 {
                 out[cands[pick - 1]] = 1.0;
@@ -204,41 +365,48 @@ impl Policy for RandomBool {
             self.switchable = cands;
             return;
         }
-        sim.begin_action_checks(state);
-        let mut set = Vec::new();
-        // Count, then walk again to the chosen set.
-        let mut count = 0;
-        if !Self::walk(sim, &cands, 0, limit, &mut set, &mut |_| true, &mut count) {
-            tracing::warn!(
-                "more than {MAX_ACTION_SETS} legal action sets; choosing among single actions"
-            );
-            limit = 1;
-            count = 0;
-            Self::walk(sim, &cands, 0, limit, &mut set, &mut |_| true, &mut count);
+        if self.signature.is_none() {
+            self.signature = Some(Self::signature_of(sim));
         }
-        let pick = rng.random_range(0..=count);
-        if pick > 0 {
-            let mut seen = 0;
-            let chosen = &mut self.chosen;
-            chosen.clear();
-            Self::walk(
-                sim,
-                &cands,
-                0,
-                limit,
-                &mut set,
-                &mut |s| {
-                    seen += 1;
-                    if seen == pick {
-                        chosen.extend_from_slice(s);
-                        return false;
+        let key: Option<Vec<u64>> = match &self.signature {
+            Some(Some(idx)) => Some(idx.iter().map(|&i| state[i].to_bits()).collect()),
+            _ => None,
+        };
+        let cached = key.as_ref().and_then(|k| self.cache.get(k)).cloned();
+        sim.begin_action_checks(state);
+        let found = match cached {
+            Some(e) => e,
+            None => {
+                let e = std::rc::Rc::new(match Self::legal_sets(sim, &cands, limit) {
+                    Some(sets) => Enumerated::Sets(sets),
+                    None => Enumerated::TooMany,
+                });
+                if let Some(k) = key {
+                    if self.cache.len() >= CACHE_CAP {
+                        self.cache.clear();
                     }
-                    true
-                },
-                &mut 0,
-            );
-            for &i in chosen.iter() {
-                out[i] = 1.0;
+                    self.cache.insert(k, e.clone());
+                }
+                e
+            }
+        };
+        match &*found {
+            Enumerated::Sets(sets) => {
+                let pick = rng.random_range(0..=sets.len() as u64) as usize;
+                if pick > 0 {
+                    for &i in &sets[pick - 1] {
+                        out[i as usize] = 1.0;
+                    }
+                }
+            }
+            Enumerated::TooMany => {
+                if !self.warned {
+                    self.warned = true;
+                    tracing::info!(
+                        "more than {MAX_ACTION_SETS} legal action sets in a state: the random policy builds one at random instead of choosing uniformly (see RandomBool)"
+                    );
+                }
+                self.greedy(sim, &cands, limit, rng, out);
             }
         }
         self.switchable = cands;

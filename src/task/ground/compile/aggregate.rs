@@ -526,7 +526,9 @@ impl<'a> Grounder<'a> {
             .filter(|i| group >> i & 1 == 0)
             .map(|i| fs[i])
             .collect();
-        if !inner.iter().all(|f| hoistable(f)) {
+        // A draw in any factor would be drawn once where it was drawn for
+        // every binding of the inner variables.
+        if !fs.iter().all(|f| hoistable(f)) {
             return None;
         }
         // The inner sum's free variables, in a fixed order.
@@ -541,17 +543,19 @@ impl<'a> Grounder<'a> {
                 }
             }
         }
-        // Worth it only if some bound variable is not among them, so that
-        // one inner sum serves several bindings.
-        let bound_elsewhere = env
+        // When some bound variable is not among them, one inner sum serves
+        // several bindings: it becomes an interm fluent. Otherwise it is
+        // written in place, which still grounds the other factors once per
+        // outer binding instead of once per binding of all the variables
+        // (Manufacturer's reward: `sum_{?g1, ?g2} [purchase-produce(?g1,
+        // ?g2) * S(?g1)]` with a large `S`).
+        let share = env
             .iter()
             .map(|(n, _)| *n)
             .chain(outer_vars.iter().map(|&k| names[k]))
             .any(|n| !free.contains(&n));
-        if !bound_elsewhere {
-            return None;
-        }
         let mut items = Vec::new();
+        let free = if share { Some(free.as_slice()) } else { None };
         self.factored_outer(
             e,
             plan,
@@ -559,7 +563,7 @@ impl<'a> Grounder<'a> {
             &inner_vars,
             &inner,
             &rest,
-            &free,
+            free,
             0,
             env,
             &mut items,
@@ -576,7 +580,7 @@ impl<'a> Grounder<'a> {
         inner_vars: &[usize],
         inner: &[&'a Expr],
         rest: &[&'a Expr],
-        free: &[&str],
+        free: Option<&[&str]>,
         k: usize,
         env: &mut Vec<(&'a str, u32)>,
         items: &mut Vec<G>,
@@ -611,6 +615,16 @@ impl<'a> Grounder<'a> {
             }
             prod.push(g);
         }
+        let Some(free) = free else {
+            let mut terms = Vec::new();
+            self.factored_inner(plan, inner_vars, inner, 0, env, &mut terms);
+            let s = shallow(G::Nary(Nary::Sum, terms));
+            if s != G::Const(0.0) {
+                prod.push(s);
+                items.push(shallow(G::Nary(Nary::Prod, prod)));
+            }
+            return;
+        };
         let binding: Vec<u32> = free
             .iter()
             .map(|v| {
