@@ -82,6 +82,7 @@ codes! {
         Priming = "E0119": "A prime in the wrong place: a state fluent's cpf must define `s'`, other cpfs are unprimed, and only state fluents have a next value.",
         BadDeclaration = "E0120": "A pvariable declaration that is not well formed: no default for a state, action or non-fluent, a default for an interm or observ fluent, a level on a fluent that is not interm.",
         MissingField = "E0121": "A block lacks a field it needs: a domain for a non-fluents block or instance, a horizon or a discount for an instance.",
+        Unsupported = "E0122": "A construct that rddlsim or pyRDDLGym reads but relplan does not implement yet: rddlsim's RDDL2 structs (struct types, struct constants, vector expressions `<@a : e, ...>`, member access `p.m`). The message names the construct.",
         UnusedNonFluent = "W0001": "A non-fluent that no expression reads.",
         UnusedAction = "W0002": "An action fluent that no expression reads: taking it changes nothing.",
         UnusedType = "W0003": "A type that no pvariable, quantifier, distribution or subtype refers to.",

@@ -3,4 +3,5 @@
 mod common;
 mod corpus;
 mod diagnostics;
+mod rddl_cup;
 mod syntax;

@@ -42,6 +42,11 @@ impl Builder<'_> {
                                 k.into_inner().map(|v| self.enum_ident(v)).collect(),
                             ),
                             Rule::enum_range => TypeDefKind::Enum(self.enum_range(k)),
+                            Rule::struct_type => {
+                                let s = self.span(&k);
+                                self.unsupported(s, "struct type");
+                                TypeDefKind::Object
+                            }
                             _ => TypeDefKind::Sub(self.ident(k)),
                         };
                         d.types.push(TypeDef {
@@ -249,6 +254,11 @@ impl Builder<'_> {
                 Rule::enum_val => LitKind::Enum(x.as_str()[1..].to_string()),
                 Rule::object => LitKind::Object(x.as_str()[1..].to_string()),
                 Rule::ident => LitKind::Name(x.as_str().to_string()),
+                Rule::struct_literal => {
+                    let s = self.span(&x);
+                    self.unsupported(s, "struct constant (`<? : v>`)");
+                    LitKind::Real(0.0)
+                }
                 Rule::signed_number => {
                     let mut neg = false;
                     let mut kind = LitKind::Int(0);

@@ -15,9 +15,11 @@ pub(super) fn syntax_error(
     err: pest::error::Error<Rule>,
 ) -> Diagnostic {
     let detailed = pest_error::detailed(|| RddlParser::parse(Rule::file, chunk));
-    // Comments and character ranges (`a..z`) say nothing useful to a user.
+    // Comments and character ranges (`a..z`) say nothing useful to a user;
+    // nor does the `.` of rddlsim's struct member access, which relplan
+    // only recognises in order to refuse it.
     let tried = pest_error::attempt(&err, detailed, |t| {
-        t == "//" || t == "/*" || (t.chars().count() == 4 && t.contains(".."))
+        t == "//" || t == "/*" || t == "." || (t.chars().count() == 4 && t.contains(".."))
     });
     let context = tried.deepest.as_deref().and_then(context_words);
     let expected = describe_expected(&tried.rules, &tried.tokens);

@@ -48,6 +48,12 @@ impl Builder<'_> {
                 *pos = items.len();
                 return self.too_deep(span);
             }
+            if op_pair.as_rule() == Rule::member_access {
+                let s = self.span(op_pair);
+                self.unsupported(s, "struct member access (`p.member`)");
+                *pos += 1;
+                continue;
+            }
             let Some(op) = binop(op_pair.as_rule()) else {
                 break;
             };
@@ -109,6 +115,10 @@ impl Builder<'_> {
             return self.too_deep(span);
         }
         let kind = match p.as_rule() {
+            Rule::struct_expr => {
+                self.unsupported(span, "vector expression (`<@a : e, ...>`)");
+                ExprKind::Real(0.0)
+            }
             Rule::paren | Rule::bracket => {
                 let inner = p.into_inner().next().expect("grammar: bracketed expr");
                 let mut e = self.expr(inner, depth + 1);
@@ -363,6 +373,19 @@ impl Builder<'_> {
             args,
             span,
         }
+    }
+
+    /// Reports a construct rddlsim reads that relplan does not implement.
+    pub(super) fn unsupported(&mut self, span: Span, what: &str) {
+        self.diags.push(
+            Diagnostic::new(
+                Code::Unsupported,
+                span,
+                format!("rddlsim's RDDL2 {what} is not supported by relplan"),
+            )
+            .with_label("an RDDL2 struct construct")
+            .with_help("write the struct's members as separate fluents (one per member)"),
+        );
     }
 
     /// Replaces the `otherwise` of the last case by one minus the other
