@@ -4,6 +4,7 @@ mod architecture;
 mod bench;
 mod cli;
 mod common;
+mod figures;
 mod generate;
 mod learn;
 mod results;

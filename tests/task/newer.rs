@@ -294,3 +294,59 @@ fn random_runs_are_reproducible() {
     assert_eq!(a.mean, b.mean);
     let _ = Noop.name();
 }
+
+/// The rows of `tests/data/reference/newer.md`: (year, domain folder,
+/// instance file, rounds, mean, sd) measured with rddlsim (2018) and
+/// pyRDDLGym (2023).
+fn reference_rows() -> Vec<(String, String, String, usize, f64, f64)> {
+    let text = std::fs::read_to_string(crate::common::data("reference/newer.md")).unwrap();
+    text.lines()
+        .filter(|l| l.starts_with("| 20"))
+        .map(|l| {
+            let c: Vec<&str> = l.trim_matches('|').split('|').map(str::trim).collect();
+            (
+                c[0].to_string(),
+                c[1].to_string(),
+                c[2].to_string(),
+                c[5].parse().unwrap(),
+                c[6].parse().unwrap(),
+                c[7].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// Noop agrees with the reference tool of each year on instance 1 and the
+/// largest instance of every IPPC 2018 and 2023 domain.
+#[test]
+fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
+    let rows = reference_rows();
+    assert!(rows.len() >= 16, "{} reference rows", rows.len());
+    let mut failures = Vec::new();
+    for (year, domain, file, n_theirs, theirs, sd_theirs) in rows {
+        let dir = crate::common::corpus(&format!("rddl-newer/ippc{year}/{domain}"));
+        // Wildlife preserve has a folder per problem: p<k>/instance<k>.rddl.
+        let (dom, inst) = if dir.join("domain.rddl").exists() {
+            (dir.join("domain.rddl"), dir.join(&file))
+        } else {
+            let k = file
+                .trim_start_matches("instance")
+                .trim_end_matches(".rddl");
+            let p = dir.join(format!("p{k}"));
+            (p.join("domain.rddl"), p.join(&file))
+        };
+        let task = relplan_task::load::load(&[dom, inst], None).unwrap();
+        // A deterministic noop needs few rounds; RecSim's largest steps slowly.
+        let n = if sd_theirs == 0.0 { 2 } else { 400 };
+        let stats = run(&task, &mut Noop, n, 11).unwrap();
+        let tol = 4.0 * (sd_theirs.powi(2) / n_theirs as f64 + stats.sd.powi(2) / n as f64).sqrt()
+            + 1e-6 * theirs.abs().max(1.0);
+        if (stats.mean - theirs).abs() > tol {
+            failures.push(format!(
+                "{year} {domain} {file}: ours {:.4} (sd {:.4}), theirs {theirs} (sd {sd_theirs}), tolerance {tol:.4}",
+                stats.mean, stats.sd
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

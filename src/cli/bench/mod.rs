@@ -11,6 +11,7 @@ mod ppddl;
 mod prada;
 pub mod serve;
 mod sim;
+mod survey;
 
 pub use frontend::frontend;
 pub use ground::ground;
@@ -19,6 +20,7 @@ pub use plan::{plan, PlanBench, PlanRow};
 pub use ppddl::ppddl;
 pub use prada::prada;
 pub use sim::sim;
+pub use survey::{survey, SurveyRow, SurveySummary};
 
 /// Peak resident memory of this process so far, in bytes (Linux; `None`
 /// elsewhere).

@@ -116,6 +116,22 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 100)]
         sessions: usize,
     },
+    /// What relplan makes of a collection of RDDL files (rddlrepository's,
+    /// say): the sets that check, the instances that ground and simulate
+    /// (one round of the random policy each, in a child process under --timeout), every
+    /// refusal with its diagnostic codes. Writes survey.csv and
+    /// summary.json to --output.
+    Survey {
+        /// Folders to survey.
+        #[arg(default_values = ["../shared/corpus/rddl", "../shared/corpus/rddl-newer"])]
+        roots: Vec<PathBuf>,
+        /// Seconds an instance may take (grounding and one round).
+        #[arg(long, default_value_t = 10.0)]
+        timeout: f64,
+        /// The folder for survey.csv and summary.json.
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+    },
     /// Grounding time of every corpus instance, and peak memory.
     Ground {
         #[arg(long, default_value = "../shared/corpus/rddl")]
@@ -242,6 +258,62 @@ pub fn run(args: BenchArgs) -> CliResult {
                 "{} concurrent sessions: {:.0} turns/s in all ({:.2} s)",
                 r.sessions, r.concurrent_turns_per_second, r.concurrent_seconds
             );
+        }
+        BenchWhat::Survey {
+            roots,
+            timeout,
+            output,
+        } => {
+            if !(timeout > 0.0 && timeout.is_finite()) {
+                return Err(CliError::usage(
+                    "--timeout must be a positive number of seconds",
+                ));
+            }
+            let exe = std::env::current_exe().context("finding the relplan executable")?;
+            let bar = crate::progress::spinner("surveying");
+            let (rows, summary) = bench::survey(
+                &exe,
+                &roots,
+                std::time::Duration::from_secs_f64(timeout),
+                &mut |r: &bench::SurveyRow| {
+                    bar.set_message(format!("{} {}", r.set, r.instance));
+                    bar.tick();
+                },
+            )
+            .context("surveying the files")?;
+            bar.finish_and_clear();
+            if let Some(dir) = output {
+                std::fs::create_dir_all(&dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+                let mut w = csv::Writer::from_writer(Vec::new());
+                for r in &rows {
+                    w.serialize(r).context("writing the survey")?;
+                }
+                let text = String::from_utf8(w.into_inner().context("writing the survey")?)
+                    .context("writing the survey")?;
+                crate::output::write_file(&dir.join("survey.csv"), &text)?;
+                let json = serde_json::to_string_pretty(&summary).context("writing the summary")?;
+                crate::output::write_file(&dir.join("summary.json"), &(json + "\n"))?;
+            }
+            println!(
+                "{} sets, {} check; {} instances: {} ground and simulate, {} fail, {} time out, {} crash",
+                summary.sets,
+                summary.sets_checked,
+                summary.instances,
+                summary.simulated,
+                summary.failed,
+                summary.timeouts,
+                summary.crashed
+            );
+            for (code, n) in &summary.refusals {
+                println!(
+                    "  refused: {n} set{} with {code}",
+                    if *n == 1 { "" } else { "s" }
+                );
+            }
+            for r in rows.iter().filter(|r| r.status != "simulated") {
+                println!("  {:<9} {} {} {}", r.status, r.set, r.instance, r.detail);
+            }
         }
         BenchWhat::Ground {
             corpus,

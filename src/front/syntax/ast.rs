@@ -493,6 +493,9 @@ pub enum ExprKind {
         args: Vec<Expr>,
         cases: Vec<DistCase>,
     },
+    /// A construct refused with an error already reported (E0122): the
+    /// checker gives it no type, so it causes no further errors.
+    Unsupported,
 }
 
 /// `non-fluents name { domain = d; objects {...}; non-fluents {...}; }`

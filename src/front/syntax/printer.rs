@@ -328,6 +328,8 @@ fn write_expr(s: &mut String, e: &Expr, min: u8) {
     }
     match &e.kind {
         ExprKind::Bool(b) => s.push_str(if *b { "true" } else { "false" }),
+        // Only in files that did not check; printed so that the error shows.
+        ExprKind::Unsupported => s.push_str("(/* unsupported */ 0)"),
         ExprKind::Int(n) => {
             let _ = write!(s, "{n}");
         }

@@ -194,6 +194,7 @@ fn write(s: &mut String, e: &Expr) {
         ExprKind::Bool(b) => {
             let _ = write!(s, "{b}");
         }
+        ExprKind::Unsupported => s.push_str("unsupported"),
         ExprKind::Int(n) => {
             let _ = write!(s, "{n}");
         }

@@ -12,7 +12,8 @@ pub fn children(e: &Expr) -> Vec<&Expr> {
         | ExprKind::NegInf
         | ExprKind::Var(_)
         | ExprKind::Enum(_)
-        | ExprKind::Object(_) => Vec::new(),
+        | ExprKind::Object(_)
+        | ExprKind::Unsupported => Vec::new(),
         ExprKind::PVar(p) => p.args().iter().collect(),
         ExprKind::Unary(_, x) => vec![x],
         ExprKind::Binary(_, a, b) => vec![a, b],

@@ -160,6 +160,8 @@ impl Op {
 pub enum Builtin {
     Div,
     Mod,
+    /// pyRDDLGym's `fmod[a, b]`: the remainder with the dividend's sign.
+    Fmod,
     Min,
     Max,
     Abs,
@@ -189,6 +191,7 @@ impl Builtin {
         Some(match (name, arity) {
             ("div", 2) => Builtin::Div,
             ("mod", 2) => Builtin::Mod,
+            ("fmod", 2) => Builtin::Fmod,
             ("min", 2) => Builtin::Min,
             ("max", 2) => Builtin::Max,
             ("abs", 1) => Builtin::Abs,
@@ -219,6 +222,7 @@ impl Builtin {
         match self {
             Builtin::Div
             | Builtin::Mod
+            | Builtin::Fmod
             | Builtin::Min
             | Builtin::Max
             | Builtin::Pow
@@ -230,7 +234,7 @@ impl Builtin {
     pub fn apply(self, a: f64, b: f64) -> f64 {
         match self {
             Builtin::Div => (a / b).trunc(),
-            Builtin::Mod => a % b,
+            Builtin::Mod | Builtin::Fmod => a % b,
             Builtin::Min => a.min(b),
             Builtin::Max => a.max(b),
             Builtin::Abs => a.abs(),

@@ -46,6 +46,15 @@ impl<'t> Simulator<'t> {
         self.precond_k.clone().all(|k| self.kernel_true(k))
     }
 
+    /// How many preconditions (conjuncts, as the task splits them) the
+    /// loaded state and actions violate.
+    pub fn preconditions_violated(&mut self) -> usize {
+        self.precond_k
+            .clone()
+            .filter(|&k| !self.kernel_true(k))
+            .count()
+    }
+
     /// Whether the preconditions hold after action `i` was switched on,
     /// given that they held before it was: only the constraints that read
     /// `i` can have changed, so only those are evaluated (the legal-action

@@ -66,7 +66,10 @@ impl Policy for Noop {
 /// the set legal, until k are on or every action was tried. That draw is
 /// not uniform over the sets (a set reachable in more orders is likelier),
 /// but it costs one pass over the actions, and every set it returns is one
-/// rddlsim could return.
+/// rddlsim could return. Noop is a candidate only where it is legal; where
+/// it is not and no chain of legal sets leads anywhere, the same draw keeps
+/// each action that does not raise the number of violated preconditions
+/// until none is violated.
 #[derive(Default)]
 pub struct RandomBool {
     switchable: Vec<usize>,
@@ -299,7 +302,9 @@ impl RandomBool {
         rng: &mut SimRng,
         out: &mut [f64],
     ) {
-        let target = rng.random_range(0..=limit as u64) as usize;
+        let legal_noop = sim.preconditions_hold();
+        let least = if legal_noop { 0 } else { 1.min(limit) };
+        let target = rng.random_range(least as u64..=limit as u64) as usize;
         if target == 0 {
             return;
         }
@@ -310,21 +315,34 @@ impl RandomBool {
             let j = rng.random_range(0..=k as u64) as usize;
             self.order.swap(k, j);
         }
-        let mut legal = sim.preconditions_hold();
+        // While the set is illegal (noop is not legal in some domains:
+        // every ranger must defend one area; every die must be rolled), an
+        // action is kept when it does not raise the number of violated
+        // preconditions, so sets that no chain of legal sets reaches are
+        // found too.
+        let mut violated = if legal_noop {
+            0
+        } else {
+            sim.preconditions_violated()
+        };
         let mut on = 0;
         for k in 0..self.order.len() {
             let i = self.order[k];
             sim.set_action(i, 1.0);
-            let ok = if legal {
+            let keep = if violated == 0 {
                 sim.preconditions_hold_with(i)
             } else {
-                sim.preconditions_hold()
+                let v = sim.preconditions_violated();
+                let no_worse = v <= violated;
+                if no_worse {
+                    violated = v;
+                }
+                no_worse
             };
-            if ok {
+            if keep {
                 out[i] = 1.0;
-                legal = true;
                 on += 1;
-                if on == target {
+                if violated == 0 && on >= target {
                     break;
                 }
             } else {
@@ -390,8 +408,17 @@ impl Policy for RandomBool {
                 e
             }
         };
+        // Noop is a candidate when it is legal (rddlsim's policy offers it
+        // even when it is not, and then stops on the violation).
+        let noop_legal = sim.preconditions_hold();
         match &*found {
-            Enumerated::Sets(sets) => {
+            Enumerated::Sets(sets) if !noop_legal && !sets.is_empty() => {
+                let pick = rng.random_range(0..sets.len() as u64) as usize;
+                for &i in &sets[pick] {
+                    out[i as usize] = 1.0;
+                }
+            }
+            Enumerated::Sets(sets) if noop_legal => {
                 let pick = rng.random_range(0..=sets.len() as u64) as usize;
                 if pick > 0 {
                     for &i in &sets[pick - 1] {
@@ -399,7 +426,9 @@ impl Policy for RandomBool {
                     }
                 }
             }
-            Enumerated::TooMany => {
+            // Too many sets, or none reachable through legal sets while noop
+            // is illegal.
+            _ => {
                 if !self.warned {
                     self.warned = true;
                     tracing::info!(

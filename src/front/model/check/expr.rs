@@ -20,6 +20,7 @@ impl<'a> DomainChecker<'a> {
     pub(super) fn expr(&mut self, e: &Expr, scope: &mut Scope) -> Ty {
         match &e.kind {
             ExprKind::Bool(_) => Ty::Bool,
+            ExprKind::Unsupported => Ty::Unknown,
             ExprKind::Int(_) => Ty::Int,
             ExprKind::Real(_) | ExprKind::PosInf | ExprKind::NegInf => Ty::Real,
             ExprKind::Var(v) => match scope.iter().rev().find(|(n, _)| n == v) {
@@ -623,6 +624,8 @@ impl<'a> DomainChecker<'a> {
 pub(super) const BUILTINS: &[(&str, usize, usize)] = &[
     ("div", 2, 2),
     ("mod", 2, 2),
+    // pyRDDLGym's: the real remainder (C's fmod).
+    ("fmod", 2, 2),
     ("min", 2, 2),
     ("max", 2, 2),
     ("abs", 1, 1),

@@ -117,7 +117,24 @@ impl Builder<'_> {
         let kind = match p.as_rule() {
             Rule::struct_expr => {
                 self.unsupported(span, "vector expression (`<@a : e, ...>`)");
-                ExprKind::Real(0.0)
+                ExprKind::Unsupported
+            }
+            Rule::ext_discrete | Rule::ext_matrix => {
+                let what = if p.as_rule() == Rule::ext_discrete {
+                    "`Discrete_{?x : t}(p)` (a draw of an object)"
+                } else {
+                    "matrix operation (`cholesky[row = ?r, col = ?c][e]` and the like)"
+                };
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::Unsupported,
+                        span,
+                        format!("pyRDDLGym's {what} is an extension relplan does not support yet"),
+                    )
+                    .with_label("a pyRDDLGym extension")
+                    .with_help("pyRDDLGym 2.x runs this domain; relplan cannot ground it yet"),
+                );
+                ExprKind::Unsupported
             }
             Rule::paren | Rule::bracket => {
                 let inner = p.into_inner().next().expect("grammar: bracketed expr");

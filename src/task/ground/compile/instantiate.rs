@@ -15,6 +15,16 @@ impl<'a> Grounder<'a> {
     pub(super) fn expr(&mut self, e: &'a Expr, env: &mut Vec<(&'a str, u32)>) -> G {
         let g = match &e.kind {
             ExprKind::Bool(x) => return G::Const(b(*x)),
+            ExprKind::Unsupported => {
+                // Grounding needs a model without errors, and this node
+                // only comes with one (E0122).
+                self.error(
+                    e.span,
+                    "an unsupported construct".into(),
+                    "see the E0122 error reported with it",
+                );
+                return G::Const(0.0);
+            }
             ExprKind::Int(n) => return G::Const(*n as f64),
             ExprKind::Real(x) => return G::Const(*x),
             ExprKind::PosInf => return G::Const(f64::INFINITY),
