@@ -296,9 +296,10 @@ fn random_runs_are_reproducible() {
 }
 
 /// The rows of `tests/data/reference/newer.md`: (year, domain folder,
-/// instance file, rounds, mean, sd) measured with rddlsim (2018) and
-/// pyRDDLGym (2023).
-fn reference_rows() -> Vec<(String, String, String, usize, f64, f64)> {
+/// instance file, policy, rounds, mean, sd) measured with rddlsim (2018)
+/// and pyRDDLGym (2023).
+#[allow(clippy::type_complexity)]
+fn reference_rows() -> Vec<(String, String, String, String, usize, f64, f64)> {
     let text = std::fs::read_to_string(crate::common::data("reference/newer.md")).unwrap();
     text.lines()
         .filter(|l| l.starts_with("| 20"))
@@ -308,6 +309,7 @@ fn reference_rows() -> Vec<(String, String, String, usize, f64, f64)> {
                 c[0].to_string(),
                 c[1].to_string(),
                 c[2].to_string(),
+                c[4].to_string(),
                 c[5].parse().unwrap(),
                 c[6].parse().unwrap(),
                 c[7].parse().unwrap(),
@@ -323,7 +325,8 @@ fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
     let rows = reference_rows();
     assert!(rows.len() >= 16, "{} reference rows", rows.len());
     let mut failures = Vec::new();
-    for (year, domain, file, n_theirs, theirs, sd_theirs) in rows {
+    let mut illegal = 0;
+    for (year, domain, file, policy, n_theirs, theirs, sd_theirs) in rows {
         let dir = crate::common::corpus(&format!("rddl-newer/ippc{year}/{domain}"));
         // Wildlife preserve has a folder per problem: p<k>/instance<k>.rddl.
         let (dom, inst) = if dir.join("domain.rddl").exists() {
@@ -336,11 +339,24 @@ fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
             (p.join("domain.rddl"), p.join(&file))
         };
         let task = relplan_task::load::load(&[dom, inst], None).unwrap();
+        if policy == "noop (illegal)" {
+            // The reference tool stopped on a violated precondition: so must we.
+            match run(&task, &mut Noop, 1, 11) {
+                Err(e) => assert!(e.to_string().contains("precondition"), "{domain}: {e}"),
+                Ok(s) => failures.push(format!("{year} {domain} {file}: noop ran (mean {})", s.mean)),
+            }
+            illegal += 1;
+            continue;
+        }
         // A deterministic noop needs few rounds; RecSim's largest steps slowly.
         let n = if sd_theirs == 0.0 { 2 } else { 400 };
         let stats = run(&task, &mut Noop, n, 11).unwrap();
         let tol = 4.0 * (sd_theirs.powi(2) / n_theirs as f64 + stats.sd.powi(2) / n as f64).sqrt()
             + 1e-6 * theirs.abs().max(1.0);
+        if policy == "noop (differs)" {
+            // rddlsim's double Bernoulli draw under `&`: recorded, not checked.
+            continue;
+        }
         if (stats.mean - theirs).abs() > tol {
             failures.push(format!(
                 "{year} {domain} {file}: ours {:.4} (sd {:.4}), theirs {theirs} (sd {sd_theirs}), tolerance {tol:.4}",
@@ -348,5 +364,6 @@ fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
             ));
         }
     }
+    assert_eq!(illegal, 2);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
