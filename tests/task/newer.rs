@@ -343,7 +343,10 @@ fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
             // The reference tool stopped on a violated precondition: so must we.
             match run(&task, &mut Noop, 1, 11) {
                 Err(e) => assert!(e.to_string().contains("precondition"), "{domain}: {e}"),
-                Ok(s) => failures.push(format!("{year} {domain} {file}: noop ran (mean {})", s.mean)),
+                Ok(s) => failures.push(format!(
+                    "{year} {domain} {file}: noop ran (mean {})",
+                    s.mean
+                )),
             }
             illegal += 1;
             continue;
