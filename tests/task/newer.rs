@@ -370,3 +370,76 @@ fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
     assert_eq!(illegal, 2);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Real- and int-valued actions are drawn within the bounds the
+/// preconditions give them (`lo <= a <= hi` with constants, as pyRDDLGym
+/// derives its action spaces): uniformly when both bounds are finite, a
+/// standard normal when there are none; and max-nondef-actions holds.
+#[test]
+fn random_draws_numeric_actions_within_their_bounds() {
+    let text = "
+        domain d {
+            pvariables {
+                LO : { non-fluent, real, default = 2.0 };
+                s : { state-fluent, real, default = 0.0 };
+                a : { action-fluent, real, default = 0.0 };
+                n : { action-fluent, int, default = 0 };
+                u : { action-fluent, real, default = 0.0 };
+            };
+            cpfs { s' = a + n + u; };
+            reward = s;
+            action-preconditions { a >= LO ^ a <= 5.0; 0 <= n; n <= 3; };
+        }
+        instance i { domain = d; horizon = 1; discount = 1.0; }";
+    let t = ground_text(text);
+    let idx = |name: &str| t.action_index(name).unwrap();
+    let (ia, iz, iu) = (idx("a"), idx("n"), idx("u"));
+    let mut sim = Simulator::new(&t);
+    let mut pol = RandomBool::new();
+    let mut r = rng(21);
+    let mut acts = t.noop();
+    const N: usize = 4000;
+    let (mut sum_a, mut sum_u, mut sum_u2) = (0.0, 0.0, 0.0);
+    let mut ns = [0usize; 4];
+    for _ in 0..N {
+        pol.act(&mut sim, &t.init, 1, &mut r, &mut acts);
+        assert!(sim.check_actions(&t.init, &acts).is_ok(), "{acts:?}");
+        assert!((2.0..=5.0).contains(&acts[ia]), "{acts:?}");
+        sum_a += acts[ia];
+        ns[acts[iz] as usize] += 1;
+        sum_u += acts[iu];
+        sum_u2 += acts[iu] * acts[iu];
+    }
+    let n = N as f64;
+    // Uniform on [2, 5]: mean 3.5, sd 3 / sqrt(12).
+    assert!(
+        (sum_a / n - 3.5).abs() < 4.0 * (3.0 / 12f64.sqrt()) / n.sqrt(),
+        "{}",
+        sum_a / n
+    );
+    // Uniform on {0, 1, 2, 3}.
+    for c in ns {
+        let p = c as f64 / n;
+        assert!(
+            (p - 0.25).abs() < 4.0 * (0.25f64 * 0.75 / n).sqrt(),
+            "{ns:?}"
+        );
+    }
+    // Unbounded: a standard normal.
+    let (m, var) = (sum_u / n, sum_u2 / n - (sum_u / n).powi(2));
+    assert!(
+        m.abs() < 4.0 / n.sqrt() && (var - 1.0).abs() < 0.15,
+        "{m} {var}"
+    );
+
+    // With max-nondef-actions = 1, at most one action leaves its default.
+    let t = ground_text(&text.replace("horizon = 1;", "max-nondef-actions = 1; horizon = 1;"));
+    let mut sim = Simulator::new(&t);
+    let mut pol = RandomBool::new();
+    let mut acts = t.noop();
+    for _ in 0..200 {
+        pol.act(&mut sim, &t.init, 1, &mut r, &mut acts);
+        let changed = acts.iter().zip(t.noop()).filter(|(x, d)| **x != *d).count();
+        assert!(changed <= 1, "{acts:?}");
+    }
+}

@@ -79,6 +79,52 @@ pub struct RandomBool {
     cache: rustc_hash::FxHashMap<Vec<u64>, std::rc::Rc<Enumerated>>,
     warned: bool,
     order: Vec<usize>,
+    /// The real- and int-valued actions with their bounds (see
+    /// [`action_bounds`]), found on the first step.
+    numeric: Option<Vec<(usize, f64, f64)>>,
+}
+
+/// Bounds of each real- or int-valued action, from the preconditions of
+/// the form `a <= c`, `a < c`, `a >= c`, `a > c` (or `c <= a`, ...) with a
+/// constant `c` once non-fluents are folded, as pyRDDLGym derives its
+/// action spaces; `(-inf, inf)` where there is none. Strict bounds are
+/// taken as closed ones.
+pub fn action_bounds(task: &crate::ground::GroundTask) -> Vec<(usize, f64, f64)> {
+    use crate::ground::{Op, Range};
+    let mut out: Vec<(usize, f64, f64)> = task
+        .actions
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| matches!(a.range, Range::Real | Range::Int))
+        .map(|(i, _)| (i, f64::NEG_INFINITY, f64::INFINITY))
+        .collect();
+    for c in &task.preconditions {
+        let (i, k, op) = match c.code.ops.as_slice() {
+            [Op::Action(i), Op::Const(k), op] => (*i as usize, *k, *op),
+            // `c op a` is `a op' c` with the comparison turned around.
+            [Op::Const(k), Op::Action(i), op] => (
+                *i as usize,
+                *k,
+                match op {
+                    Op::Le => Op::Ge,
+                    Op::Lt => Op::Gt,
+                    Op::Ge => Op::Le,
+                    Op::Gt => Op::Lt,
+                    other => *other,
+                },
+            ),
+            _ => continue,
+        };
+        let Some(b) = out.iter_mut().find(|b| b.0 == i) else {
+            continue;
+        };
+        match op {
+            Op::Le | Op::Lt => b.2 = b.2.min(k),
+            Op::Ge | Op::Gt => b.1 = b.1.max(k),
+            _ => {}
+        }
+    }
+    out
 }
 
 /// The legal sets of one state signature, or too many to list.
@@ -292,6 +338,84 @@ impl RandomBool {
         Some(out)
     }
 
+    /// Values for the real- and int-valued actions, after the boolean ones
+    /// are chosen: each is drawn within its bounds ([`action_bounds`]):
+    /// uniformly when both are finite (integers: uniformly among the
+    /// integers between), `lo + Exp(1)` or `hi - Exp(1)` with one bound,
+    /// `Normal(0, 1)` with none (the rule of Gymnasium's `Box.sample`,
+    /// which pyRDDLGym's action spaces use). Under max-nondef-actions, only
+    /// as many as the boolean actions leave room for are drawn, chosen
+    /// uniformly; the others stay at their defaults. A draw that breaks a
+    /// precondition is drawn again, up to 20 times, then the numeric
+    /// actions are left at their defaults.
+    fn numeric_actions(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
+        use rand_distr::{Distribution, Exp1, StandardNormal};
+        let bounds = self
+            .numeric
+            .get_or_insert_with(|| action_bounds(sim.task))
+            .clone();
+        if bounds.is_empty() {
+            return;
+        }
+        let on = out
+            .iter()
+            .zip(&sim.task.actions)
+            .filter(|(v, a)| **v != a.default)
+            .count();
+        let room = sim
+            .task
+            .max_nondef_actions
+            .map_or(usize::MAX, |m| m as usize)
+            .saturating_sub(on);
+        if room == 0 {
+            return;
+        }
+        let saved = out.to_vec();
+        let mut which: Vec<usize> = (0..bounds.len()).collect();
+        for _ in 0..20 {
+            if room < which.len() {
+                // A uniform subset of `room` of them (partial Fisher-Yates).
+                for k in 0..room {
+                    let j = rng.random_range(k as u64..which.len() as u64) as usize;
+                    which.swap(k, j);
+                }
+            }
+            for &w in which.iter().take(room) {
+                let (i, lo, hi) = bounds[w];
+                let int = sim.task.actions[i].range == crate::ground::Range::Int;
+                let v = match (lo.is_finite(), hi.is_finite()) {
+                    (true, true) if int => {
+                        let (a, b) = (lo.ceil(), hi.floor());
+                        if a > b {
+                            lo
+                        } else {
+                            a + rng.random_range(0..=(b - a) as u64) as f64
+                        }
+                    }
+                    (true, true) => lo + (hi - lo) * rng.random::<f64>(),
+                    (true, false) => lo + Distribution::<f64>::sample(&Exp1, rng),
+                    (false, true) => hi - Distribution::<f64>::sample(&Exp1, rng),
+                    (false, false) => Distribution::<f64>::sample(&StandardNormal, rng),
+                };
+                out[i] = if int && !(lo.is_finite() && hi.is_finite()) {
+                    v.round()
+                } else {
+                    v
+                };
+            }
+            if sim.check_actions(state, out).is_ok() {
+                return;
+            }
+            out.copy_from_slice(&saved);
+        }
+    }
+
     /// The documented fallback: a size drawn uniformly, then actions added
     /// in a random order while the set stays legal.
     fn greedy(
@@ -381,6 +505,7 @@ impl Policy for RandomBool {
                 out[cands[pick - 1]] = 1.0;
             }
             self.switchable = cands;
+            self.numeric_actions(sim, state, rng, out);
             return;
         }
         if self.signature.is_none() {
@@ -439,6 +564,7 @@ impl Policy for RandomBool {
             }
         }
         self.switchable = cands;
+        self.numeric_actions(sim, state, rng, out);
     }
 }
 
