@@ -63,8 +63,8 @@ impl ActionSpace {
         }
     }
 
-    /// The legal action sets in `state`: noop first (when legal), then the
-    /// legal sets in rddlsim's enumeration order. Never empty: when nothing
+    /// The legal action sets in `state`: noop first (when legal), then
+    /// rddlsim's candidate sets by size (see `RandomBool::legal_sets`). Never empty: when nothing
     /// is legal, noop is returned alone (the simulator will report why).
     pub fn legal(&mut self, sim: &mut Simulator, coder: &KeyCoder, state: &[f64]) -> Rc<[u32]> {
         let key = coder.key(state);
@@ -85,20 +85,29 @@ impl ActionSpace {
         if sim.preconditions_hold() {
             out.push(NOOP);
         }
-        let mut found: Vec<Vec<u32>> = Vec::new();
-        let mut set = Vec::new();
-        RandomBool::walk(
-            sim,
-            &self.switchable,
-            0,
-            self.limit,
-            &mut set,
-            &mut |s| {
-                found.push(s.iter().map(|&i| i as u32).collect());
-                true
-            },
-            &mut 0,
-        );
+        // rddlsim's candidate sets, whatever the order the actions are
+        // declared in; where there are too many to list, the sets built in
+        // increasing index order, up to the walk's cap.
+        let found: Vec<Vec<u32>> = match RandomBool::legal_sets(sim, &self.switchable, self.limit) {
+            Some(sets) => sets,
+            None => {
+                let mut found = Vec::new();
+                let mut set = Vec::new();
+                RandomBool::walk(
+                    sim,
+                    &self.switchable,
+                    0,
+                    self.limit,
+                    &mut set,
+                    &mut |s| {
+                        found.push(s.iter().map(|&i| i as u32).collect());
+                        true
+                    },
+                    &mut 0,
+                );
+                found
+            }
+        };
         for f in found {
             out.push(self.intern(&f));
         }

@@ -614,3 +614,38 @@ fn no_root_action_is_starved_beyond_the_visit_ratio() {
         "without the guard: {least} and {most} visits"
     );
 }
+
+/// With `a => b` (a needs b) and two actions at once, THTS searches
+/// `{a, b}` whichever of the two is declared first, as rddlsim's
+/// ActionGenerator offers it (adding b, then a); it is the only set that
+/// earns the reward, so the search chooses it.
+#[test]
+fn linked_preconditions_do_not_hide_action_sets() {
+    for order in [["a", "b"], ["b", "a"]] {
+        let text = format!(
+            "domain d {{
+                pvariables {{
+                    s : {{ state-fluent, bool, default = false }};
+                    {} : {{ action-fluent, bool, default = false }};
+                    {} : {{ action-fluent, bool, default = false }};
+                }};
+                cpfs {{ s' = s; }};
+                reward = 40 * (a ^ b);
+                action-preconditions {{ a => b; }};
+            }}
+            instance i {{ domain = d; max-nondef-actions = 2; horizon = 2; discount = 1.0; }}",
+            order[0], order[1]
+        );
+        let r =
+            relplan_front::frontend::check_texts(&[("t.rddl", text.as_str())], &Default::default());
+        assert!(!r.diags.has_errors(), "{:?}", r.diags.items);
+        let task = relplan_task::ground::ground(&r.model, 0).unwrap();
+        let (p, a) = decide(&task, iterations(300), 1);
+        // {b} does what noop does, so the search merges the two (PROST's
+        // reasonable actions): noop and {a, b} remain.
+        assert_eq!(p.root_children().len(), 2, "declared {order:?}");
+        let mut on = switched_on(&task, &a);
+        on.sort();
+        assert_eq!(on, vec!["a", "b"], "declared {order:?}");
+    }
+}
