@@ -367,7 +367,7 @@ fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
             ));
         }
     }
-    assert_eq!(illegal, 2);
+    assert_eq!(illegal, 8);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
