@@ -443,3 +443,55 @@ fn random_draws_numeric_actions_within_their_bounds() {
         assert!(changed <= 1, "{acts:?}");
     }
 }
+
+/// A factored sum in a precondition is written in place, never hoisted
+/// into an interm fluent: preconditions are checked without computing
+/// interm fluents, so a hoisted sum would read as 0 and allow everything.
+#[test]
+fn factored_sums_in_preconditions_still_constrain() {
+    let text = "
+        domain d {
+            types { c : object; i : object; p : object; };
+            pvariables {
+                BY(p, i) : { non-fluent, bool, default = false };
+                s : { state-fluent, bool, default = false };
+                pick(c, i) : { action-fluent, bool, default = false };
+            };
+            cpfs { s' = s; };
+            reward = 1;
+            action-preconditions {
+                forall_{?p : p} [(sum_{?c : c, ?i : i} [pick(?c, ?i) ^ BY(?p, ?i)]) <= 1];
+            };
+        }
+        non-fluents nf {
+            domain = d;
+            objects { c : {c1, c2}; i : {i1, i2}; p : {p1, p2}; };
+            non-fluents { BY(p1, i1); BY(p2, i2); };
+        }
+        instance inst { domain = d; non-fluents = nf; max-nondef-actions = 2; horizon = 2; discount = 1.0; }";
+    let t = ground_text(text);
+    let mut sim = Simulator::new(&t);
+    let set = |names: &[&str]| {
+        let mut a = t.noop();
+        for n in names {
+            a[t.action_index(n).unwrap()] = 1.0;
+        }
+        a
+    };
+    // Two picks of p1's item: p1's sum is 2.
+    assert!(sim
+        .check_actions(&t.init, &set(&["pick(c1, i1)", "pick(c2, i1)"]))
+        .is_err());
+    // One pick of each provider's item: both sums are 1.
+    assert!(sim
+        .check_actions(&t.init, &set(&["pick(c1, i1)", "pick(c2, i2)"]))
+        .is_ok());
+    // And the random policy's incremental checks agree.
+    let cands = RandomBool::candidates(&mut sim, &t.init).unwrap();
+    for a in &cands {
+        assert!(sim.check_actions(&t.init, a).is_ok(), "{a:?}");
+    }
+    // noop, 4 singletons, and the pairs that do not pick one provider's item twice:
+    // of the 6 pairs, (c1 i1, c2 i1) and (c1 i2, c2 i2) are out.
+    assert_eq!(cands.len(), 1 + 4 + 4);
+}

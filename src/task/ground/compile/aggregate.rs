@@ -555,7 +555,11 @@ impl<'a> Grounder<'a> {
             .chain(outer_vars.iter().map(|&k| names[k]))
             .any(|n| !free.contains(&n));
         let mut items = Vec::new();
-        let free = if share { Some(free.as_slice()) } else { None };
+        let free = if share && self.allow_hoist {
+            Some(free.as_slice())
+        } else {
+            None
+        };
         self.factored_outer(
             e,
             plan,

@@ -111,6 +111,10 @@ struct Grounder<'a> {
     /// The hoisted fluent (or constant) of each (aggregation, binding of
     /// the inner sum's free variables).
     hoisted_memo: rustc_hash::FxHashMap<(usize, Vec<u32>), G>,
+    /// Whether a factored sum may become an interm fluent here: in cpfs
+    /// and the reward, not in constraints or the termination condition,
+    /// which are evaluated without computing interm fluents.
+    allow_hoist: bool,
 }
 
 impl<'a> Grounder<'a> {
@@ -146,6 +150,7 @@ impl<'a> Grounder<'a> {
             vector_ok: Default::default(),
             hoisted: Vec::new(),
             hoisted_memo: Default::default(),
+            allow_hoist: true,
         };
         for (ti, t) in dm.types.iter().enumerate() {
             let names: Vec<String> = match &t.kind {

@@ -178,6 +178,9 @@ impl<'a> Grounder<'a> {
             Some(r) => self.expr(r, &mut Vec::new()),
             None => G::Const(0.0),
         };
+        // Constraints and the termination condition are evaluated on the
+        // state and actions alone (no interm fluents computed): no hoisting.
+        self.allow_hoist = false;
         let mut constraints: Vec<(ConstraintKind, String, G)> = Vec::new();
         for (kind, list) in [
             (
