@@ -19,7 +19,7 @@ pub use learn::learn;
 pub use plan::{plan, PlanBench, PlanRow};
 pub use ppddl::ppddl;
 pub use prada::prada;
-pub use sim::sim;
+pub use sim::{sim, sim_newer};
 pub use survey::{survey, SurveyRow, SurveySummary};
 
 /// Peak resident memory of this process so far, in bytes (Linux; `None`

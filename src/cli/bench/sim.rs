@@ -114,3 +114,64 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
     }
     Ok(out)
 }
+
+/// Noop steps per second on the IPPC 2018 and 2023 instances of
+/// `tests/data/reference/newer.md` that carry the reference tool's own
+/// steps/s (rddlsim for 2018, pyRDDLGym 2.7 for 2023), with the ratio.
+pub fn sim_newer(shared: &Path, reference: &Path, seconds: f64) -> std::io::Result<String> {
+    use relplan_task::sim::policy::Noop;
+    let text = std::fs::read_to_string(reference)?;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "noop steps/s on one core, about {seconds} s per line (theirs: {})",
+        reference.display()
+    );
+    let _ = writeln!(
+        out,
+        "{:<60} {:>12} {:>12} {:>8}",
+        "instance", "steps/s", "theirs", "ratio"
+    );
+    let mut worst: Option<(f64, String)> = None;
+    for line in text.lines().filter(|l| l.starts_with("| 20")) {
+        let c: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        if c.len() < 9 || c[4] != "noop" && c[4] != "noop (differs)" {
+            continue;
+        }
+        let Ok(theirs) = c[8].parse::<f64>() else {
+            continue;
+        };
+        let dir = shared
+            .join("corpus/rddl-newer")
+            .join(format!("ippc{}", c[0]))
+            .join(c[1]);
+        let files = vec![dir.join("domain.rddl"), dir.join(c[2])];
+        let report = frontend::check_files(&files, &CheckOptions { warnings: false })?;
+        let Ok(task) = relplan_task::ground::ground(&report.model, 0) else {
+            continue;
+        };
+        let mut rounds = 2;
+        let stats = loop {
+            let s = relplan_task::sim::run::run(&task, &mut Noop, rounds, 1)
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
+            if s.seconds >= seconds || rounds >= 1 << 20 {
+                break s;
+            }
+            rounds *= 4;
+        };
+        let r = stats.steps_per_second / theirs;
+        let name = format!("{} ({} {})", task.instance, c[0], c[3]);
+        if worst.as_ref().is_none_or(|(w, _)| r < *w) {
+            worst = Some((r, name.clone()));
+        }
+        let _ = writeln!(
+            out,
+            "{name:<60} {:>12.0} {theirs:>12.0} {:>7.0}x",
+            stats.steps_per_second, r
+        );
+    }
+    if let Some((r, what)) = worst {
+        let _ = writeln!(out, "smallest ratio: {r:.0}x ({what}); goal: at least 100x");
+    }
+    Ok(out)
+}

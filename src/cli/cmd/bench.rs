@@ -76,6 +76,11 @@ pub enum BenchWhat {
         /// Roughly how long to time each line, in seconds.
         #[arg(long, default_value_t = 0.5)]
         seconds: f64,
+        /// Instead, noop on the IPPC 2018 and 2023 instances of
+        /// tests/data/reference/newer.md, against rddlsim's and pyRDDLGym's
+        /// steps/s measured there.
+        #[arg(long)]
+        newer: bool,
     },
     /// Planning quality on IPPC 2011 and 2014 instances: our mean reward
     /// beside PROST's, rddlsim's noop and random, and the IPPC score.
@@ -187,9 +192,21 @@ pub fn run(args: BenchArgs) -> CliResult {
             )?;
             print!("{report}");
         }
-        BenchWhat::Sim { shared, seconds } => {
-            let report = bench::sim(&shared, seconds)
-                .with_context(|| format!("benchmarking the simulator on {}", shared.display()))?;
+        BenchWhat::Sim {
+            shared,
+            seconds,
+            newer,
+        } => {
+            let report = if newer {
+                bench::sim_newer(
+                    &shared,
+                    std::path::Path::new("tests/data/reference/newer.md"),
+                    seconds,
+                )
+            } else {
+                bench::sim(&shared, seconds)
+            }
+            .with_context(|| format!("benchmarking the simulator on {}", shared.display()))?;
             print!("{report}");
         }
         BenchWhat::Plan {
