@@ -229,6 +229,23 @@ struct Round {
     regret: Option<f64>,
 }
 
+impl Round {
+    /// Round `index` (0-based) starting now; `regret` is `Some(0.0)` when
+    /// the instance has an optimum to measure it against.
+    fn new(index: u64, regret: Option<f64>) -> Round {
+        Round {
+            index,
+            started: Instant::now(),
+            turns: 0,
+            acc: 0.0,
+            disc: 1.0,
+            last_reward: 0.0,
+            errors: 0,
+            regret,
+        }
+    }
+}
+
 /// A session after the handshake: the connection, the simulation and the
 /// tallies.
 struct Session<'e> {
@@ -288,16 +305,7 @@ impl<'e> Session<'e> {
             state: task.init.clone(),
             actions: task.noop(),
             noop: task.noop(),
-            round: Round {
-                index: 0,
-                started: Instant::now(),
-                turns: 0,
-                acc: 0.0,
-                disc: 1.0,
-                last_reward: 0.0,
-                errors: 0,
-                regret: None,
-            },
+            round: Round::new(0, None),
             total: 0.0,
             rounds_used: 0,
             out_of_time: false,
@@ -349,16 +357,7 @@ impl<'e> Session<'e> {
     async fn start_round(&mut self) -> Result<State, End> {
         let rounds = self.shared.cfg.rounds;
         let index = self.rounds_used;
-        self.round = Round {
-            index,
-            started: Instant::now(),
-            turns: 0,
-            acc: 0.0,
-            disc: 1.0,
-            last_reward: 0.0,
-            errors: 0,
-            regret: self.judge.as_ref().map(|_| 0.0),
-        };
+        self.round = Round::new(index, self.judge.as_ref().map(|_| 0.0));
         self.conn
             .send(&ServerMessage::RoundInit {
                 round_num: index + 1,

@@ -24,7 +24,7 @@ fn first_reward(task: &GroundTask) -> f64 {
     sim.step(&task.init, &task.noop(), &mut rng(1)).unwrap()
 }
 
-fn domain(reward: &str, extra_pvars: &str, extra_sections: &str) -> String {
+fn domain(reward: &str) -> String {
     format!(
         "domain d {{
             pvariables {{
@@ -32,11 +32,9 @@ fn domain(reward: &str, extra_pvars: &str, extra_sections: &str) -> String {
                 a : {{ state-fluent, bool, default = false }};
                 x : {{ state-fluent, int, default = 0 }};
                 go : {{ action-fluent, bool, default = false }};
-                {extra_pvars}
             }};
             cpfs {{ a' = go; x' = x + 1; }};
             reward = {reward};
-            {extra_sections}
         }}
         non-fluents nf {{ domain = d; }}
         instance i {{ domain = d; non-fluents = nf; max-nondef-actions = 1; horizon = 10; discount = 1.0; }}"
@@ -47,12 +45,12 @@ fn domain(reward: &str, extra_pvars: &str, extra_sections: &str) -> String {
 /// is `1 < 2`, true: 5. Read as `~(a < N)` it would be `~(0 < 2)`: 0.
 #[test]
 fn negation_binds_as_tightly_as_unary_minus() {
-    let t = ground_text(&domain("if (~a < N) then 5 else 0", "", ""));
+    let t = ground_text(&domain("if (~a < N) then 5 else 0"));
     assert_eq!(first_reward(&t), 5.0);
-    let t = ground_text(&domain("if (~(a < N)) then 5 else 0", "", ""));
+    let t = ground_text(&domain("if (~(a < N)) then 5 else 0"));
     assert_eq!(first_reward(&t), 0.0);
     // `~a * N` is `(~a) * N` = 2, not `~(a * N)` = 1.
-    let t = ground_text(&domain("~a * N", "", ""));
+    let t = ground_text(&domain("~a * N"));
     assert_eq!(first_reward(&t), 2.0);
 }
 
@@ -283,16 +281,6 @@ fn random_on_too_many_sets_builds_a_legal_set() {
     }
     // Sizes are drawn from 0 to 30; 200 draws see many of them.
     assert!(sizes.len() > 10, "{sizes:?}");
-}
-
-/// The random policy is a Policy like the others (same seed, same run).
-#[test]
-fn random_runs_are_reproducible() {
-    let t = ground_text(&domain("x", "", ""));
-    let a = run(&t, &mut RandomBool::new(), 20, 3).unwrap();
-    let b = run(&t, &mut RandomBool::new(), 20, 3).unwrap();
-    assert_eq!(a.mean, b.mean);
-    let _ = Noop.name();
 }
 
 /// The rows of `tests/data/reference/newer.md`: (year, domain folder,

@@ -20,7 +20,7 @@ pub use plan::{plan, PlanBench, PlanRow};
 pub use ppddl::ppddl;
 pub use prada::prada;
 pub use sim::{sim, sim_newer};
-pub use survey::{survey, SurveyRow, SurveySummary};
+pub use survey::{survey, Status as SurveyStatus, SurveyRow, SurveySummary};
 
 /// Peak resident memory of this process so far, in bytes (Linux; `None`
 /// elsewhere).

@@ -13,6 +13,34 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// What became of a set or an instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// The set has errors.
+    Refused,
+    /// Grounded and simulated for one round.
+    Simulated,
+    /// The simulate command reported an error.
+    Failed,
+    /// Over the time limit.
+    Timeout,
+    /// A panic or a signal.
+    Crashed,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Refused => "refused",
+            Status::Simulated => "simulated",
+            Status::Failed => "failed",
+            Status::Timeout => "timeout",
+            Status::Crashed => "crashed",
+        }
+    }
+}
+
 /// One row of the survey: a set that did not check, or an instance.
 #[derive(Debug, Serialize)]
 pub struct SurveyRow {
@@ -20,9 +48,7 @@ pub struct SurveyRow {
     pub set: String,
     /// The instance (empty for a set that did not check).
     pub instance: String,
-    /// `refused` (the set has errors), `simulated`, `failed` (the simulate
-    /// command reported an error), `timeout` or `crashed`.
-    pub status: String,
+    pub status: Status,
     /// Diagnostic codes of a refused set, or the error of a failed one.
     pub detail: String,
     pub seconds: f64,
@@ -79,7 +105,7 @@ pub fn survey(
                 let row = SurveyRow {
                     set: name.clone(),
                     instance: String::new(),
-                    status: "refused".into(),
+                    status: Status::Refused,
                     detail: codes.join(" "),
                     seconds: t.elapsed().as_secs_f64(),
                 };
@@ -91,11 +117,11 @@ pub fn survey(
             for inst in &report.model.instances {
                 sum.instances += 1;
                 let row = simulate_one(exe, &set, &name, &inst.name, limit)?;
-                match row.status.as_str() {
-                    "simulated" => sum.simulated += 1,
-                    "timeout" => sum.timeouts += 1,
-                    "crashed" => sum.crashed += 1,
-                    _ => sum.failed += 1,
+                match row.status {
+                    Status::Simulated => sum.simulated += 1,
+                    Status::Timeout => sum.timeouts += 1,
+                    Status::Crashed => sum.crashed += 1,
+                    Status::Failed | Status::Refused => sum.failed += 1,
                 }
                 on_row(&row);
                 rows.push(row);
@@ -152,16 +178,16 @@ fn simulate_one(
         .trim()
         .to_string();
     let (status, detail) = match status {
-        None => ("timeout", format!("over {} s", limit.as_secs_f64())),
-        Some(s) if s.success() => ("simulated", String::new()),
+        None => (Status::Timeout, format!("over {} s", limit.as_secs_f64())),
+        Some(s) if s.success() => (Status::Simulated, String::new()),
         // A panic exits with 101; a signal (stack overflow, out of memory) has no code.
-        Some(s) if s.code() == Some(101) || s.code().is_none() => ("crashed", last),
-        Some(_) => ("failed", last),
+        Some(s) if s.code() == Some(101) || s.code().is_none() => (Status::Crashed, last),
+        Some(_) => (Status::Failed, last),
     };
     Ok(SurveyRow {
         set: name.to_string(),
         instance: instance.to_string(),
-        status: status.into(),
+        status,
         detail,
         seconds: t.elapsed().as_secs_f64(),
     })

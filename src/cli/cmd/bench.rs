@@ -328,8 +328,17 @@ pub fn run(args: BenchArgs) -> CliResult {
                     if *n == 1 { "" } else { "s" }
                 );
             }
-            for r in rows.iter().filter(|r| r.status != "simulated") {
-                println!("  {:<9} {} {} {}", r.status, r.set, r.instance, r.detail);
+            for r in rows
+                .iter()
+                .filter(|r| r.status != bench::SurveyStatus::Simulated)
+            {
+                println!(
+                    "  {:<9} {} {} {}",
+                    r.status.name(),
+                    r.set,
+                    r.instance,
+                    r.detail
+                );
             }
         }
         BenchWhat::Ground {

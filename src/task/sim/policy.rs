@@ -72,7 +72,8 @@ impl Policy for Noop {
 /// until none is violated.
 #[derive(Default)]
 pub struct RandomBool {
-    switchable: Vec<usize>,
+    /// The boolean actions it may switch on, found on the first step.
+    switchable: Option<Vec<usize>>,
     /// Which state values the preconditions read (`None`: they read interm
     /// fluents, so no signature is sound and nothing is cached).
     signature: Option<Option<Vec<usize>>>,
@@ -128,9 +129,11 @@ pub fn action_bounds(task: &crate::ground::GroundTask) -> Vec<(usize, f64, f64)>
 }
 
 /// The legal sets of one state signature, or too many to list.
-enum Enumerated {
-    Sets(Vec<Vec<u32>>),
-    TooMany,
+struct Enumerated {
+    /// Whether noop itself is legal there.
+    noop_legal: bool,
+    /// The candidate sets, `None` when there are too many to list.
+    sets: Option<Vec<Vec<u32>>>,
 }
 
 /// A state with more legal sets than this is not enumerated (see
@@ -355,14 +358,26 @@ impl RandomBool {
         rng: &mut SimRng,
         out: &mut [f64],
     ) {
-        use rand_distr::{Distribution, Exp1, StandardNormal};
-        let bounds = self
-            .numeric
-            .get_or_insert_with(|| action_bounds(sim.task))
-            .clone();
-        if bounds.is_empty() {
-            return;
+        // Taken out and put back, so that the bounds are not copied each step.
+        let bounds = match self.numeric.take() {
+            Some(b) => b,
+            None => action_bounds(sim.task),
+        };
+        if !bounds.is_empty() {
+            self.draw_numeric(&bounds, sim, state, rng, out);
         }
+        self.numeric = Some(bounds);
+    }
+
+    fn draw_numeric(
+        &mut self,
+        bounds: &[(usize, f64, f64)],
+        sim: &mut Simulator,
+        state: &[f64],
+        rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
+        use rand_distr::{Distribution, Exp1, StandardNormal};
         let on = out
             .iter()
             .zip(&sim.task.actions)
@@ -423,10 +438,10 @@ impl RandomBool {
         sim: &mut Simulator,
         cands: &[usize],
         limit: usize,
+        legal_noop: bool,
         rng: &mut SimRng,
         out: &mut [f64],
     ) {
-        let legal_noop = sim.preconditions_hold();
         let least = if legal_noop { 0 } else { 1.min(limit) };
         let target = rng.random_range(least as u64..=limit as u64) as usize;
         if target == 0 {
@@ -492,10 +507,10 @@ impl Policy for RandomBool {
         out: &mut [f64],
     ) {
         Noop.act(sim, state, 0, rng, out);
-        if self.switchable.is_empty() {
-            self.switchable = Self::switchable(sim);
-        }
-        let cands = std::mem::take(&mut self.switchable);
+        let cands = match self.switchable.take() {
+            Some(c) => c,
+            None => Self::switchable(sim),
+        };
         let limit = Self::limit(sim, cands.len());
         if limit == 1 && !sim.has_preconditions() {
             // Every single action is legal: choose one directly (drawn as
@@ -504,7 +519,7 @@ impl Policy for RandomBool {
             if pick > 0 {
                 out[cands[pick - 1]] = 1.0;
             }
-            self.switchable = cands;
+            self.switchable = Some(cands);
             self.numeric_actions(sim, state, rng, out);
             return;
         }
@@ -520,9 +535,12 @@ impl Policy for RandomBool {
         let found = match cached {
             Some(e) => e,
             None => {
-                let e = std::rc::Rc::new(match Self::legal_sets(sim, &cands, limit) {
-                    Some(sets) => Enumerated::Sets(sets),
-                    None => Enumerated::TooMany,
+                // Noop is a candidate when it is legal (rddlsim's policy
+                // offers it even when it is not, and then stops on the
+                // violation).
+                let e = std::rc::Rc::new(Enumerated {
+                    noop_legal: sim.preconditions_hold(),
+                    sets: Self::legal_sets(sim, &cands, limit),
                 });
                 if let Some(k) = key {
                     if self.cache.len() >= CACHE_CAP {
@@ -533,17 +551,15 @@ impl Policy for RandomBool {
                 e
             }
         };
-        // Noop is a candidate when it is legal (rddlsim's policy offers it
-        // even when it is not, and then stops on the violation).
-        let noop_legal = sim.preconditions_hold();
-        match &*found {
-            Enumerated::Sets(sets) if !noop_legal && !sets.is_empty() => {
+        let noop_legal = found.noop_legal;
+        match &found.sets {
+            Some(sets) if !noop_legal && !sets.is_empty() => {
                 let pick = rng.random_range(0..sets.len() as u64) as usize;
                 for &i in &sets[pick] {
                     out[i as usize] = 1.0;
                 }
             }
-            Enumerated::Sets(sets) if noop_legal => {
+            Some(sets) if noop_legal => {
                 let pick = rng.random_range(0..=sets.len() as u64) as usize;
                 if pick > 0 {
                     for &i in &sets[pick - 1] {
@@ -553,17 +569,23 @@ impl Policy for RandomBool {
             }
             // Too many sets, or none reachable through legal sets while noop
             // is illegal.
-            _ => {
+            listed => {
                 if !self.warned {
                     self.warned = true;
-                    tracing::info!(
-                        "more than {MAX_ACTION_SETS} legal action sets in a state: the random policy builds one at random instead of choosing uniformly (see RandomBool)"
-                    );
+                    if listed.is_none() {
+                        tracing::info!(
+                            "more than {MAX_ACTION_SETS} legal action sets in a state: the random policy builds one at random instead of choosing uniformly (see RandomBool)"
+                        );
+                    } else {
+                        tracing::info!(
+                            "noop is illegal and no legal action set is built one action at a time: the random policy builds one at random (see RandomBool)"
+                        );
+                    }
                 }
-                self.greedy(sim, &cands, limit, rng, out);
+                self.greedy(sim, &cands, limit, noop_legal, rng, out);
             }
         }
-        self.switchable = cands;
+        self.switchable = Some(cands);
         self.numeric_actions(sim, state, rng, out);
     }
 }

@@ -125,14 +125,11 @@ impl Builder<'_> {
                 } else {
                     "matrix operation (`cholesky[row = ?r, col = ?c][e]` and the like)"
                 };
-                self.diags.push(
-                    Diagnostic::new(
-                        Code::Unsupported,
-                        span,
-                        format!("pyRDDLGym's {what} is an extension relplan does not support yet"),
-                    )
-                    .with_label("a pyRDDLGym extension")
-                    .with_help("pyRDDLGym 2.x runs this domain; relplan cannot ground it yet"),
+                self.refuse(
+                    span,
+                    format!("pyRDDLGym's {what} is an extension relplan does not support yet"),
+                    "a pyRDDLGym extension",
+                    "pyRDDLGym 2.x runs this domain; relplan cannot ground it yet",
                 );
                 ExprKind::Unsupported
             }
@@ -392,16 +389,23 @@ impl Builder<'_> {
         }
     }
 
-    /// Reports a construct rddlsim reads that relplan does not implement.
+    /// Reports one of rddlsim's RDDL2 struct constructs, which relplan
+    /// does not implement.
     pub(super) fn unsupported(&mut self, span: Span, what: &str) {
+        self.refuse(
+            span,
+            format!("rddlsim's RDDL2 {what} is not supported by relplan"),
+            "an RDDL2 struct construct",
+            "write the struct's members as separate fluents (one per member)",
+        );
+    }
+
+    /// E0122: a construct another tool reads and relplan does not.
+    fn refuse(&mut self, span: Span, message: String, label: &str, help: &str) {
         self.diags.push(
-            Diagnostic::new(
-                Code::Unsupported,
-                span,
-                format!("rddlsim's RDDL2 {what} is not supported by relplan"),
-            )
-            .with_label("an RDDL2 struct construct")
-            .with_help("write the struct's members as separate fluents (one per member)"),
+            Diagnostic::new(Code::Unsupported, span, message)
+                .with_label(label)
+                .with_help(help),
         );
     }
 

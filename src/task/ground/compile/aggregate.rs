@@ -183,6 +183,7 @@ impl<'a> Grounder<'a> {
             guards,
             drivers,
             closed: !has_free_var(e, &mut Vec::new()),
+            factoring: factoring(op, vars, body),
         });
         self.agg_plans.insert(key, plan.clone());
         plan
@@ -374,6 +375,8 @@ pub(super) struct AggPlan<'a> {
     pub(super) drivers: Vec<Option<Driver<'a>>>,
     /// Reads no variable bound outside it: grounded once per instance.
     pub(super) closed: bool,
+    /// How a sum of a product is grounded by variable elimination.
+    pub(super) factoring: Option<Factoring<'a>>,
 }
 
 /// A non-fluent conjunct that enumerates one aggregation variable.
@@ -453,9 +456,10 @@ fn mentioned(e: &Expr) -> Vec<&str> {
     out
 }
 
-/// Whether hoisting an expression into a fluent computed once per step
-/// keeps its meaning: it draws nothing (a shared draw would correlate what
-/// were independent draws) and reads no next-state value.
+/// Whether moving an expression out of a sum over some of its variables
+/// keeps its meaning: it draws nothing (one draw would replace a draw per
+/// binding) and reads no next-state value (a hoisted fluent is computed
+/// before them).
 fn hoistable(e: &Expr) -> bool {
     let mut ok = true;
     relplan_front::syntax::visit::walk_expr(e, &mut |x| match &x.kind {
@@ -466,112 +470,116 @@ fn hoistable(e: &Expr) -> bool {
     ok
 }
 
+/// How a sum of a product is grounded by variable elimination (see
+/// [`Grounder::factored_sum`]), worked out once per aggregation node.
+pub(super) struct Factoring<'a> {
+    /// Positions in the aggregation's variables: summed outside, inside.
+    outer_vars: Vec<usize>,
+    inner_vars: Vec<usize>,
+    /// The factors under the inner sum, and the others.
+    inner: Vec<&'a Expr>,
+    rest: Vec<&'a Expr>,
+    /// The inner sum's free variables, in a fixed order.
+    free: Vec<&'a str>,
+}
+
+/// The factoring of `sum_{vars} [body]`, when it applies: the body is a
+/// product of at least two factors, none draws or reads a next value, and
+/// some variable is not read by every factor.
+pub(super) fn factoring<'a>(
+    op: AggOp,
+    vars: &'a [ast::TypedVar],
+    body: &'a Expr,
+) -> Option<Factoring<'a>> {
+    if op != AggOp::Sum || vars.len() < 2 {
+        return None;
+    }
+    let fs = factors(body);
+    if fs.len() < 2 || fs.len() > 64 || !fs.iter().all(|f| hoistable(f)) {
+        return None;
+    }
+    let names: Vec<&'a str> = vars.iter().map(|v| v.var.name.as_str()).collect();
+    if (1..names.len()).any(|i| names[..i].contains(&names[i])) {
+        return None;
+    }
+    let reads: Vec<Vec<&'a str>> = fs.iter().map(|f| mentioned(f)).collect();
+    let mask = |v: &str| -> u64 {
+        reads
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.contains(&v))
+            .fold(0u64, |m, (i, _)| m | (1 << i))
+    };
+    let all: u64 = if fs.len() == 64 {
+        u64::MAX
+    } else {
+        (1u64 << fs.len()) - 1
+    };
+    // The inner group: the factors of a variable that some factor does not
+    // read; the variables read only there are summed inside.
+    let group = names
+        .iter()
+        .map(|v| mask(v))
+        .find(|&m| m != 0 && m != all)?;
+    let in_group = |i: &usize| group >> i & 1 == 1;
+    let inner_vars: Vec<usize> = (0..names.len())
+        .filter(|&k| mask(names[k]) & !group == 0)
+        .collect();
+    let outer_vars: Vec<usize> = (0..names.len())
+        .filter(|k| !inner_vars.contains(k))
+        .collect();
+    let mut free: Vec<&'a str> = Vec::new();
+    for r in (0..fs.len()).filter(in_group).map(|i| &reads[i]) {
+        for &v in r {
+            if !inner_vars.iter().any(|&k| names[k] == v) && !free.contains(&v) {
+                free.push(v);
+            }
+        }
+    }
+    Some(Factoring {
+        outer_vars,
+        inner_vars,
+        inner: (0..fs.len()).filter(in_group).map(|i| fs[i]).collect(),
+        rest: (0..fs.len())
+            .filter(|i| !in_group(i))
+            .map(|i| fs[i])
+            .collect(),
+        free,
+    })
+}
+
 impl<'a> Grounder<'a> {
     /// A sum over several variables of a product whose factors do not all
     /// read every variable, grounded by variable elimination:
     /// `sum_{?c, ?i} [A(?c, ?i) ^ B(?p, ?i)]` is `sum_{?i} [B(?p, ?i) *
-    /// S(?i)]` with `S(?i) = sum_{?c} [A(?c, ?i)]`, and `S` becomes an
-    /// interm fluent of its own, computed once per step and shared by every
-    /// `?p`. Grounded directly, RecSim's provider satisfaction is a sum of
-    /// providers x consumers x items terms (40 million on its instance 5);
-    /// this way it is items x (providers + consumers). `None` when the
-    /// rewrite does not apply or would share nothing.
+    /// S(?i)]` with `S(?i) = sum_{?c} [A(?c, ?i)]`. When some variable bound
+    /// around `S` is not among its free variables, one `S` serves several
+    /// bindings: it becomes an interm fluent of its own, computed once per
+    /// step and shared (RecSim's provider satisfaction, a sum of providers
+    /// x consumers x items terms grounded directly, 40 million on its
+    /// instance 5, becomes items x (providers + consumers)). Otherwise it
+    /// is written in place, which still grounds the other factors once per
+    /// outer binding instead of once per binding of all the variables
+    /// (Manufacturer's reward: `sum_{?g1, ?g2} [purchase-produce(?g1, ?g2)
+    /// * S(?g1)]` with a large `S`). `None` when the rewrite does not apply.
     pub(super) fn factored_sum(
         &mut self,
         e: &'a Expr,
         plan: &AggPlan<'a>,
         env: &mut Vec<(&'a str, u32)>,
     ) -> Option<G> {
-        if plan.op != AggOp::Sum || plan.vars.len() < 2 || plan.types.len() != plan.vars.len() {
+        let f = plan.factoring.as_ref()?;
+        if plan.types.len() != plan.vars.len() {
             return None;
         }
-        let fs = factors(plan.body);
-        if fs.len() < 2 || fs.len() > 64 {
-            return None;
-        }
-        let names: Vec<&'a str> = plan.vars.iter().map(|v| v.var.name.as_str()).collect();
-        if (1..names.len()).any(|i| names[..i].contains(&names[i])) {
-            return None;
-        }
-        let reads: Vec<Vec<&str>> = fs.iter().map(|f| mentioned(f)).collect();
-        let mask = |v: &str| -> u64 {
-            reads
+        let share = self.allow_hoist
+            && env
                 .iter()
-                .enumerate()
-                .filter(|(_, r)| r.contains(&v))
-                .fold(0u64, |m, (i, _)| m | (1 << i))
-        };
-        let all: u64 = if fs.len() == 64 {
-            u64::MAX
-        } else {
-            (1u64 << fs.len()) - 1
-        };
-        // The inner group: the factors of a variable that some factor does
-        // not read; the variables read only there are summed inside.
-        let group = names
-            .iter()
-            .map(|v| mask(v))
-            .find(|&m| m != 0 && m != all)?;
-        let inner_vars: Vec<usize> = (0..names.len())
-            .filter(|&k| mask(names[k]) & !group == 0)
-            .collect();
-        let outer_vars: Vec<usize> = (0..names.len())
-            .filter(|k| !inner_vars.contains(k))
-            .collect();
-        let inner: Vec<&'a Expr> = (0..fs.len())
-            .filter(|i| group >> i & 1 == 1)
-            .map(|i| fs[i])
-            .collect();
-        let rest: Vec<&'a Expr> = (0..fs.len())
-            .filter(|i| group >> i & 1 == 0)
-            .map(|i| fs[i])
-            .collect();
-        // A draw in any factor would be drawn once where it was drawn for
-        // every binding of the inner variables.
-        if !fs.iter().all(|f| hoistable(f)) {
-            return None;
-        }
-        // The inner sum's free variables, in a fixed order.
-        let mut free: Vec<&str> = Vec::new();
-        for r in (0..fs.len())
-            .filter(|i| group >> i & 1 == 1)
-            .map(|i| &reads[i])
-        {
-            for v in r {
-                if !inner_vars.iter().any(|&k| names[k] == *v) && !free.contains(v) {
-                    free.push(v);
-                }
-            }
-        }
-        // When some bound variable is not among them, one inner sum serves
-        // several bindings: it becomes an interm fluent. Otherwise it is
-        // written in place, which still grounds the other factors once per
-        // outer binding instead of once per binding of all the variables
-        // (Manufacturer's reward: `sum_{?g1, ?g2} [purchase-produce(?g1,
-        // ?g2) * S(?g1)]` with a large `S`).
-        let share = env
-            .iter()
-            .map(|(n, _)| *n)
-            .chain(outer_vars.iter().map(|&k| names[k]))
-            .any(|n| !free.contains(&n));
+                .map(|(n, _)| *n)
+                .chain(f.outer_vars.iter().map(|&k| plan.vars[k].var.name.as_str()))
+                .any(|n| !f.free.contains(&n));
         let mut items = Vec::new();
-        let free = if share && self.allow_hoist {
-            Some(free.as_slice())
-        } else {
-            None
-        };
-        self.factored_outer(
-            e,
-            plan,
-            &outer_vars,
-            &inner_vars,
-            &inner,
-            &rest,
-            free,
-            0,
-            env,
-            &mut items,
-        );
+        self.factored_outer(e, plan, f, share, 0, env, &mut items);
         Some(shallow(G::Nary(Nary::Sum, items)))
     }
 
@@ -580,143 +588,141 @@ impl<'a> Grounder<'a> {
         &mut self,
         e: &'a Expr,
         plan: &AggPlan<'a>,
-        outer_vars: &[usize],
-        inner_vars: &[usize],
-        inner: &[&'a Expr],
-        rest: &[&'a Expr],
-        free: Option<&[&str]>,
+        f: &Factoring<'a>,
+        share: bool,
         k: usize,
         env: &mut Vec<(&'a str, u32)>,
         items: &mut Vec<G>,
     ) {
-        if k < outer_vars.len() {
-            let v = outer_vars[k];
+        if k < f.outer_vars.len() {
+            let v = f.outer_vars[k];
             let t = plan.types[v].0 as usize;
             for j in 0..self.members[t].len() {
-                let m = self.members[t][j];
-                env.push((plan.vars[v].var.name.as_str(), m));
-                self.factored_outer(
-                    e,
-                    plan,
-                    outer_vars,
-                    inner_vars,
-                    inner,
-                    rest,
-                    free,
-                    k + 1,
-                    env,
-                    items,
-                );
+                env.push((plan.vars[v].var.name.as_str(), self.members[t][j]));
+                self.factored_outer(e, plan, f, share, k + 1, env, items);
                 env.pop();
             }
             return;
         }
-        let mut prod: Vec<G> = Vec::with_capacity(rest.len() + 1);
-        for f in rest {
-            let g = self.expr(f, env);
-            if g == G::Const(0.0) {
-                return;
-            }
-            prod.push(g);
-        }
-        let Some(free) = free else {
-            let mut terms = Vec::new();
-            self.factored_inner(plan, inner_vars, inner, 0, env, &mut terms);
-            let s = shallow(G::Nary(Nary::Sum, terms));
-            if s != G::Const(0.0) {
-                prod.push(s);
-                items.push(shallow(G::Nary(Nary::Prod, prod)));
-            }
+        let Some(mut prod) = self.factors_grounded(&f.rest, env) else {
             return;
         };
-        let binding: Vec<u32> = free
-            .iter()
-            .map(|v| {
-                env.iter()
-                    .rev()
-                    .find(|(n, _)| n == v)
-                    .map_or(u32::MAX, |x| x.1)
-            })
-            .collect();
-        let key = (e as *const Expr as usize, binding);
-        let s = match self.hoisted_memo.get(&key) {
-            Some(g) => g.clone(),
-            None => {
-                let mut terms = Vec::new();
-                self.factored_inner(plan, inner_vars, inner, 0, env, &mut terms);
-                let g = shallow(G::Nary(Nary::Sum, terms));
-                let g = if matches!(g, G::Const(_)) || g.is_ref() {
+        let s = if share {
+            let binding: Vec<u32> = f
+                .free
+                .iter()
+                .map(|v| {
+                    env.iter()
+                        .rev()
+                        .find(|(n, _)| n == v)
+                        .map_or(u32::MAX, |x| x.1)
+                })
+                .collect();
+            let key = (e as *const Expr as usize, binding);
+            match self.hoisted_memo.get(&key) {
+                Some(g) => g.clone(),
+                None => {
+                    let g = self.inner_sum(plan, f, env);
+                    let g = if matches!(g, G::Const(_)) || g.is_ref() {
+                        g
+                    } else {
+                        self.hoist(&key.1, g)
+                    };
+                    self.hoisted_memo.insert(key, g.clone());
                     g
-                } else {
-                    let slot = self.interms.len() as u32;
-                    let n = self.hoisted.len() + 1;
-                    let args: Vec<String> = key
-                        .1
-                        .iter()
-                        .map(|&a| self.symbols.get(a as usize).cloned().unwrap_or_default())
-                        .collect();
-                    self.interms.push(Fluent {
-                        name: if args.is_empty() {
-                            format!("_sum{n}")
-                        } else {
-                            format!("_sum{n}({})", args.join(", "))
-                        },
-                        fluent: format!("_sum{n}"),
-                        args,
-                        range: Range::Real,
-                        default: 0.0,
-                    });
-                    self.hoisted.push(g);
-                    G::Interm(slot)
-                };
-                self.hoisted_memo.insert(key, g.clone());
-                g
+                }
             }
+        } else {
+            self.inner_sum(plan, f, env)
         };
         if s == G::Const(0.0) {
             return;
         }
         prod.push(s);
-        let g = shallow(if prod.len() == 1 {
-            prod.pop().expect("one factor")
-        } else {
-            G::Nary(Nary::Prod, prod)
-        });
-        items.push(g);
+        items.push(product(prod));
+    }
+
+    /// The inner sum of a factoring under the current bindings.
+    fn inner_sum(
+        &mut self,
+        plan: &AggPlan<'a>,
+        f: &Factoring<'a>,
+        env: &mut Vec<(&'a str, u32)>,
+    ) -> G {
+        let mut terms = Vec::new();
+        self.factored_inner(plan, f, 0, env, &mut terms);
+        shallow(G::Nary(Nary::Sum, terms))
     }
 
     fn factored_inner(
         &mut self,
         plan: &AggPlan<'a>,
-        inner_vars: &[usize],
-        inner: &[&'a Expr],
+        f: &Factoring<'a>,
         k: usize,
         env: &mut Vec<(&'a str, u32)>,
         terms: &mut Vec<G>,
     ) {
-        if k < inner_vars.len() {
-            let v = inner_vars[k];
+        if k < f.inner_vars.len() {
+            let v = f.inner_vars[k];
             let t = plan.types[v].0 as usize;
             for j in 0..self.members[t].len() {
-                let m = self.members[t][j];
-                env.push((plan.vars[v].var.name.as_str(), m));
-                self.factored_inner(plan, inner_vars, inner, k + 1, env, terms);
+                env.push((plan.vars[v].var.name.as_str(), self.members[t][j]));
+                self.factored_inner(plan, f, k + 1, env, terms);
                 env.pop();
             }
             return;
         }
-        let mut prod: Vec<G> = Vec::with_capacity(inner.len());
-        for f in inner {
+        if let Some(prod) = self.factors_grounded(&f.inner, env) {
+            terms.push(product(prod));
+        }
+    }
+
+    /// The ground factors, or `None` when one of them is 0.
+    fn factors_grounded(
+        &mut self,
+        fs: &[&'a Expr],
+        env: &mut Vec<(&'a str, u32)>,
+    ) -> Option<Vec<G>> {
+        let mut out = Vec::with_capacity(fs.len() + 1);
+        for f in fs {
             let g = self.expr(f, env);
             if g == G::Const(0.0) {
-                return;
+                return None;
             }
-            prod.push(g);
+            out.push(g);
         }
-        terms.push(shallow(if prod.len() == 1 {
-            prod.pop().expect("one factor")
-        } else {
-            G::Nary(Nary::Prod, prod)
-        }));
+        Some(out)
     }
+
+    /// A new interm fluent `_sum<n>(args)` computing `g`, for a shared inner sum.
+    fn hoist(&mut self, args: &[u32], g: G) -> G {
+        let slot = self.interms.len() as u32;
+        let n = self.hoisted.len() + 1;
+        let args: Vec<String> = args
+            .iter()
+            .map(|&a| self.symbols.get(a as usize).cloned().unwrap_or_default())
+            .collect();
+        self.interms.push(Fluent {
+            name: if args.is_empty() {
+                format!("_sum{n}")
+            } else {
+                format!("_sum{n}({})", args.join(", "))
+            },
+            fluent: format!("_sum{n}"),
+            args,
+            range: Range::Real,
+            default: 0.0,
+        });
+        self.hoisted.push(g);
+        G::Interm(slot)
+    }
+}
+
+/// The product of ground factors (one factor stands alone).
+fn product(mut fs: Vec<G>) -> G {
+    shallow(if fs.len() == 1 {
+        fs.pop().expect("one factor")
+    } else {
+        G::Nary(Nary::Prod, fs)
+    })
 }
