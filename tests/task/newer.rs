@@ -306,14 +306,19 @@ fn reference_rows() -> Vec<(String, String, String, String, usize, f64, f64)> {
         .collect()
 }
 
-/// Noop agrees with the reference tool of each year on instance 1 and the
-/// largest instance of every IPPC 2018 and 2023 domain.
+/// Noop and the random baselines agree with the reference tool of each
+/// year on instance 1 and the largest instance of every IPPC 2018 and 2023
+/// domain: rddlsim's NoopPolicy and RandomConcurrentPolicy (2018), and
+/// pyRDDLGym's default actions and its RandomAgent over every action
+/// (2023), whose rule is relplan's `random` there (every action fluent
+/// free: each boolean one on with probability 1/2, each real one uniform
+/// within its bounds).
 #[test]
-fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
+fn baselines_agree_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
     let rows = reference_rows();
     assert!(rows.len() >= 16, "{} reference rows", rows.len());
     let mut failures = Vec::new();
-    let mut illegal = 0;
+    let mut checked = std::collections::BTreeMap::<String, usize>::new();
     for (year, domain, file, policy, n_theirs, theirs, sd_theirs) in rows {
         let dir = crate::common::corpus(&format!("rddl-newer/ippc{year}/{domain}"));
         // Wildlife preserve has a folder per problem: p<k>/instance<k>.rddl.
@@ -326,36 +331,70 @@ fn noop_agrees_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
             let p = dir.join(format!("p{k}"));
             (p.join("domain.rddl"), p.join(&file))
         };
+        // `noop`, `random`, `random-concurrent`, each perhaps with a
+        // qualifier: `(illegal)` where the reference tool stopped on a
+        // violated precondition, `(differs)` where it is known to differ.
+        let (base, qualifier) = match policy.split_once(" (") {
+            Some((b, q)) => (b, q.trim_end_matches(')')),
+            None => (policy.as_str(), ""),
+        };
+        let mut pol = relplan_task::sim::policy::by_name(base)
+            .unwrap_or_else(|| panic!("unknown policy {base} in the reference file"));
         let task = relplan_task::load::load(&[dom, inst], None).unwrap();
-        if policy == "noop (illegal)" {
-            // The reference tool stopped on a violated precondition: so must we.
-            match run(&task, &mut Noop, 1, 11) {
+        *checked.entry(policy.clone()).or_default() += 1;
+        if qualifier == "illegal" {
+            // The reference tool stopped on a violated precondition: so must
+            // we (a random policy may take some rounds to get there).
+            let rounds = if base == "noop" { 1 } else { 100 };
+            match run(&task, pol.as_mut(), rounds, 11) {
                 Err(e) => assert!(e.to_string().contains("precondition"), "{domain}: {e}"),
                 Ok(s) => failures.push(format!(
-                    "{year} {domain} {file}: noop ran (mean {})",
+                    "{year} {domain} {file}: {policy} ran {rounds} rounds (mean {})",
                     s.mean
                 )),
             }
-            illegal += 1;
             continue;
         }
-        // A deterministic noop needs few rounds; RecSim's largest steps slowly.
-        let n = if sd_theirs == 0.0 { 2 } else { 400 };
-        let stats = run(&task, &mut Noop, n, 11).unwrap();
-        let tol = 4.0 * (sd_theirs.powi(2) / n_theirs as f64 + stats.sd.powi(2) / n as f64).sqrt()
-            + 1e-6 * theirs.abs().max(1.0);
-        if policy == "noop (differs)" {
+        if qualifier == "differs" {
             // rddlsim's double Bernoulli draw under `&`: recorded, not checked.
             continue;
         }
+        // A deterministic baseline needs few rounds; the larger instances
+        // step slowly in a test build.
+        let n = if sd_theirs == 0.0 {
+            2
+        } else if file == "instance1.rddl" {
+            400
+        } else {
+            100
+        };
+        let stats = run(&task, pol.as_mut(), n, 11).unwrap();
+        let tol = 4.0 * (sd_theirs.powi(2) / n_theirs as f64 + stats.sd.powi(2) / n as f64).sqrt()
+            + 1e-6 * theirs.abs().max(1.0);
         if (stats.mean - theirs).abs() > tol {
             failures.push(format!(
-                "{year} {domain} {file}: ours {:.4} (sd {:.4}), theirs {theirs} (sd {sd_theirs}), tolerance {tol:.4}",
+                "{year} {domain} {file} {policy}: ours {:.4} (sd {:.4}), theirs {theirs} (sd {sd_theirs}), tolerance {tol:.4}",
                 stats.mean, stats.sd
             ));
         }
     }
-    assert_eq!(illegal, 8);
+    assert_eq!(checked.get("noop (illegal)"), Some(&8), "{checked:?}");
+    assert!(
+        checked.get("random").copied().unwrap_or(0) >= 14,
+        "{checked:?}"
+    );
+    assert!(
+        checked.get("random-concurrent").copied().unwrap_or(0) >= 4,
+        "{checked:?}"
+    );
+    assert!(
+        checked
+            .get("random-concurrent (illegal)")
+            .copied()
+            .unwrap_or(0)
+            >= 6,
+        "{checked:?}"
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
@@ -482,4 +521,214 @@ fn factored_sums_in_preconditions_still_constrain() {
     // noop, 4 singletons, and the pairs that do not pick one provider's item twice:
     // of the 6 pairs, (c1 i1, c2 i1) and (c1 i2, c2 i2) are out.
     assert_eq!(cands.len(), 1 + 4 + 4);
+}
+
+/// rddlsim's RandomConcurrentPolicy visits action fluents in the iteration
+/// order of a Java `HashMap` of all pvariables. The expected orders were
+/// printed by Java 17 itself: a `HashMap` filled with these names in
+/// declaration order, under keys hashed as rddlsim's `PVAR_NAME` (the
+/// name with `-` as `_`, lower case), then walked with `entrySet()`.
+#[test]
+fn random_concurrent_visits_fluents_in_rddlsim_hash_map_order() {
+    use relplan_task::sim::policy::java_hash_map_order;
+    let cases = [
+        (
+            "ippc2018/manufacturer",
+            "current-price-level SALARY_LOBBYIST good-in-stock-for-sale lobbyist-applies purchase-produce-sell marketing-manager-applies PROCESSED_TO have-marketing-manager PRICE_LEVEL_PROB good-in-stock BUILD_FACTORY_COST PROB_PRODUCTION_MANAGER_APPLIES have-factory construction-progress-factory MAX_NUM_FACTORIES price-trend have-lobbyist PRICE SALARY_MARKETING_MANAGER purchase-produce produce-for-sale hire-production-manager PRICE_TREND_CHANGE_PROB have-production-manager build-factory production-manager-applies hire-marketing-manager hire-lobbyist sell purchase PROB_MARKETING_MANAGER_APPLIES PROB_LOBBYIST_APPLIES SALARY_PRODUCTION_MANAGER produce PRICE_LEVEL_FACTOR MARKETING_MANAGER_BONUS LOBBYIST_BONUS PROB_CONSTRUCTION_DELAY_FACTORY",
+        ),
+        (
+            "ippc2018/cooperativerecon",
+            "pictureTaken repair lifeDetected OBJECT_AT GOOD_PIC_REWARD down ADJACENT_LEFT CAMERA_TOOL DETECT_PROB_WITH_SUPPORT ADJACENT_DOWN up ADJACENT_UP waterDetected lifeChecked DETECT_PROB_DAMAGED DETECT_PROB_DAMAGED_WITH_SUPPORT ADJACENT_RIGHT DETECT_PROB WATER_TOOL BAD_PIC_REWARD right DAMAGE_PROB use-tool-on support-agent left damaged waterChecked HAS_TOOL lifeChecked2 LIFE_TOOL agent-at BASE",
+        ),
+    ];
+    for (dir, java) in cases {
+        let d = crate::common::corpus(&format!("rddl-newer/{dir}"));
+        let task =
+            relplan_task::load::load(&[d.join("domain.rddl"), d.join("instance1.rddl")], None)
+                .unwrap();
+        let names = &task.pvariables;
+        assert_eq!(names.len(), java.split(' ').count(), "{dir}");
+        let pos = java_hash_map_order(names);
+        let mut ours = vec![""; names.len()];
+        for (i, &p) in pos.iter().enumerate() {
+            ours[p] = names[i].as_str();
+        }
+        assert_eq!(ours.join(" "), java, "{dir}");
+    }
+}
+
+/// RandomConcurrentPolicy's rule on a small task: with no constraint and
+/// four free actions, each is on with probability 1/2 independently; a
+/// limit of max-nondef-actions = 1 keeps the first kept one only; and a
+/// precondition `b => a` means b is only kept when a already is.
+#[test]
+fn random_concurrent_follows_rddlsim_rule() {
+    let text = |max: &str, pre: &str| {
+        format!(
+            "domain d {{
+                pvariables {{
+                    s : {{ state-fluent, bool, default = false }};
+                    a : {{ action-fluent, bool, default = false }};
+                    b : {{ action-fluent, bool, default = false }};
+                    c : {{ action-fluent, bool, default = false }};
+                    e : {{ action-fluent, bool, default = false }};
+                }};
+                cpfs {{ s' = s; }};
+                reward = a + 2 * b + 4 * c + 8 * e;
+                action-preconditions {{ {pre} }};
+            }}
+            non-fluents nf {{ domain = d; }}
+            instance i {{ domain = d; non-fluents = nf; {max} horizon = 1; discount = 1.0; }}"
+        )
+    };
+    let draws = |t: &GroundTask, n: usize| {
+        let mut pol = relplan_task::sim::policy::RandomConcurrent::default();
+        let mut sim = Simulator::new(t);
+        let mut r = rng(3);
+        let mut out = t.noop();
+        (0..n)
+            .map(|_| {
+                pol.act(&mut sim, &t.init, 1, &mut r, &mut out);
+                out.clone()
+            })
+            .collect::<Vec<_>>()
+    };
+    let n = 4000;
+    // Free: each action on about half the time, all 16 sets seen.
+    let t = ground_text(&text("", ""));
+    let all = draws(&t, n);
+    for i in 0..4 {
+        let on = all.iter().filter(|a| a[i] == 1.0).count() as f64 / n as f64;
+        assert!((on - 0.5).abs() < 0.04, "action {i}: {on}");
+    }
+    let sets: std::collections::BTreeSet<Vec<u64>> = all
+        .iter()
+        .map(|a| a.iter().map(|v| *v as u64).collect())
+        .collect();
+    assert_eq!(sets.len(), 16);
+    // At most one: noop when every coin says "leave it" (1/16), else one.
+    let t = ground_text(&text("max-nondef-actions = 1;", ""));
+    let one = draws(&t, n);
+    assert!(one.iter().all(|a| a.iter().sum::<f64>() <= 1.0));
+    let noop = one.iter().filter(|a| a.iter().sum::<f64>() == 0.0).count() as f64 / n as f64;
+    assert!((noop - 1.0 / 16.0).abs() < 0.02, "{noop}");
+    // `b => a`: b kept only with a on, and both together happen.
+    let t = ground_text(&text("", "b => a;"));
+    let (ia, ib) = (t.action_index("a").unwrap(), t.action_index("b").unwrap());
+    let linked = draws(&t, n);
+    assert!(linked.iter().all(|x| x[ib] == 0.0 || x[ia] == 1.0));
+    assert!(linked.iter().any(|x| x[ib] == 1.0));
+}
+
+/// Conjunctions and disjunctions of operands that draw nothing are
+/// emitted with early exits (cheapest operand first): on every assignment
+/// of their fluents they give the value of the plain conjunction.
+#[test]
+fn short_circuit_conjunctions_mean_the_plain_ones() {
+    let text = "
+        domain d {
+            types { o : object; };
+            pvariables {
+                X(o) : { non-fluent, real, default = 0.0 };
+                s(o) : { state-fluent, bool, default = false };
+                v(o) : { state-fluent, real, default = 0.0 };
+                go(o) : { action-fluent, bool, default = false };
+            };
+            cpfs { s'(?x) = ~s(?x); v'(?x) = v(?x) + 1; };
+            reward = (sum_{?x : o} [exists_{?y : o} [sqrt[pow[v(?x) - X(?y), 2] + pow[v(?y), 2]] < 2 ^ go(?y)]])
+                   + 10 * (forall_{?x : o} [s(?x) | v(?x) * v(?x) + abs[v(?x) - 1] > 3]);
+        }
+        non-fluents nf { domain = d; objects { o : {o1, o2, o3}; }; non-fluents { X(o1) = 1.0; X(o2) = -2.0; }; }
+        instance i { domain = d; non-fluents = nf; max-nondef-actions = pos-inf; horizon = 1; discount = 1.0; }";
+    let t = ground_text(text);
+    let ops: Vec<_> = t.reward.iter().flat_map(|c| c.ops.iter()).collect();
+    assert!(ops
+        .iter()
+        .any(|o| matches!(o, relplan_task::ground::Op::JumpIfZero(_))));
+    let mut sim = Simulator::new(&t);
+    let mut r = rng(9);
+    let vals = [-3.0, -1.0, 0.0, 0.5, 1.0, 2.5];
+    for k in 0..4000usize {
+        let mut state = t.init.clone();
+        let mut acts = t.noop();
+        let mut bits = k;
+        for (i, f) in t.state.iter().enumerate() {
+            state[i] = if f.range == relplan_task::ground::Range::Bool {
+                let b = (bits & 1) as f64;
+                bits >>= 1;
+                b
+            } else {
+                let v = vals[bits % vals.len()];
+                bits /= vals.len();
+                v
+            };
+        }
+        for a in acts.iter_mut() {
+            *a = ((k * 7 + bits) % 3 == 0) as u8 as f64;
+            bits /= 2;
+        }
+        let idx = |name: &str| t.state.iter().position(|f| f.name == name).unwrap();
+        let v = |o: &str| state[idx(&format!("v({o})"))];
+        let s = |o: &str| state[idx(&format!("s({o})"))] != 0.0;
+        let go = |o: &str| acts[t.action_index(&format!("go({o})")).unwrap()] != 0.0;
+        let x = |o: &str| match o {
+            "o1" => 1.0,
+            "o2" => -2.0,
+            _ => 0.0,
+        };
+        let objs = ["o1", "o2", "o3"];
+        let exists: f64 = objs
+            .iter()
+            .map(|xo| {
+                objs.iter()
+                    .any(|yo| ((v(xo) - x(yo)).powi(2) + v(yo).powi(2)).sqrt() < 2.0 && go(yo))
+                    as u8 as f64
+            })
+            .sum();
+        let forall =
+            objs.iter()
+                .all(|o| s(o) || v(o) * v(o) + (v(o) - 1.0).abs() > 3.0) as u8 as f64;
+        let want = exists + 10.0 * forall;
+        let got = sim.step(&state, &acts, &mut r).unwrap();
+        assert_eq!(got, want, "state {state:?} actions {acts:?}");
+    }
+}
+
+/// A product with a false (zero) factor grounds to 0, as in Reservoir's
+/// `RES_CONNECT(?in, ?r) * outflow(?in)` sums, unless the other factor
+/// draws: then it is kept, so its draw is still made.
+#[test]
+fn zero_factors_fold_unless_the_other_factor_draws() {
+    let text = |reward: &str| {
+        format!(
+            "domain d {{
+                types {{ o : object; }};
+                pvariables {{
+                    C(o) : {{ non-fluent, bool, default = false }};
+                    v(o) : {{ state-fluent, real, default = 1.0 }};
+                }};
+                cpfs {{ v'(?x) = v(?x) + 1; }};
+                reward = {reward};
+            }}
+            non-fluents nf {{ domain = d; objects {{ o : {{o1, o2, o3}}; }}; non-fluents {{ C(o2); }}; }}
+            instance i {{ domain = d; non-fluents = nf; horizon = 1; discount = 1.0; }}"
+        )
+    };
+    use relplan_task::ground::Op;
+    let t = ground_text(&text("sum_{?x : o} [C(?x) * v(?x)]"));
+    let ops: Vec<Op> = t.reward.iter().flat_map(|c| c.ops.clone()).collect();
+    // Only o2's term is left.
+    assert_eq!(
+        ops.iter().filter(|o| matches!(o, Op::State(_))).count(),
+        1,
+        "{ops:?}"
+    );
+    assert_eq!(first_reward(&t), 1.0);
+    let t = ground_text(&text("sum_{?x : o} [C(?x) * Normal(v(?x), 1)]"));
+    let ops: Vec<Op> = t.reward.iter().flat_map(|c| c.ops.clone()).collect();
+    assert_eq!(
+        ops.iter().filter(|o| matches!(o, Op::Draw(_))).count(),
+        3,
+        "{ops:?}"
+    );
 }

@@ -119,18 +119,18 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
 /// `tests/data/reference/newer.md` that carry the reference tool's own
 /// steps/s (rddlsim for 2018, pyRDDLGym 2.7 for 2023), with the ratio.
 pub fn sim_newer(shared: &Path, reference: &Path, seconds: f64) -> std::io::Result<String> {
-    use relplan_task::sim::policy::Noop;
     let text = std::fs::read_to_string(reference)?;
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "noop steps/s on one core, about {seconds} s per line (theirs: {})",
+        "noop steps/s on one core: the median of {MEDIAN_RUNS} timed runs of about {} s each per line, after one to size them (theirs: {})",
+        seconds / MEDIAN_RUNS as f64,
         reference.display()
     );
     let _ = writeln!(
         out,
-        "{:<60} {:>12} {:>12} {:>8}",
-        "instance", "steps/s", "theirs", "ratio"
+        "{:<60} {:>12} {:>21} {:>12} {:>8}",
+        "instance", "median", "range of 5 runs", "theirs", "ratio"
     );
     let mut worst: Option<(f64, String)> = None;
     for line in text.lines().filter(|l| l.starts_with("| 20")) {
@@ -150,28 +150,56 @@ pub fn sim_newer(shared: &Path, reference: &Path, seconds: f64) -> std::io::Resu
         let Ok(task) = relplan_task::ground::ground(&report.model, 0) else {
             continue;
         };
-        let mut rounds = 2;
-        let stats = loop {
-            let s = relplan_task::sim::run::run(&task, &mut Noop, rounds, 1)
-                .map_err(|e| std::io::Error::other(e.to_string()))?;
-            if s.seconds >= seconds || rounds >= 1 << 20 {
-                break s;
-            }
-            rounds *= 4;
-        };
-        let r = stats.steps_per_second / theirs;
+        let (median, lo, hi) = median_rate(&task, seconds)?;
+        let r = median / theirs;
         let name = format!("{} ({} {})", task.instance, c[0], c[3]);
         if worst.as_ref().is_none_or(|(w, _)| r < *w) {
             worst = Some((r, name.clone()));
         }
         let _ = writeln!(
             out,
-            "{name:<60} {:>12.0} {theirs:>12.0} {:>7.0}x",
-            stats.steps_per_second, r
+            "{name:<60} {median:>12.0} {:>21} {theirs:>12.0} {r:>7.0}x",
+            format!("{lo:.0}-{hi:.0}")
         );
     }
     if let Some((r, what)) = worst {
         let _ = writeln!(out, "smallest ratio: {r:.0}x ({what}); goal: at least 100x");
     }
     Ok(out)
+}
+
+/// How many timed runs [`median_rate`] takes.
+const MEDIAN_RUNS: usize = 5;
+
+/// Noop steps per second on `task`: the median and the range of
+/// [`MEDIAN_RUNS`] runs of the same number of rounds, sized first so that
+/// each takes about `seconds / MEDIAN_RUNS`.
+fn median_rate(
+    task: &relplan_task::ground::GroundTask,
+    seconds: f64,
+) -> std::io::Result<(f64, f64, f64)> {
+    use relplan_task::sim::policy::Noop;
+    let each = seconds / MEDIAN_RUNS as f64;
+    let once = |rounds: usize| {
+        relplan_task::sim::run::run(task, &mut Noop, rounds, 1)
+            .map_err(|e| std::io::Error::other(e.to_string()))
+    };
+    let mut rounds = 1;
+    loop {
+        let s = once(rounds)?;
+        if s.seconds >= each || rounds >= 1 << 20 {
+            break;
+        }
+        // Aim straight at the target once a run is long enough to time.
+        rounds = if s.seconds > 0.005 {
+            ((rounds as f64 * each / s.seconds).ceil() as usize).max(rounds + 1)
+        } else {
+            rounds * 4
+        };
+    }
+    let mut rates = (0..MEDIAN_RUNS)
+        .map(|_| once(rounds).map(|s| s.steps_per_second))
+        .collect::<std::io::Result<Vec<f64>>>()?;
+    rates.sort_by(f64::total_cmp);
+    Ok((rates[MEDIAN_RUNS / 2], rates[0], rates[MEDIAN_RUNS - 1]))
 }

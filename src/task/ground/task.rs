@@ -250,6 +250,13 @@ impl Builtin {
             Builtin::Round => a.round(),
             Builtin::Floor => a.floor(),
             Builtin::Ceil => a.ceil(),
+            // Squares and square roots dominate the IPPC 2023 domains
+            // (distances, quadratic costs); `powf` costs 20-50 ns where a
+            // product costs one. Both shortcuts are the correctly rounded
+            // result, and numpy's `power` takes the same ones, so the
+            // values match pyRDDLGym's at least as well as `powf` does.
+            Builtin::Pow if b == 2.0 => a * a,
+            Builtin::Pow if b == 0.5 && a > 0.0 => a.sqrt(),
             Builtin::Pow => a.powf(b),
             // rddlsim's log[x, b] is the logarithm of x in base b; log[x] is ln.
             Builtin::Log => a.ln(),
@@ -383,6 +390,13 @@ pub struct GroundTask {
     /// instance relationally, such as PRADA on NDR rules, need them).
     #[serde(default)]
     pub non_fluents: Vec<NonFluentValue>,
+    /// Every pvariable of the domain by name, in declaration order (the
+    /// ground fluents name only those with a ground instance). rddlsim's
+    /// RandomConcurrentPolicy visits action fluents in the iteration order
+    /// of its hash map of all of them, which [`crate::sim::policy`]
+    /// recomputes from this list.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pvariables: Vec<String>,
 }
 
 /// A ground non-fluent and its value in the instance.

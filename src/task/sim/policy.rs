@@ -1,4 +1,5 @@
-//! Baseline policies: noop, and rddlsim's RandomBoolPolicy.
+//! Baseline policies: noop, rddlsim's RandomBoolPolicy and its
+//! RandomConcurrentPolicy.
 
 use super::{SimRng, Simulator};
 use rand::RngExt;
@@ -590,6 +591,168 @@ impl Policy for RandomBool {
     }
 }
 
+/// rddlsim's RandomConcurrentPolicy, the random baseline of IPPC 2018 and
+/// the one rddlsim can run where max-nondef-actions is absent or large.
+/// Its rule, followed step for step: the action fluents in the order of
+/// rddlsim's hash map of pvariables ([`java_hash_map_order`]); each fluent's ground actions in a uniformly random order; each
+/// ground action with probability 1/2 left alone, otherwise set to a
+/// non-default value (bool: true; int: uniform on 0..=5; real: uniform on
+/// [-5, 5), rddlsim's fixed ranges, not the action's bounds) and kept when
+/// the set so far is legal (preconditions, state-action constraints and
+/// max-nondef-actions); it stops once min(20, max-nondef-actions) actions
+/// are kept. When none is kept the step is noop, illegal or not (rddlsim
+/// then stops the run; relplan's simulator refuses the step the same way).
+/// Object- and enum-valued actions stay at their default (no IPPC domain
+/// has one).
+#[derive(Default)]
+pub struct RandomConcurrent {
+    /// Ground action indices by fluent, fluents in declaration order.
+    groups: Vec<Vec<usize>>,
+    order: Vec<usize>,
+}
+
+/// rddlsim's `RandomConcurrentPolicy.MAX_CONCURRENT_ACTIONS`.
+const CONCURRENT_MAX: usize = 20;
+/// rddlsim's `MAX_INT_VALUE` and `MAX_REAL_VALUE` for that policy.
+const CONCURRENT_INT_MAX: u64 = 5;
+const CONCURRENT_REAL_MAX: f64 = 5.0;
+
+impl RandomConcurrent {
+    /// The ground actions by fluent, fluents in rddlsim's order.
+    fn groups_of(task: &crate::ground::GroundTask) -> Vec<Vec<usize>> {
+        let mut groups: Vec<(&str, Vec<usize>)> = Vec::new();
+        for (i, a) in task.actions.iter().enumerate() {
+            match groups.iter_mut().find(|(f, _)| *f == a.fluent) {
+                Some((_, g)) => g.push(i),
+                None => groups.push((a.fluent.as_str(), vec![i])),
+            }
+        }
+        let order = java_hash_map_order(&task.pvariables);
+        let rank = |f: &str| {
+            task.pvariables
+                .iter()
+                .position(|p| p == f)
+                .map_or(usize::MAX, |i| order[i])
+        };
+        // A task written before `pvariables` was recorded keeps its
+        // declaration order (the sort is stable).
+        groups.sort_by_key(|(f, _)| rank(f));
+        groups.into_iter().map(|(_, g)| g).collect()
+    }
+}
+
+/// The position of each name in the iteration order of a Java `HashMap`
+/// into which `names` were put in this order, keyed as rddlsim's
+/// `PVAR_NAME` is (its hash is that of the name with `-` as `_`, in lower
+/// case). Written out because rddlsim's policies iterate that map: a
+/// `HashMap` grows from 16 buckets, doubling past a load of 3/4, and is
+/// walked bucket by bucket (`hash ^ hash >>> 16`, masked), each bucket in
+/// insertion order.
+pub fn java_hash_map_order(names: &[String]) -> Vec<usize> {
+    let mut buckets = 16usize;
+    while names.len() * 4 > buckets * 3 {
+        buckets *= 2;
+    }
+    let bucket = |name: &str| {
+        let h = name
+            .chars()
+            .map(|c| if c == '-' { '_' } else { c })
+            .flat_map(char::to_lowercase)
+            .flat_map(|c| {
+                let mut utf16 = [0u16; 2];
+                c.encode_utf16(&mut utf16).to_vec()
+            })
+            .fold(0u32, |h, u| h.wrapping_mul(31).wrapping_add(u32::from(u)));
+        ((h ^ (h >> 16)) as usize) & (buckets - 1)
+    };
+    let mut by: Vec<usize> = (0..names.len()).collect();
+    by.sort_by_key(|&i| (bucket(&names[i]), i));
+    let mut pos = vec![0; names.len()];
+    for (k, &i) in by.iter().enumerate() {
+        pos[i] = k;
+    }
+    pos
+}
+
+impl Policy for RandomConcurrent {
+    fn name(&self) -> &str {
+        "random-concurrent"
+    }
+    fn act(
+        &mut self,
+        sim: &mut Simulator,
+        state: &[f64],
+        _steps_left: u64,
+        rng: &mut SimRng,
+        out: &mut [f64],
+    ) {
+        use crate::ground::Range;
+        Noop.act(sim, state, 0, rng, out);
+        if self.groups.is_empty() {
+            self.groups = Self::groups_of(sim.task);
+        }
+        let max = sim
+            .task
+            .max_nondef_actions
+            .map_or(usize::MAX, |m| m as usize);
+        let limit = CONCURRENT_MAX.min(max);
+        if limit == 0 {
+            return;
+        }
+        sim.begin_action_checks(state);
+        // Whether the set so far is legal: then only the constraints that
+        // read the next action can change.
+        let mut legal = sim.preconditions_hold();
+        let (mut kept, mut nondef) = (0usize, 0usize);
+        for g in 0..self.groups.len() {
+            self.order.clear();
+            self.order.extend_from_slice(&self.groups[g]);
+            for k in (1..self.order.len()).rev() {
+                let j = rng.random_range(0..=k as u64) as usize;
+                self.order.swap(k, j);
+            }
+            for k in 0..self.order.len() {
+                if rng.random::<f64>() < 0.5 {
+                    continue;
+                }
+                let i = self.order[k];
+                let action = &sim.task.actions[i];
+                let (default, v) = match action.range {
+                    Range::Bool => (action.default, 1.0),
+                    Range::Int => (
+                        action.default,
+                        rng.random_range(0..=CONCURRENT_INT_MAX) as f64,
+                    ),
+                    Range::Real => (
+                        action.default,
+                        -CONCURRENT_REAL_MAX + 2.0 * CONCURRENT_REAL_MAX * rng.random::<f64>(),
+                    ),
+                    Range::Object(_) | Range::Enum(_) => continue,
+                };
+                let counts = usize::from(v != default);
+                sim.set_action(i, v);
+                let ok = nondef + counts <= max
+                    && if legal {
+                        sim.preconditions_hold_with(i)
+                    } else {
+                        sim.preconditions_hold()
+                    };
+                if ok {
+                    out[i] = v;
+                    legal = true;
+                    kept += 1;
+                    nondef += counts;
+                    if kept == limit {
+                        return;
+                    }
+                } else {
+                    sim.set_action(i, default);
+                }
+            }
+        }
+    }
+}
+
 relplan_front::choices! {
     /// The baseline policies, by name.
     pub enum PolicyKind: "policy" {
@@ -598,6 +761,10 @@ relplan_front::choices! {
         /// Uniform over noop and each legal action set, as rddlsim's
         /// RandomBoolPolicy.
         Random = "random",
+        /// rddlsim's RandomConcurrentPolicy (IPPC 2018's random baseline):
+        /// each ground action, fluent by fluent, set with probability 1/2
+        /// where the set stays legal, up to 20.
+        RandomConcurrent = "random-concurrent",
     }
 }
 
@@ -607,6 +774,7 @@ impl PolicyKind {
         match self {
             PolicyKind::Noop => Box::new(Noop),
             PolicyKind::Random => Box::new(RandomBool::new()),
+            PolicyKind::RandomConcurrent => Box::<RandomConcurrent>::default(),
         }
     }
 }

@@ -502,6 +502,7 @@ impl<'a> Grounder<'a> {
             pruned_actions: pruned_names,
             constant_state: constant_state.into_iter().collect(),
             non_fluents: self.listed_non_fluents(),
+            pvariables: dm.pvars.iter().map(|p| p.name.clone()).collect(),
         }
     }
 }

@@ -167,6 +167,17 @@ pub(crate) fn shallow(g: G) -> G {
                 }
                 (BinOp::Add, G::Const(z), _) if *z == 0.0 => y,
                 (BinOp::Add | BinOp::Sub, _, G::Const(z)) if *z == 0.0 => x,
+                // A product with a false or zero factor, such as a
+                // `RES_CONNECT(?in, ?r) * outflow(?in)` term of Reservoir's
+                // inflow sums, is zero. IEEE arithmetic would make it NaN
+                // where the other factor is infinite or NaN (a model that
+                // divides by zero); the grounder takes the algebra's answer,
+                // and keeps the factor where it draws (its draws are kept).
+                (BinOp::Mul, G::Const(z), other) | (BinOp::Mul, other, G::Const(z))
+                    if *z == 0.0 && !other.is_random() =>
+                {
+                    G::Const(0.0)
+                }
                 (BinOp::Mul, G::Const(o), _) if *o == 1.0 => y,
                 (BinOp::Mul | BinOp::Div, _, G::Const(o)) if *o == 1.0 => x,
                 _ => G::Bin(op, Box::new(x), Box::new(y)),
@@ -351,6 +362,9 @@ pub(crate) fn emit(g: &G, ops: &mut Vec<Op>) {
             emit(y, ops);
             ops.push(bin_op(*op));
         }
+        G::Nary(op @ (Nary::All | Nary::Any), items) if !items.iter().any(G::is_random) => {
+            emit_short_circuit(*op == Nary::All, items, ops)
+        }
         G::Nary(op, items) => {
             for it in items {
                 emit(it, ops);
@@ -399,6 +413,73 @@ pub(crate) fn emit(g: &G, ops: &mut Vec<Op>) {
             ops.push(Op::Discrete(cases.len() as u32, *norm));
         }
     }
+}
+
+/// Emits a conjunction (`all`) or disjunction of operands that draw
+/// nothing, cheapest operand first, each followed by a jump out as soon as
+/// it decides the value. Without draws the order and the skipping change
+/// no value and no random stream. IPPC 2023 MarsRover's
+/// `exists_{?d}[dist(?d, ?m) < AREA(?m) ^ harvest(?d)]` then computes the
+/// distance only where the rover harvests. Short operand lists, where the
+/// jumps would cost more than they save, stay one `All(n)`/`Any(n)`.
+fn emit_short_circuit(all: bool, items: &[G], ops: &mut Vec<Op>) {
+    let mut parts: Vec<Vec<Op>> = items
+        .iter()
+        .map(|it| {
+            let mut v = Vec::new();
+            emit(it, &mut v);
+            v
+        })
+        .collect();
+    parts.sort_by_key(Vec::len);
+    let skippable: usize = parts.iter().skip(1).map(Vec::len).sum();
+    if parts.len() < 2 || skippable < SHORT_CIRCUIT_MIN_OPS {
+        let n = parts.len() as u32;
+        for p in parts {
+            append(ops, p);
+        }
+        ops.push(if all { Op::All(n) } else { Op::Any(n) });
+        return;
+    }
+    // Each operand, as a truth value on the stack, then a jump to `decided`
+    // when it decides the value: for `all` when it is false, for `any`
+    // when it is true (`Not` turns that into a zero for `JumpIfZero`).
+    let mut exits = Vec::with_capacity(parts.len());
+    for p in parts {
+        append(ops, p);
+        if !all {
+            ops.push(Op::Not);
+        }
+        exits.push(ops.len());
+        ops.push(Op::JumpIfZero(0));
+    }
+    // Nothing decided: `all` holds, `any` does not.
+    ops.push(Op::Const(b(all)));
+    let jmp = ops.len();
+    ops.push(Op::Jump(0));
+    let decided = ops.len() as u32;
+    ops.push(Op::Const(b(!all)));
+    let end = ops.len() as u32;
+    for e in exits {
+        ops[e] = Op::JumpIfZero(decided);
+    }
+    ops[jmp] = Op::Jump(end);
+}
+
+/// Below this many ops after the cheapest operand, a conjunction or
+/// disjunction is evaluated whole: the jumps cost about as much as they
+/// would skip.
+const SHORT_CIRCUIT_MIN_OPS: usize = 8;
+
+/// Appends operand code emitted on its own, moving its jump targets by
+/// where it lands.
+fn append(ops: &mut Vec<Op>, part: Vec<Op>) {
+    let base = ops.len() as u32;
+    ops.extend(part.into_iter().map(|op| match op {
+        Op::JumpIfZero(t) => Op::JumpIfZero(t + base),
+        Op::Jump(t) => Op::Jump(t + base),
+        other => other,
+    }));
 }
 
 pub(super) fn code(g: &G) -> Code {
