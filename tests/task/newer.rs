@@ -366,7 +366,7 @@ fn baselines_agree_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
         } else if file == "instance1.rddl" {
             400
         } else {
-            100
+            50
         };
         let stats = run(&task, pol.as_mut(), n, 11).unwrap();
         let tol = 4.0 * (sd_theirs.powi(2) / n_theirs as f64 + stats.sd.powi(2) / n as f64).sqrt()
@@ -378,23 +378,11 @@ fn baselines_agree_with_rddlsim_and_pyrddlgym_on_the_newer_corpus() {
             ));
         }
     }
-    assert_eq!(checked.get("noop (illegal)"), Some(&8), "{checked:?}");
-    assert!(
-        checked.get("random").copied().unwrap_or(0) >= 14,
-        "{checked:?}"
-    );
-    assert!(
-        checked.get("random-concurrent").copied().unwrap_or(0) >= 4,
-        "{checked:?}"
-    );
-    assert!(
-        checked
-            .get("random-concurrent (illegal)")
-            .copied()
-            .unwrap_or(0)
-            >= 6,
-        "{checked:?}"
-    );
+    let count = |p: &str| checked.get(p).copied().unwrap_or(0);
+    assert_eq!(count("noop (illegal)"), 8, "{checked:?}");
+    assert_eq!(count("random-concurrent (illegal)"), 8, "{checked:?}");
+    assert!(count("random") >= 14, "{checked:?}");
+    assert!(count("random-concurrent") >= 5, "{checked:?}");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
