@@ -90,6 +90,8 @@ fn every_source_file_is_on_the_map() {
         "server/src",
         "client/src",
         "benches",
+        "python/src",
+        "python/tests",
         "tests/support",
     ] {
         sources(&root().join(d), &mut files);

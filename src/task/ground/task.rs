@@ -397,6 +397,18 @@ pub struct GroundTask {
     /// recomputes from this list.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub pvariables: Vec<String>,
+    /// Every type of the domain with its members (objects of the instance,
+    /// or enum values with their `@`) as symbol ids, in declaration order:
+    /// the values an object- or enum-valued fluent can take.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub types: Vec<TypeMembers>,
+}
+
+/// A type and its members, as symbol ids (see [`GroundTask::types`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TypeMembers {
+    pub name: String,
+    pub members: Vec<u32>,
 }
 
 /// A ground non-fluent and its value in the instance.
@@ -407,6 +419,36 @@ pub struct NonFluentValue {
 }
 
 impl GroundTask {
+    /// The members of an object or enum type by its name (empty for a type
+    /// the task does not list).
+    pub fn members(&self, type_name: &str) -> &[u32] {
+        self.types
+            .iter()
+            .find(|t| t.name == type_name)
+            .map_or(&[], |t| t.members.as_slice())
+    }
+
+    /// Bounds of each action, from the action preconditions of the form
+    /// `a <= c`, `a < c`, `a >= c`, `a > c` (or `c <= a`, ...) with a
+    /// constant `c` once non-fluents are folded, as pyRDDLGym derives its
+    /// action spaces; `(-inf, inf)` where there is none. Strict bounds are
+    /// taken as closed ones.
+    pub fn action_bounds(&self) -> Vec<(f64, f64)> {
+        bounds_from(&self.preconditions, self.actions.len(), |op| match op {
+            Op::Action(i) => Some(i as usize),
+            _ => None,
+        })
+    }
+
+    /// Bounds of each state fluent from the state invariants, by the same
+    /// rule as [`Self::action_bounds`] (pyRDDLGym's observation spaces).
+    pub fn state_bounds(&self) -> Vec<(f64, f64)> {
+        bounds_from(&self.invariants, self.state.len(), |op| match op {
+            Op::State(i) => Some(i as usize),
+            _ => None,
+        })
+    }
+
     pub fn action_index(&self, name: &str) -> Option<usize> {
         self.actions.iter().position(|a| a.name == name)
     }
@@ -436,4 +478,46 @@ impl GroundTask {
                 .unwrap_or_else(|| format!("{v}")),
         }
     }
+}
+
+/// Box bounds on `n` fluents from constraints of the form `f op c` or
+/// `c op f` (the grounder splits conjunctions and foralls into such
+/// constraints), `which` naming the fluent an op reads.
+fn bounds_from(
+    constraints: &[Constraint],
+    n: usize,
+    which: impl Fn(Op) -> Option<usize>,
+) -> Vec<(f64, f64)> {
+    let mut out = vec![(f64::NEG_INFINITY, f64::INFINITY); n];
+    for c in constraints {
+        let (i, k, op) = match c.code.ops.as_slice() {
+            [f, Op::Const(k), op] => match which(*f) {
+                Some(i) => (i, *k, *op),
+                None => continue,
+            },
+            // `c op f` is `f op' c` with the comparison turned around.
+            [Op::Const(k), f, op] => match which(*f) {
+                Some(i) => (
+                    i,
+                    *k,
+                    match op {
+                        Op::Le => Op::Ge,
+                        Op::Lt => Op::Gt,
+                        Op::Ge => Op::Le,
+                        Op::Gt => Op::Lt,
+                        other => *other,
+                    },
+                ),
+                None => continue,
+            },
+            _ => continue,
+        };
+        let Some(b) = out.get_mut(i) else { continue };
+        match op {
+            Op::Le | Op::Lt => b.1 = b.1.min(k),
+            Op::Ge | Op::Gt => b.0 = b.0.max(k),
+            _ => {}
+        }
+    }
+    out
 }

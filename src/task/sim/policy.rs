@@ -86,47 +86,16 @@ pub struct RandomBool {
     numeric: Option<Vec<(usize, f64, f64)>>,
 }
 
-/// Bounds of each real- or int-valued action, from the preconditions of
-/// the form `a <= c`, `a < c`, `a >= c`, `a > c` (or `c <= a`, ...) with a
-/// constant `c` once non-fluents are folded, as pyRDDLGym derives its
-/// action spaces; `(-inf, inf)` where there is none. Strict bounds are
-/// taken as closed ones.
+/// Bounds of each real- or int-valued action (see
+/// [`GroundTask::action_bounds`]): `(action index, low, high)`.
 pub fn action_bounds(task: &crate::ground::GroundTask) -> Vec<(usize, f64, f64)> {
-    use crate::ground::{Op, Range};
-    let mut out: Vec<(usize, f64, f64)> = task
-        .actions
-        .iter()
+    use crate::ground::Range;
+    task.action_bounds()
+        .into_iter()
         .enumerate()
-        .filter(|(_, a)| matches!(a.range, Range::Real | Range::Int))
-        .map(|(i, _)| (i, f64::NEG_INFINITY, f64::INFINITY))
-        .collect();
-    for c in &task.preconditions {
-        let (i, k, op) = match c.code.ops.as_slice() {
-            [Op::Action(i), Op::Const(k), op] => (*i as usize, *k, *op),
-            // `c op a` is `a op' c` with the comparison turned around.
-            [Op::Const(k), Op::Action(i), op] => (
-                *i as usize,
-                *k,
-                match op {
-                    Op::Le => Op::Ge,
-                    Op::Lt => Op::Gt,
-                    Op::Ge => Op::Le,
-                    Op::Gt => Op::Lt,
-                    other => *other,
-                },
-            ),
-            _ => continue,
-        };
-        let Some(b) = out.iter_mut().find(|b| b.0 == i) else {
-            continue;
-        };
-        match op {
-            Op::Le | Op::Lt => b.2 = b.2.min(k),
-            Op::Ge | Op::Gt => b.1 = b.1.max(k),
-            _ => {}
-        }
-    }
-    out
+        .filter(|(i, _)| matches!(task.actions[*i].range, Range::Real | Range::Int))
+        .map(|(i, (lo, hi))| (i, lo, hi))
+        .collect()
 }
 
 /// The legal sets of one state signature, or too many to list.
@@ -602,8 +571,8 @@ impl Policy for RandomBool {
 /// max-nondef-actions); it stops once min(20, max-nondef-actions) actions
 /// are kept. When none is kept the step is noop, illegal or not (rddlsim
 /// then stops the run; relplan's simulator refuses the step the same way).
-/// Object- and enum-valued actions stay at their default (no IPPC domain
-/// has one).
+/// Object- and enum-valued actions take a member of their type uniformly
+/// (as rddlsim does; no IPPC domain has one).
 #[derive(Default)]
 pub struct RandomConcurrent {
     /// Ground action indices by fluent, fluents in declaration order.
@@ -717,7 +686,7 @@ impl Policy for RandomConcurrent {
                 }
                 let i = self.order[k];
                 let action = &sim.task.actions[i];
-                let (default, v) = match action.range {
+                let (default, v) = match &action.range {
                     Range::Bool => (action.default, 1.0),
                     Range::Int => (
                         action.default,
@@ -727,7 +696,14 @@ impl Policy for RandomConcurrent {
                         action.default,
                         -CONCURRENT_REAL_MAX + 2.0 * CONCURRENT_REAL_MAX * rng.random::<f64>(),
                     ),
-                    Range::Object(_) | Range::Enum(_) => continue,
+                    Range::Object(t) | Range::Enum(t) => {
+                        let members = sim.task.members(t);
+                        if members.is_empty() {
+                            continue;
+                        }
+                        let k = rng.random_range(0..members.len() as u64) as usize;
+                        (action.default, members[k] as f64)
+                    }
                 };
                 let counts = usize::from(v != default);
                 sim.set_action(i, v);

@@ -503,6 +503,15 @@ impl<'a> Grounder<'a> {
             constant_state: constant_state.into_iter().collect(),
             non_fluents: self.listed_non_fluents(),
             pvariables: dm.pvars.iter().map(|p| p.name.clone()).collect(),
+            types: dm
+                .types
+                .iter()
+                .zip(&self.members)
+                .map(|(t, m)| crate::ground::task::TypeMembers {
+                    name: t.name.clone(),
+                    members: m.clone(),
+                })
+                .collect(),
         }
     }
 }
