@@ -113,3 +113,25 @@ def check(paths: Sequence[str], warnings: bool = True) -> List[Diagnostic]:
 
 def planners() -> List[str]:
     """The names of relplan's planners."""
+
+def convert(files: Sequence[str], to: str, instance: Optional[str] = None) -> List[Tuple[str, str]]:
+    """Translates as relplan convert does: (file name, text) pairs."""
+
+def record(
+    files: Sequence[str],
+    path: str,
+    instance: Optional[str] = None,
+    steps: int = 1000,
+    policy: Optional[str] = None,
+    seed: int = 0,
+) -> int:
+    """Records experiences into path as JSON lines; returns how many."""
+
+def learn(
+    experiences: str,
+    learner: str = "pasula",
+    skeleton: Optional[Sequence[str]] = None,
+    format: str = "rules",
+    alpha: Optional[float] = None,
+) -> str:
+    """Learns rules (pasula) or an RDDL domain (lfit) from experiences; returns the text."""

@@ -222,7 +222,7 @@ class RDDLVecEnv(gym.vector.VectorEnv):
         self.state_keys = [f["key"] for f in states]
         self.action_keys = [f["key"] for f in actions]
         self._action_pos = {k: i for i, k in enumerate(self.action_keys)}
-        self._noop = np.array([float(a["default"]) if a["range"] not in ("enum", "object") else 0.0 for a in actions])
+        self._noop = np.array([float(a["default_value"]) for a in actions])
         self.single_observation_space = _spaces(states)
         self.single_action_space = _spaces(actions)
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)

@@ -46,13 +46,56 @@ create_exception!(
     "step() was called after the episode ended; call reset() first."
 );
 
-/// pyRDDLGym's grounded name of a fluent: `name___obj1__obj2`.
+/// pyRDDLGym's grounded name of a fluent: `name___obj1__obj2`, enum
+/// values without their `@` (pyRDDLGym drops it in names and values).
 fn key(f: &relplan_task::ground::Fluent) -> String {
     if f.args.is_empty() {
         f.fluent.clone()
     } else {
-        format!("{}___{}", f.fluent, f.args.join("__"))
+        let args: Vec<&str> = f.args.iter().map(|a| bare(a)).collect();
+        format!("{}___{}", f.fluent, args.join("__"))
     }
+}
+
+/// An object's or enum value's name as pyRDDLGym writes it (no `@`).
+fn bare(name: &str) -> &str {
+    name.strip_prefix('@').unwrap_or(name)
+}
+
+/// The symbol a Python value names: an object, or an enum value with or
+/// without its `@`.
+fn symbol_of(task: &GroundTask, members: &[u32], name: &str) -> Option<u32> {
+    members
+        .iter()
+        .copied()
+        .find(|&m| bare(&task.symbols[m as usize]) == bare(name))
+}
+
+/// Grounds as the environments need: every ground action kept, as in
+/// pyRDDLGym's action spaces (relplan's planners drop the ones the
+/// preconditions forbid in every state).
+fn load_env_task(
+    py: Python<'_>,
+    files: Vec<PathBuf>,
+    instance: Option<String>,
+) -> PyResult<GroundTask> {
+    let opts = relplan_task::ground::GroundOptions {
+        prune_actions: false,
+    };
+    let task = py
+        .detach(|| relplan_task::load::load_with(&files, instance.as_deref(), &opts))
+        .map_err(|e| LoadError::new_err(e.message()))?;
+    refuse_pomdp(task)
+}
+
+fn refuse_pomdp(task: GroundTask) -> PyResult<GroundTask> {
+    if !task.observs.is_empty() {
+        return Err(LoadError::new_err(format!(
+            "{} is a POMDP (it has observation fluents); relplan's Python environments simulate MDPs only for now",
+            task.instance
+        )));
+    }
+    Ok(task)
 }
 
 fn load_task(
@@ -63,13 +106,7 @@ fn load_task(
     let task = py
         .detach(|| relplan_task::load::load(&files, instance.as_deref()))
         .map_err(|e| LoadError::new_err(e.message()))?;
-    if !task.observs.is_empty() {
-        return Err(LoadError::new_err(format!(
-            "{} is a POMDP (it has observation fluents); relplan's Python environments simulate MDPs only for now",
-            task.instance
-        )));
-    }
-    Ok(task)
+    refuse_pomdp(task)
 }
 
 /// The numpy values pyRDDLGym's observations hold (`numpy.bool_`,
@@ -78,6 +115,7 @@ struct NumpyValues {
     truth: [Py<PyAny>; 2],
     int64: Py<PyAny>,
     float64: Py<PyAny>,
+    str_: Py<PyAny>,
 }
 
 impl NumpyValues {
@@ -90,6 +128,7 @@ impl NumpyValues {
             ],
             int64: np.getattr("int64")?.unbind(),
             float64: np.getattr("float64")?.unbind(),
+            str_: np.getattr("str_")?.unbind(),
         })
     }
 
@@ -104,10 +143,9 @@ impl NumpyValues {
             Range::Bool => self.truth[usize::from(v != 0.0)].bind(py).clone(),
             Range::Int => self.int64.bind(py).call1((v as i64,))?,
             Range::Real => self.float64.bind(py).call1((v,))?,
-            Range::Object(_) | Range::Enum(_) => {
-                PyString::new(py, task.symbols.get(v as usize).map_or("", String::as_str))
-                    .into_any()
-            }
+            Range::Object(_) | Range::Enum(_) => self.str_.bind(py).call1((bare(
+                task.symbols.get(v as usize).map_or("", String::as_str),
+            ),))?,
         })
     }
 }
@@ -144,15 +182,7 @@ fn action_value(task: &GroundTask, i: usize, key: &str, v: &Bound<'_, PyAny>) ->
         Range::Object(t) | Range::Enum(t) => {
             let members = task.members(t);
             if let Ok(name) = v.extract::<String>() {
-                let name = if matches!(a.range, Range::Enum(_)) && !name.starts_with('@') {
-                    format!("@{name}")
-                } else {
-                    name
-                };
-                members
-                    .iter()
-                    .copied()
-                    .find(|&m| task.symbols[m as usize] == name)
+                symbol_of(task, members, &name)
                     .map(f64::from)
                     .ok_or_else(|| bad(&format!("expected a value of type {t}")))
             } else {
@@ -225,7 +255,7 @@ impl Env {
         enforce_action_constraints: bool,
         enforce_action_count_non_bool: bool,
     ) -> PyResult<Env> {
-        let task = load_task(py, files, instance)?;
+        let task = load_env_task(py, files, instance)?;
         let state_keys = task
             .state
             .iter()
@@ -424,7 +454,7 @@ impl VecEnv {
                 "num_envs must be at least 1",
             ));
         }
-        let task = load_task(py, files, instance)?;
+        let task = load_env_task(py, files, instance)?;
         let states = task.init.repeat(num_envs);
         let actions = task.noop().repeat(num_envs);
         let base = entropy();
@@ -621,17 +651,21 @@ fn fluent_infos<'py>(
             .map_or((f64::NEG_INFINITY, f64::INFINITY), |b| b[i]);
         d.set_item("low", lo)?;
         d.set_item("high", hi)?;
+        // The value as the task stores it (a symbol index for objects and
+        // enum values): what the vector environment's matrices hold.
+        d.set_item("default_value", f.default)?;
         match ty {
             Some(t) => {
                 let values: Vec<&str> = task
                     .members(t)
                     .iter()
-                    .map(|&m| task.symbols[m as usize].as_str())
+                    .map(|&m| bare(&task.symbols[m as usize]))
                     .collect();
-                let default = task
-                    .symbols
-                    .get(f.default as usize)
-                    .map_or("", String::as_str);
+                let default = bare(
+                    task.symbols
+                        .get(f.default as usize)
+                        .map_or("", String::as_str),
+                );
                 d.set_item("default", default)?;
                 d.set_item("values", values)?;
             }
@@ -903,9 +937,9 @@ impl Agent {
             state[i] = match &task.state[i].range {
                 Range::Bool => f64::from(u8::from(v.is_truthy()?)),
                 Range::Int | Range::Real => v.extract::<f64>()?,
-                Range::Object(_) | Range::Enum(_) => {
+                Range::Object(t) | Range::Enum(t) => {
                     let s: String = v.extract()?;
-                    task.symbols.iter().position(|x| *x == s).ok_or_else(|| {
+                    symbol_of(task, task.members(t), &s).ok_or_else(|| {
                         InvalidActionError::new_err(format!("{name}: unknown value {s}"))
                     })? as f64
                 }
@@ -965,6 +999,162 @@ impl<T> OnThisThread<T> {
     }
 }
 
+/// Translates files as `relplan convert` does: PPDDL problems to RDDL
+/// (`to="rddl"`: a domain file and an instance file per problem), or an
+/// RDDL instance (or NDR rule files) to PPDDL (`to="ppddl"`). Returns a
+/// dict of file name to text; nothing is written.
+#[pyfunction]
+#[pyo3(signature = (files, to, instance=None))]
+fn convert(
+    py: Python<'_>,
+    files: Vec<PathBuf>,
+    to: &str,
+    instance: Option<String>,
+) -> PyResult<Vec<(String, String)>> {
+    let lang = match to.to_ascii_lowercase().as_str() {
+        "rddl" => relplan_front::Language::Rddl,
+        "ppddl" | "pddl" => relplan_front::Language::Ppddl,
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "to must be \"rddl\" or \"ppddl\", not {other:?}"
+            )))
+        }
+    };
+    py.detach(|| {
+        relplan_task::load::convert(&files, lang, instance.as_deref(), &Default::default())
+    })
+    .map_err(|e| LoadError::new_err(e.message()))
+}
+
+/// Records `steps` experiences (s, a, s') on an instance into `path` as
+/// JSON lines, the learners' input, as `relplan record` does: with a
+/// baseline policy (`"noop"`, `"random"`, `"random-concurrent"`), or, with
+/// `policy=None`, the thesis's random experiences (a random legal action
+/// from a random state). Returns how many were written.
+#[pyfunction]
+#[pyo3(signature = (files, path, instance=None, steps=1000, policy=None, seed=0))]
+fn record(
+    py: Python<'_>,
+    files: Vec<PathBuf>,
+    path: PathBuf,
+    instance: Option<String>,
+    steps: usize,
+    policy: Option<&str>,
+    seed: u64,
+) -> PyResult<usize> {
+    use relplan_learn::experience;
+    let mut pol = match policy {
+        None => None,
+        Some(name) => Some(relplan_task::sim::policy::by_name(name).ok_or_else(|| {
+            pyo3::exceptions::PyValueError::new_err(format!(
+                "unknown policy {name:?}; the policies are {}",
+                relplan_task::sim::policy::PolicyKind::NAMES.join(", ")
+            ))
+        })?),
+    };
+    let task = load_task(py, files, instance)?;
+    let work = OnThisThread((pol.take(), task));
+    let exps = py
+        .detach(move || {
+            let (mut pol, task) = work.into_inner();
+            match pol.as_mut() {
+                None => experience::record_random(&task, steps, seed, &mut || {}),
+                Some(p) => experience::record_policy(&task, p.as_mut(), steps, seed, &mut || {}),
+            }
+        })
+        .map_err(|e| RelplanError::new_err(e.to_string()))?;
+    experience::write(&path, &exps).map_err(|e| PyOSError::new_err(e.to_string()))?;
+    Ok(exps.len())
+}
+
+/// Learns a model from experiences (JSON lines, as `record` writes them)
+/// as `relplan learn` does, and returns its text: `learner="pasula"`
+/// gives NDR rules (`format="rules"`, or `"ppddl"`, or `"rddl"` written
+/// into the `skeleton` domain's files); `learner="lfit"` (the thesis's
+/// learner) gives an RDDL domain written into `skeleton`'s.
+#[pyfunction]
+#[pyo3(signature = (experiences, learner="pasula", skeleton=None, format="rules", alpha=None))]
+fn learn(
+    py: Python<'_>,
+    experiences: PathBuf,
+    learner: &str,
+    skeleton: Option<Vec<PathBuf>>,
+    format: &str,
+    alpha: Option<f64>,
+) -> PyResult<String> {
+    use relplan_learn::write::RulesFormat;
+    use relplan_learn::{experience, lfit, operators, pasula};
+    let value_err = |m: String| pyo3::exceptions::PyValueError::new_err(m);
+    let exps = experience::read(&experiences).map_err(|e| PyOSError::new_err(e.to_string()))?;
+    let skel = match &skeleton {
+        Some(paths) => Some(
+            relplan_learn::skeleton::Skeleton::from_paths(paths)
+                .map_err(|e| LoadError::new_err(e.to_string()))?,
+        ),
+        None => None,
+    };
+    let header = format!(
+        "Learned by relplan's Python package ({learner}) from {} experiences ({}).",
+        exps.len(),
+        experiences.display()
+    );
+    match learner {
+        "pasula" => {
+            let format = match format {
+                "rules" => RulesFormat::Rules,
+                "ppddl" | "pddl" => RulesFormat::Ppddl,
+                "rddl" => RulesFormat::Rddl,
+                other => {
+                    return Err(value_err(format!(
+                        "format must be \"rules\", \"ppddl\" or \"rddl\", not {other:?}"
+                    )))
+                }
+            };
+            if format == RulesFormat::Rddl && skel.is_none() {
+                return Err(value_err(
+                    "format=\"rddl\" writes the rules into a domain: give skeleton=[its files]"
+                        .into(),
+                ));
+            }
+            let params = pasula::Params {
+                alpha: alpha.unwrap_or(pasula::Params::default().alpha),
+                ..pasula::Params::default()
+            };
+            let learned = py
+                .detach(|| pasula::learn(&exps, &params, &mut |_, _| {}))
+                .map_err(|e| RelplanError::new_err(e.to_string()))?;
+            relplan_learn::write::rules_text(
+                &learned.rules,
+                format,
+                "learned",
+                skel.as_ref(),
+                &header,
+            )
+            .map_err(|e| RelplanError::new_err(e.to_string()))
+        }
+        "lfit" | "thesis" => {
+            let Some(skel) = skel else {
+                return Err(value_err(
+                    "the lfit learner writes an RDDL domain: give skeleton=[its domain file]"
+                        .into(),
+                ));
+            };
+            let params = lfit::Params {
+                alpha: alpha.unwrap_or(lfit::Params::default().alpha),
+                ..Default::default()
+            };
+            let (learned, ground) = py
+                .detach(|| lfit::learn(&exps, &skel, &params, &mut |_, _| {}))
+                .map_err(|e| RelplanError::new_err(e.to_string()))?;
+            operators::to_rddl(&skel, &ground, &learned.operators, &header)
+                .map_err(|e| RelplanError::new_err(e.to_string()))
+        }
+        other => Err(value_err(format!(
+            "learner must be \"pasula\" or \"lfit\", not {other:?}"
+        ))),
+    }
+}
+
 /// The names of relplan's planners.
 #[pyfunction]
 fn planners() -> Vec<&'static str> {
@@ -981,6 +1171,9 @@ fn _relplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
+    m.add_function(wrap_pyfunction!(convert, m)?)?;
+    m.add_function(wrap_pyfunction!(record, m)?)?;
+    m.add_function(wrap_pyfunction!(learn, m)?)?;
     let py = m.py();
     m.add("RelplanError", py.get_type::<RelplanError>())?;
     m.add("LoadError", py.get_type::<LoadError>())?;

@@ -104,3 +104,43 @@ def test_the_readme_example_runs():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip(), "the example prints nothing"
+
+
+def test_convert_translates_a_ppddl_problem_that_then_runs(corpus, tmp_path):
+    d = corpus / "ppddl/ippc2008/ex-blocksworld"
+    files = relplan.convert([d / "domain.pddl", d / "p01.pddl"], to="rddl")
+    assert len(files) == 2 and all(name.endswith(".rddl") for name in files)
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    env = relplan.make(str(tmp_path))
+    obs, _ = env.reset(seed=1)
+    assert obs and env.horizon
+    # Its interm fluents have no PPDDL form: an error that says so.
+    with pytest.raises(relplan.LoadError, match="interm"):
+        relplan.convert(tmp_path, to="ppddl")
+    t = REPO / "domains/triangle-tireworld"
+    back = relplan.convert([t / "domain.rddl", t / "instance1.rddl"], to="ppddl")
+    (name, text), = back.items()
+    assert name.endswith(".ppddl") and "(define" in text
+    with pytest.raises(ValueError):
+        relplan.convert(tmp_path, to="xml")
+
+
+def test_record_then_learn_with_both_learners(tmp_path):
+    """Experiences recorded on the bundled Triangle Tireworld, then learned
+    into rules (pasula) and into an RDDL domain (lfit) that checks clean."""
+    exp = tmp_path / "exp.jsonl"
+    n = relplan.record(str(REPO / "domains/triangle-tireworld"), "triangle_tireworld_1", path=exp, steps=300, seed=1)
+    assert n == 300 and len(exp.read_text().splitlines()) == 300
+    rules = relplan.learn(exp, learner="pasula")
+    assert "ACTION" in rules or "action" in rules.lower()
+    domain = REPO / "domains/triangle-tireworld/domain.rddl"
+    text = relplan.learn(exp, learner="lfit", skeleton=domain)
+    out = tmp_path / "learned.rddl"
+    out.write_text(text)
+    inst = REPO / "domains/triangle-tireworld/instance1.rddl"
+    assert [d for d in relplan.check([out, inst]) if d.severity == "error"] == []
+    with pytest.raises(ValueError, match="skeleton"):
+        relplan.learn(exp, learner="lfit")
+    with pytest.raises(ValueError, match="policy"):
+        relplan.record(str(REPO / "domains/triangle-tireworld"), "triangle_tireworld_1", path=exp, policy="nope")

@@ -18,6 +18,11 @@ IPPC_2011_2014 = sorted(
     for d in (CORPUS / "rddl" / year).glob("*/mdp")
     if (d / "instance1.rddl").exists()
 )
+IPPC_2018 = sorted(
+    (d / "domain.rddl", d / "instance1.rddl")
+    for d in list((CORPUS / "rddl-newer" / "ippc2018").glob("*")) + list((CORPUS / "rddl-newer" / "ippc2018").glob("*/p1"))
+    if (d / "instance1.rddl").exists()
+)
 IPPC_2023 = sorted(
     (d / "domain.rddl", d / "instance1.rddl")
     for d in (CORPUS / "rddl-newer" / "ippc2023").glob("*")
@@ -36,6 +41,7 @@ def both(domain, instance, **kw):
 
 def test_the_corpus_is_there():
     assert len(IPPC_2011_2014) >= 12, IPPC_2011_2014
+    assert len(IPPC_2018) == 8, IPPC_2018
     assert len(IPPC_2023) == 8, IPPC_2023
 
 
@@ -43,11 +49,11 @@ def _id(p):
     # ippc2011-sysadmin, ippc2023-hvac; the instance file's id is empty.
     if p.name != "domain.rddl":
         return "1"
-    d = p.parent.parent if p.parent.name == "mdp" else p.parent
+    d = p.parent.parent if p.parent.name in ("mdp", "p1") else p.parent
     return f"{d.parent.name}-{d.name}"
 
 
-@pytest.mark.parametrize("domain,instance", IPPC_2011_2014 + IPPC_2023, ids=_id)
+@pytest.mark.parametrize("domain,instance", IPPC_2011_2014 + IPPC_2018 + IPPC_2023, ids=_id)
 def test_spaces_and_keys_equal_pyrddlgyms(domain, instance):
     theirs, ours = both(domain, instance)
     if theirs is None:

@@ -113,6 +113,15 @@ fn names_of(report: &SetReport) -> Vec<&str> {
 
 /// Checks the files and grounds the named instance (or the only one).
 pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, LoadError> {
+    load_with(paths, instance, &ground::GroundOptions::default())
+}
+
+/// [`load`] with grounding options.
+pub fn load_with(
+    paths: &[PathBuf],
+    instance: Option<&str>,
+    opts: &ground::GroundOptions,
+) -> Result<GroundTask, LoadError> {
     let report = checked(paths, "ground")?;
     let names = names_of(&report);
     let n_rddl = report.model.instances.len();
@@ -138,9 +147,9 @@ pub fn load(paths: &[PathBuf], instance: Option<&str>) -> Result<GroundTask, Loa
     if index >= n_rddl {
         let m = &report.ppddl.problems[index - n_rddl];
         let (_, rddl) = ppddl_to_rddl(m, &Default::default(), &report.sources)?;
-        return ground_report(&rddl, 0);
+        return ground_report_with(&rddl, 0, opts);
     }
-    ground_report(&report, index)
+    ground_report_with(&report, index, opts)
 }
 
 /// Translates a checked PPDDL problem to RDDL and checks the result with
@@ -174,8 +183,16 @@ pub fn ppddl_to_rddl(
 }
 
 fn ground_report(report: &SetReport, index: usize) -> Result<GroundTask, LoadError> {
+    ground_report_with(report, index, &ground::GroundOptions::default())
+}
+
+fn ground_report_with(
+    report: &SetReport,
+    index: usize,
+    opts: &ground::GroundOptions,
+) -> Result<GroundTask, LoadError> {
     let t = std::time::Instant::now();
-    let task = ground::ground(&report.model, index).map_err(|ds| {
+    let task = ground::ground_with(&report.model, index, opts).map_err(|ds| {
         let mut msg = String::new();
         for d in &ds {
             msg.push_str(&diag::render(d, &report.sources, false));

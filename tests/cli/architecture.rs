@@ -22,6 +22,7 @@ fn quoted(text: &str) -> Vec<String> {
 fn every_path_the_map_and_the_docs_name_exists() {
     let tops = [
         "src/", "server/", "client/", "benches/", "grammar/", "tests/", "docs/", "domains/",
+        "python/",
     ];
     let mut missing = Vec::new();
     let mut n = 0;

@@ -11,5 +11,5 @@ pub mod dbn;
 mod task;
 
 pub(crate) use compile::arg_pick;
-pub use compile::ground;
+pub use compile::{ground, ground_with, GroundOptions};
 pub use task::*;

@@ -40,6 +40,32 @@ use std::collections::{BTreeSet, HashMap};
 
 /// Grounds one instance of a checked model. The model must have no errors.
 pub fn ground(model: &Model, instance: usize) -> Result<GroundTask, Vec<Diagnostic>> {
+    ground_with(model, instance, &GroundOptions::default())
+}
+
+/// How to ground.
+#[derive(Clone, Debug)]
+pub struct GroundOptions {
+    /// Remove the actions the preconditions forbid in every state (they
+    /// are listed in `pruned_actions`). Off for an environment that must
+    /// offer every ground action, as pyRDDLGym's action spaces do.
+    pub prune_actions: bool,
+}
+
+impl Default for GroundOptions {
+    fn default() -> GroundOptions {
+        GroundOptions {
+            prune_actions: true,
+        }
+    }
+}
+
+/// [`ground`] with options.
+pub fn ground_with(
+    model: &Model,
+    instance: usize,
+    opts: &GroundOptions,
+) -> Result<GroundTask, Vec<Diagnostic>> {
     let im = &model.instances[instance];
     let Some(di) = im.domain else {
         return Err(vec![Diagnostic::new(
@@ -51,6 +77,7 @@ pub fn ground(model: &Model, instance: usize) -> Result<GroundTask, Vec<Diagnost
     let dm = &model.domains[di];
     let nf = im.non_fluents.map(|i| &model.non_fluents[i]);
     let mut g = Grounder::new(dm, im, nf.map(|n| n.values.as_slice()).unwrap_or(&[]));
+    g.prune_actions = opts.prune_actions;
     let task = g.run();
     if g.errors.is_empty() {
         Ok(task)
@@ -115,6 +142,8 @@ struct Grounder<'a> {
     /// and the reward, not in constraints or the termination condition,
     /// which are evaluated without computing interm fluents.
     allow_hoist: bool,
+    /// See [`GroundOptions::prune_actions`].
+    prune_actions: bool,
 }
 
 impl<'a> Grounder<'a> {
@@ -151,6 +180,7 @@ impl<'a> Grounder<'a> {
             hoisted: Vec::new(),
             hoisted_memo: Default::default(),
             allow_hoist: true,
+            prune_actions: true,
         };
         for (ti, t) in dm.types.iter().enumerate() {
             let names: Vec<String> = match &t.kind {

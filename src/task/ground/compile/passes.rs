@@ -292,7 +292,8 @@ impl<'a> Grounder<'a> {
                 for c in conjuncts {
                     if let G::Not(x) = c {
                         if let G::Action(k) = **x {
-                            if self.actions[k as usize].range == Range::Bool
+                            if self.prune_actions
+                                && self.actions[k as usize].range == Range::Bool
                                 && noop[k as usize] == 0.0
                                 && pruned.insert(k)
                             {
