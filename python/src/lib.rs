@@ -409,16 +409,95 @@ impl Env {
     }
 }
 
+/// The simulators of a vector environment, one per stepping thread.
+struct Sims<'t>(Vec<Simulator<'t>>);
+
+self_cell::self_cell!(
+    /// A task and the simulators that read it.
+    struct VecLoaded {
+        owner: GroundTask,
+        #[not_covariant]
+        dependent: Sims,
+    }
+);
+
+/// Lets one simulator and its copies' slices into a thread of the pool.
+/// A simulator is not `Send` because its step plan holds raw pointers into
+/// its own tables (which move with it, and are only read), and nothing in
+/// a sampling step touches thread-local state (only the enumeration mode
+/// planners use does); the parallel iterator returns only once every job
+/// is done, and each job has its own simulator and disjoint slices.
+struct ToThread<T>(T);
+
+// SAFETY: see above.
+unsafe impl<T> Send for ToThread<T> {}
+
+impl<T> ToThread<T> {
+    fn into_inner(self) -> T {
+        self.0
+    }
+}
+
+/// Steps the copies of one chunk (see [`VecEnv::step`]).
+#[allow(clippy::too_many_arguments)]
+fn step_copies(
+    task: &GroundTask,
+    sim: &mut Simulator<'_>,
+    states: &mut [f64],
+    actions: &[f64],
+    rngs: &mut [SimRng],
+    t: &mut [u64],
+    ended: &mut [bool],
+    rewards: &mut [f64],
+    term: &mut [u8],
+    trunc: &mut [u8],
+) -> Result<(), String> {
+    let ns = task.state.len();
+    let na = task.actions.len();
+    for i in 0..rngs.len() {
+        let state = &mut states[i * ns..(i + 1) * ns];
+        if ended[i] {
+            state.copy_from_slice(&task.init);
+            t[i] = 0;
+            ended[i] = false;
+            continue;
+        }
+        let acts = &actions[i * na..(i + 1) * na];
+        rewards[i] = sim
+            .step(state, acts, &mut rngs[i])
+            .map_err(|e| e.to_string())?;
+        state.copy_from_slice(&sim.next);
+        let done_t = task
+            .terminate_when
+            .as_ref()
+            .is_some_and(|c| sim.evaluate(&c.ops, state) != 0.0);
+        t[i] += 1;
+        let done_h =
+            sim.check_invariants(state).is_err() || task.horizon.is_some_and(|h| t[i] >= h);
+        term[i] = u8::from(done_t);
+        trunc[i] = u8::from(done_h);
+        ended[i] = done_t || done_h;
+    }
+    Ok(())
+}
+
+/// Copies per stepping thread below which one thread steps them all
+/// (handing work to the pool costs about what stepping a few dozen copies
+/// does).
+const COPIES_PER_THREAD: usize = 64;
+
 /// `num_envs` copies of one instance stepped together (the Rust side of
 /// `relplan.RDDLVecEnv`). States and actions cross as flat buffers of
 /// little-endian f64 (`bytes`), one row per copy, which numpy reads with
 /// `frombuffer` (so the package needs no array crate for this). Each copy
 /// has its own random stream; a copy whose episode ended is reset by the
 /// next `step` (Gymnasium's next-step autoreset), which then ignores its
-/// actions and reports reward 0.
+/// actions and reports reward 0. The copies are stepped on up to as many
+/// threads as there are cores (one per 64 copies), each with a simulator of
+/// its own; the results do not depend on the number of threads.
 #[pyclass(unsendable, module = "relplan._relplan")]
 pub struct VecEnv {
-    loaded: Loaded,
+    loaded: VecLoaded,
     n: usize,
     states: Vec<f64>,
     actions: Vec<f64>,
@@ -459,7 +538,11 @@ impl VecEnv {
         let actions = task.noop().repeat(num_envs);
         let base = entropy();
         Ok(VecEnv {
-            loaded: Loaded::new(task, |t| Simulator::new(t)),
+            loaded: VecLoaded::new(task, |t| {
+                let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+                let threads = cores.min(num_envs.div_ceil(COPIES_PER_THREAD)).max(1);
+                Sims((0..threads).map(|_| Simulator::new(t)).collect())
+            }),
             n: num_envs,
             states,
             actions,
@@ -553,19 +636,13 @@ impl VecEnv {
         let count_non_bool = *count_non_bool;
         py.detach(move || -> Result<(), String> {
             let (loaded, states, actions, rngs, t, ended, rewards, term, trunc) = work.into_inner();
-            loaded.with_dependent_mut(|task, sim| {
+            loaded.with_dependent_mut(|task, sims| {
                 let ns = task.state.len();
                 let na = task.actions.len();
-                for i in 0..n {
-                    let state = &mut states[i * ns..(i + 1) * ns];
-                    if ended[i] {
-                        state.copy_from_slice(&task.init);
-                        t[i] = 0;
-                        ended[i] = false;
-                        continue;
-                    }
-                    let acts = &actions[i * na..(i + 1) * na];
-                    if let Some(max) = task.max_nondef_actions {
+                // Every copy's actions are checked before any copy steps, so
+                // a refused step changes nothing.
+                if let Some(max) = task.max_nondef_actions {
+                    for (i, acts) in actions.chunks_exact(na.max(1)).enumerate().take(n) {
                         let set = acts
                             .iter()
                             .zip(&task.actions)
@@ -579,22 +656,45 @@ impl VecEnv {
                             ));
                         }
                     }
-                    rewards[i] = sim
-                        .step(state, acts, &mut rngs[i])
-                        .map_err(|e| e.to_string())?;
-                    state.copy_from_slice(&sim.next);
-                    let done_t = task
-                        .terminate_when
-                        .as_ref()
-                        .is_some_and(|c| sim.evaluate(&c.ops, state) != 0.0);
-                    t[i] += 1;
-                    let done_h = sim.check_invariants(state).is_err()
-                        || task.horizon.is_some_and(|h| t[i] >= h);
-                    term[i] = u8::from(done_t);
-                    trunc[i] = u8::from(done_h);
-                    ended[i] = done_t || done_h;
                 }
-                Ok(())
+                // The copies in as many contiguous chunks as there are
+                // simulators, one thread each.
+                let per = n.div_ceil(sims.0.len());
+                let chunks = sims
+                    .0
+                    .iter_mut()
+                    .zip(states.chunks_mut(per * ns.max(1)))
+                    .zip(actions.chunks(per * na.max(1)))
+                    .zip(rngs.chunks_mut(per))
+                    .zip(t.chunks_mut(per))
+                    .zip(ended.chunks_mut(per))
+                    .zip(rewards.chunks_mut(per))
+                    .zip(term.chunks_mut(per))
+                    .zip(trunc.chunks_mut(per));
+                // rayon's pool keeps its threads between steps (a thread
+                // started per step would cost as much as the step).
+                let jobs: Vec<_> = chunks
+                    .map(|((((((((sim, st), ac), rg), tt), en), rw), te), tr)| {
+                        ToThread((sim, st, ac, rg, tt, en, rw, te, tr))
+                    })
+                    .collect();
+                let mut results: Vec<Result<(), String>> = Vec::new();
+                if jobs.len() == 1 {
+                    for job in jobs {
+                        let (sim, st, ac, rg, tt, en, rw, te, tr) = job.into_inner();
+                        results.push(step_copies(task, sim, st, ac, rg, tt, en, rw, te, tr));
+                    }
+                } else {
+                    use rayon::prelude::*;
+                    results = jobs
+                        .into_par_iter()
+                        .map(|job| {
+                            let (sim, st, ac, rg, tt, en, rw, te, tr) = job.into_inner();
+                            step_copies(task, sim, st, ac, rg, tt, en, rw, te, tr)
+                        })
+                        .collect();
+                }
+                results.into_iter().collect::<Result<(), String>>()
             })
         })
         .map_err(InvalidActionError::new_err)?;

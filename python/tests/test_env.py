@@ -201,16 +201,19 @@ def test_names_from_rddlrepository():
     assert "reboot___c1" in env.action_space.keys()
 
 
-def test_the_vector_env_steps_like_single_envs():
+@pytest.mark.parametrize("n", [4, 130])
+def test_the_vector_env_steps_like_single_envs(n):
     """Copy i of a vector environment seeded with s is the single
-    environment seeded with s + i, step for step."""
+    environment seeded with s + i, step for step (130 copies are stepped
+    on two threads where there are two cores; the copies checked sit on
+    both sides of the split)."""
     d = CORPUS / "rddl/ippc2011/sysadmin/mdp"
     files = (str(d / "domain.rddl"), str(d / "instance1.rddl"))
-    n = 4
     vec = relplan.make_vec(*files, num_envs=n)
-    singles = [relplan.make(*files) for _ in range(n)]
+    watched = sorted({0, 1, n // 2 - 1, n // 2, n // 2 + 1, n - 1})
+    singles = {i: relplan.make(*files) for i in watched}
     obs, _ = vec.reset(seed=20)
-    for i, env in enumerate(singles):
+    for i, env in singles.items():
         o, _ = env.reset(seed=20 + i)
         assert [bool(v) for v in o.values()] == [bool(obs[k][i]) for k in o]
     rng = np.random.default_rng(1)
@@ -219,7 +222,7 @@ def test_the_vector_env_steps_like_single_envs():
         which = rng.integers(-1, len(keys), size=n)
         acts = {k: np.array([1.0 if which[i] == j else 0.0 for i in range(n)]) for j, k in enumerate(keys)}
         obs, rew, term, trunc, _ = vec.step(acts)
-        for i, env in enumerate(singles):
+        for i, env in singles.items():
             a = {keys[which[i]]: True} if which[i] >= 0 else {}
             o, r, te, tr, _ = env.step(a)
             assert r == rew[i], (t, i)
@@ -238,7 +241,16 @@ def test_the_vector_env_checks_its_actions():
     vec = relplan.make_vec(str(d / "domain.rddl"), str(d / "instance1.rddl"), num_envs=2)
     vec.reset(seed=1)
     with pytest.raises(relplan.InvalidActionError, match="at most 1"):
-        vec.step({"reboot___c1": [1, 1], "reboot___c2": [1, 0]})
+        vec.step({"reboot___c1": [0, 1], "reboot___c2": [0, 1]})
+    # A refused step steps no copy: what follows is what a twin that was
+    # never refused does.
+    twin = relplan.make_vec(str(d / "domain.rddl"), str(d / "instance1.rddl"), num_envs=2)
+    twin.reset(seed=1)
+    for _ in range(5):
+        a = vec.step({})
+        b = twin.step({})
+        assert (vec.observation_matrix() == twin.observation_matrix()).all()
+        assert (a[1] == b[1]).all()
     with pytest.raises(relplan.InvalidActionError, match="not an action"):
         vec.step({"nope": [1, 1]})
     with pytest.raises(relplan.InvalidActionError, match="expected"):
