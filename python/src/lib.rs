@@ -317,7 +317,9 @@ impl Env {
             ));
         }
         let task = self.loaded.borrow_owner();
-        self.actions.copy_from_slice(&task.noop());
+        for (a, f) in self.actions.iter_mut().zip(&task.actions) {
+            *a = f.default;
+        }
         for (k, v) in actions.iter() {
             let name: String = k.extract()?;
             let Some(&i) = self.action_index.get(&name) else {
@@ -436,6 +438,27 @@ impl<T> ToThread<T> {
     fn into_inner(self) -> T {
         self.0
     }
+}
+
+/// `v` (n rows of `row` values) in chunks of `per` rows: as many chunks as
+/// there are groups of copies, empty ones too when a row is empty (slice
+/// `chunks` would give none and drop the copies).
+fn rows_mut<T>(v: &mut [T], row: usize, per: usize, n: usize) -> Vec<&mut [T]> {
+    let mut out = Vec::with_capacity(n.div_ceil(per));
+    let mut rest = v;
+    for k in 0..n.div_ceil(per) {
+        let take = (per.min(n - k * per)) * row;
+        let (head, tail) = rest.split_at_mut(take);
+        out.push(head);
+        rest = tail;
+    }
+    out
+}
+
+fn rows<T>(v: &[T], row: usize, per: usize, n: usize) -> Vec<&[T]> {
+    (0..n.div_ceil(per))
+        .map(|k| &v[k * per * row..(per * (k + 1)).min(n) * row])
+        .collect()
 }
 
 /// Steps the copies of one chunk (see [`VecEnv::step`]).
@@ -663,8 +686,8 @@ impl VecEnv {
                 let chunks = sims
                     .0
                     .iter_mut()
-                    .zip(states.chunks_mut(per * ns.max(1)))
-                    .zip(actions.chunks(per * na.max(1)))
+                    .zip(rows_mut(states, ns, per, n))
+                    .zip(rows(actions, na, per, n))
                     .zip(rngs.chunks_mut(per))
                     .zip(t.chunks_mut(per))
                     .zip(ended.chunks_mut(per))

@@ -255,3 +255,62 @@ def test_the_vector_env_checks_its_actions():
         vec.step({"nope": [1, 1]})
     with pytest.raises(relplan.InvalidActionError, match="expected"):
         vec.step_matrix(np.zeros((3, len(vec.action_keys))))
+
+
+def test_the_vector_env_steps_a_task_without_actions(tmp_path):
+    """No action fluents: every copy still steps (on both threads)."""
+    f = tmp_path / "counter.rddl"
+    f.write_text(
+        """
+        domain counter {
+            pvariables { x : { state-fluent, int, default = 0 }; };
+            cpfs { x' = x + 1; };
+            reward = x;
+        }
+        instance counter1 { domain = counter; horizon = 3; discount = 1.0; }
+        """
+    )
+    vec = relplan.make_vec(str(f), num_envs=130)
+    vec.reset(seed=1)
+    for t in range(3):
+        states, rew, term, trunc = vec.step_matrix(np.zeros((130, 0)))
+        assert (rew == t).all(), (t, rew[:3], rew[-3:])
+        assert (states[:, 0] == t + 1).all()
+    assert trunc.all()
+
+
+@pytest.mark.parametrize(
+    "folder,action",
+    [
+        ("rddl/ippc2011/sysadmin/mdp", {"reboot___c2": True}),
+        ("rddl/ippc2011/elevators/mdp", {"move-current-dir___e0": True}),
+        ("rddl-newer/ippc2023/reservoir", {"release___t1": 20.0}),
+    ],
+    ids=["sysadmin1", "elevators1", "reservoir1"],
+)
+def test_the_next_state_distribution_is_pyrddlgyms(folder, action):
+    """From the initial state under a fixed action, the next state's
+    distribution: each fluent's mean over 1,500 draws agrees with
+    pyRDDLGym's within 4 standard errors of the difference."""
+    d = CORPUS / folder
+    theirs, ours = both(d / "domain.rddl", d / "instance1.rddl")
+    n = 1500
+
+    def draws(env, seed):
+        rows = []
+        env.reset(seed=seed)
+        for _ in range(n):
+            env.reset()
+            obs, *_ = env.step(action)
+            rows.append([float(v) for v in obs.values()])
+        return np.array(rows)
+
+    a, b = draws(ours, 1), draws(theirs, 2)
+    assert a.shape == b.shape
+    se = np.sqrt(a.var(axis=0, ddof=1) / n + b.var(axis=0, ddof=1) / n)
+    diff = np.abs(a.mean(axis=0) - b.mean(axis=0))
+    keys = list(ours.observation_space.keys())
+    bad = [(keys[j], a[:, j].mean(), b[:, j].mean()) for j in np.flatnonzero(diff > 4 * se + 1e-9)]
+    assert not bad, bad
+    # Something in it is random (the test would be empty otherwise).
+    assert (se > 0).any()
