@@ -87,6 +87,25 @@ class Env:
     def done(self) -> bool: ...
     def task(self) -> Task: ...
 
+class VecEnv:
+    """num_envs copies of an instance stepped together (wrapped by relplan.RDDLVecEnv).
+    States and actions cross as bytes of little-endian float64, one row per copy."""
+
+    def __init__(
+        self,
+        files: Sequence[str],
+        instance: Optional[str] = None,
+        num_envs: int = 1,
+        enforce_action_count_non_bool: bool = True,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    def reset(self, seed: Optional[int] = None) -> bytes:
+        """Resets every copy (copy i seeded with seed + i); returns the states."""
+    def step(self, actions: bytes) -> Tuple[bytes, bytes, bytes, bytes]:
+        """One step of every copy: (states, rewards, terminated, truncated)."""
+    def task(self) -> Task: ...
+
 class Agent:
     """A relplan planner as an agent (wrapped by the classes of relplan.agents)."""
 

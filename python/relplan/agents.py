@@ -102,7 +102,9 @@ class Agent:
             total, discount = 0.0, 1.0
             self.reset()
             state, _ = env.reset(seed=seed)
-            for _ in range(env.horizon):
+            # An instance without a fixed horizon runs until it terminates.
+            steps = env.horizon if env.horizon is not None else 1 << 62
+            for _ in range(steps):
                 action = self.sample_action(state)
                 state, reward, terminated, truncated, _ = env.step(action)
                 total += reward * discount

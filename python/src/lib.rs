@@ -20,27 +20,27 @@ use relplan_task::ground::{GroundTask, Range};
 use relplan_task::sim::policy::Policy;
 use relplan_task::sim::{rng, SimRng, Simulator};
 
-create_exception!(_relplan, RelplanError, PyException, "An error of relplan.");
+create_exception!(relplan, RelplanError, PyException, "An error of relplan.");
 create_exception!(
-    _relplan,
+    relplan,
     LoadError,
     RelplanError,
     "The files could not be read, checked or grounded (the message has the diagnostics)."
 );
 create_exception!(
-    _relplan,
+    relplan,
     InvalidActionError,
     RelplanError,
     "An action the environment cannot take: an unknown name, a value outside its range, or more non-default actions than max-nondef-actions allows."
 );
 create_exception!(
-    _relplan,
+    relplan,
     PreconditionError,
     RelplanError,
     "An action precondition or state-action constraint is violated (checked when enforce_action_constraints is on)."
 );
 create_exception!(
-    _relplan,
+    relplan,
     EpisodeEndedError,
     RelplanError,
     "step() was called after the episode ended; call reset() first."

@@ -144,3 +144,9 @@ def test_record_then_learn_with_both_learners(tmp_path):
         relplan.learn(exp, learner="lfit")
     with pytest.raises(ValueError, match="policy"):
         relplan.record(str(REPO / "domains/triangle-tireworld"), "triangle_tireworld_1", path=exp, policy="nope")
+
+
+def test_errors_are_relplans_exceptions():
+    for e in (relplan.LoadError, relplan.InvalidActionError, relplan.PreconditionError, relplan.EpisodeEndedError):
+        assert issubclass(e, relplan.RelplanError) and issubclass(e, Exception)
+        assert e.__module__ == "relplan", e.__module__
