@@ -920,3 +920,57 @@ fn succeeded(o: &Output) {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// A path with nothing to check is an error (exit 3), so that a mistyped
+/// path cannot pass a CI check.
+#[test]
+fn a_folder_with_nothing_to_check_is_an_error() {
+    let dir = crate::common::tmp("empty-check");
+    let o = rddl_check(&[p(dir.path())]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("nothing to check"), "{err}");
+    assert_eq!(relplan(&["check", p(dir.path())]).status.code(), Some(3));
+}
+
+/// `convert --to ppddl` without `-o` writes each file's name in a PPDDL
+/// comment, so the output reads back as PPDDL.
+#[test]
+fn converted_ppddl_on_stdout_is_ppddl() {
+    let d = crate::common::corpus("rddl/ippc2011/sysadmin/mdp");
+    let o = relplan(&[
+        "convert",
+        p(&d.join("domain.rddl")),
+        p(&d.join("instance1.rddl")),
+        "--to",
+        "ppddl",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = stdout(&o);
+    assert!(
+        text.starts_with(";; ---- "),
+        "{}",
+        &text[..text.len().min(80)]
+    );
+    let dir = crate::common::tmp("converted-ppddl");
+    let f = dir.path().join("x.ppddl");
+    std::fs::write(&f, &text).unwrap();
+    let check = rddl_check(&[p(&f)]);
+    assert_eq!(check.status.code(), Some(0), "{}", stdout(&check));
+}
+
+/// A results log none of whose lines is a round record is an error.
+#[test]
+fn a_results_log_with_no_readable_line_is_an_error() {
+    let dir = crate::common::tmp("junk-log");
+    let f = dir.path().join("junk.jsonl");
+    std::fs::write(&f, "junk\n{\"not\": \"a round\"}\n").unwrap();
+    let o = relplan(&["results", p(&f)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("none of its 2 line"));
+}

@@ -76,6 +76,19 @@ pub fn run(args: &CheckArgs, out: &mut dyn Write) -> i32 {
             return exit::USAGE;
         }
     };
+    if sets.is_empty() {
+        // A mistyped path must not pass a CI check.
+        eprintln!(
+            "error: nothing to check: {} hold{} no RDDL or PPDDL file",
+            args.paths
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            if args.paths.len() == 1 { "s" } else { "" }
+        );
+        return exit::USAGE;
+    }
     let opts = CheckOptions {
         warnings: !args.no_warnings,
     };

@@ -49,7 +49,11 @@ pub fn run(args: ConvertArgs) -> CliResult {
         None => {
             let mut all = String::new();
             for (name, text) in &files {
-                all.push_str(&format!("// ---- {name}\n{text}\n"));
+                // Each file's name in a comment of its own language: `;`
+                // starts a PPDDL comment, `//` an RDDL one.
+                let ppddl = name.ends_with(".ppddl") || name.ends_with(".pddl");
+                let mark = if ppddl { ";;" } else { "//" };
+                all.push_str(&format!("{mark} ---- {name}\n{text}\n"));
             }
             write_output(None, &all)?;
         }

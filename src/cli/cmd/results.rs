@@ -14,6 +14,12 @@ pub struct ResultsArgs {
 pub fn run(args: ResultsArgs) -> CliResult {
     let (records, bad) = relplan_server::read_log(&args.log)
         .with_context(|| format!("reading {}", args.log.display()))?;
+    if records.is_empty() && bad > 0 {
+        return Err(crate::error::CliError::Input(format!(
+            "{}: none of its {bad} line(s) is a round record of `relplan serve --log`",
+            args.log.display()
+        )));
+    }
     print!("{}", summarize(&records));
     if bad > 0 {
         println!("({bad} line(s) of the log could not be read)");
