@@ -59,7 +59,7 @@ pub const GENERATORS: &[(&str, &str)] = &[
     ),
     (
         "cranfield",
-        "unused; --variant chooses base, det, exp4-peg, exp4-separator, exp5 or fasten",
+        "unused; without --variant the base assembly, with it det, noisy, exp4-peg, exp4-separator, exp5 or fasten",
     ),
     (
         "table-clearing",

@@ -974,3 +974,73 @@ fn a_results_log_with_no_readable_line_is_an_error() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("none of its 2 line"));
 }
+
+/// `plan` refuses a POMDP as `connect` does (its planners read the state,
+/// which a POMDP hides), with exit 11.
+#[test]
+fn plan_refuses_a_pomdp() {
+    let d = crate::common::corpus("rddl/ippc2011/sysadmin/pomdp");
+    let o = relplan(&[
+        "plan",
+        p(&d),
+        "--instance",
+        "sysadmin_inst_pomdp__1",
+        "--planner",
+        "noop",
+        "--rounds",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(11));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("partially observable"));
+}
+
+/// The examples `convert --help` gives run, and every variant
+/// `generate --list` offers is one `generate` accepts.
+#[test]
+fn help_examples_and_listed_variants_work() {
+    let help = stdout(&relplan(&["convert", "--help"]));
+    let examples: Vec<&str> = help
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("relplan convert "))
+        .collect();
+    assert!(examples.len() >= 2, "{help}");
+    let dir = crate::common::tmp("convert-examples");
+    for e in examples {
+        let mut args: Vec<String> = std::iter::once("convert".to_string())
+            .chain(e.split_whitespace().map(String::from))
+            .collect();
+        // Write into a temporary folder instead of out/.
+        if let Some(i) = args.iter().position(|a| a == "-o") {
+            args[i + 1] = dir.path().to_string_lossy().into_owned();
+        }
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = relplan(&a);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{e}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let list = stdout(&relplan(&["generate", "--list"]));
+    let line = list
+        .lines()
+        .find(|l| l.starts_with("cranfield"))
+        .expect("cranfield in the list");
+    let offered = line.rsplit("with it ").next().unwrap();
+    let names: Vec<&str> = offered
+        .split([',', ' '])
+        .filter(|w| !w.is_empty() && *w != "or")
+        .collect();
+    assert!(names.len() >= 6, "{names:?}");
+    for v in names {
+        let out = dir.path().join(format!("cranfield-{v}.rddl"));
+        let o = relplan(&["generate", "cranfield", "--variant", v, "-o", p(&out)]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "variant {v}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}

@@ -87,7 +87,7 @@ pub enum Command {
     /// The output is checked by the front end of its language before it is
     /// written. Without -o, everything goes to standard output.
     #[command(
-        after_help = "Examples:\n  relplan convert ../shared/corpus/ppddl/ippc2008/triangle-tireworld --instance triangle-tire-1 --to rddl -o out/\n  relplan convert ../shared/corpus/rddl/ippc2011/sysadmin/mdp/domain.rddl ../shared/corpus/rddl/ippc2011/sysadmin/mdp/instance1.rddl --to ppddl"
+        after_help = "Examples:\n  relplan convert ../shared/corpus/ppddl/ippc2008/triangle-tireworld --instance p01 --to rddl -o out/\n  relplan convert ../shared/corpus/rddl/ippc2011/sysadmin/mdp/domain.rddl ../shared/corpus/rddl/ippc2011/sysadmin/mdp/instance1.rddl --to ppddl"
     )]
     Convert(convert::ConvertArgs),
     /// Generate instances of the bundled domains (domains/), of any size.

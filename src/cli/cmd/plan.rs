@@ -19,8 +19,10 @@ pub struct PlanArgs {
     pub planner: PlannerKind,
     #[command(flatten)]
     pub search: SearchArgs,
+    /// How many rounds (episodes) to play.
     #[arg(long, default_value_t = 30)]
     pub rounds: usize,
+    /// The random seed: the same seed gives the same run.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Print one JSON object instead of a table.
@@ -42,6 +44,14 @@ pub struct PlanArgs {
 pub fn run(args: PlanArgs) -> CliResult {
     let config = args.search.config()?;
     let task = args.task.load()?;
+    if !task.observs.is_empty() {
+        // The planners read the state, which a POMDP hides: planning on it
+        // would be planning with knowledge the agent does not have.
+        return Err(CliError::Planner(format!(
+            "{} is partially observable (it has observation fluents); relplan's planners plan from the state, which a POMDP hides, so `plan` refuses it as `connect` does",
+            task.instance
+        )));
+    }
     let mut policy = relplan_plan::build(args.planner, &task, &config)?;
     let mut regret = if args.regret {
         let vi =

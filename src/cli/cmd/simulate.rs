@@ -12,8 +12,10 @@ pub struct SimulateArgs {
     /// The policy.
     #[arg(long, value_enum, default_value_t = PolicyKind::Noop)]
     pub policy: PolicyKind,
+    /// How many rounds (episodes) to run.
     #[arg(long, default_value_t = 30)]
     pub rounds: usize,
+    /// The random seed: the same seed gives the same run.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Print one JSON object instead of a table.
