@@ -1044,3 +1044,25 @@ fn help_examples_and_listed_variants_work() {
         );
     }
 }
+
+/// `experiment cleaning` away from the repository's top says where its
+/// domain is expected and how to name it (exit 3, before any work).
+#[test]
+fn experiment_outside_the_repository_says_how_to_find_its_domain() {
+    let dir = crate::common::tmp("experiment-elsewhere");
+    let out = dir.path().join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args(["experiment", "cleaning", "-o", p(&out)])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--domain"), "{err}");
+    // `fmt --help` names no option that does not exist.
+    let help = stdout(&relplan(&["fmt", "--help"]));
+    assert!(
+        !help.contains("--write") && !help.contains("rewritten"),
+        "{help}"
+    );
+}

@@ -28,3 +28,26 @@ fn the_results_summary_groups_by_client_and_instance() {
     let x = s.lines().find(|l| l.starts_with('x')).unwrap();
     assert!(x.trim_end().ends_with('–'), "x has no regret: {x}");
 }
+
+/// A single round has no standard error: the summary prints "–", not 0.
+#[test]
+fn one_round_has_no_standard_error() {
+    let rec = RoundRecord {
+        instance: "a".into(),
+        client: "x".into(),
+        session: 1,
+        seed: 0,
+        round: 0,
+        reward: 7.0,
+        turns: 40,
+        time_used_ms: 1,
+        errors: 0,
+        ended: relplan_server::Ended::Horizon,
+        regret: Some(1.5),
+    };
+    let s = summarize(&[rec]);
+    let x = s.lines().find(|l| l.starts_with('x')).unwrap();
+    assert!(x.contains("7.0000 ± –"), "{x}");
+    assert!(x.contains("1.5000 ± –"), "{x}");
+    assert!(!x.contains("± 0.0000"), "{x}");
+}

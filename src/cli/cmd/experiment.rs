@@ -63,6 +63,12 @@ fn cleaning(args: CleaningArgs) -> CliResult {
     if args.replan.contains(&0) {
         return Err(CliError::usage("--replan intervals are 1 or more actions"));
     }
+    if !args.domain.join("domain.rddl").is_file() {
+        return Err(CliError::usage(format!(
+            "{}: no domain.rddl there\n  help: run from the top of the repository (the default is domains/cleaning), or name the folder with --domain",
+            args.domain.display()
+        )));
+    }
     let cfg = relplan_experiment::cleaning::CleaningConfig {
         domain: args.domain,
         sizes: args.sizes,

@@ -41,8 +41,9 @@ pub enum Command {
     Check(check::CheckArgs),
     /// Print RDDL files in canonical form.
     ///
-    /// Prints to standard output unless --check is given. A file with
-    /// syntax errors is never rewritten.
+    /// Prints the canonical text to standard output (it never writes a
+    /// file); with --check it prints nothing and says by its exit status
+    /// whether every file is in canonical form.
     #[command(
         after_help = "Examples:\n  relplan fmt domains/triangle-tireworld/domain.rddl\n  relplan fmt --check domains/*/*.rddl"
     )]

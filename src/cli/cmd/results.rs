@@ -41,6 +41,14 @@ pub fn summarize(records: &[RoundRecord]) -> String {
         "{:<20} {:<34} {:>6} {:>20} {:>8} {:>7} {:>20}\n",
         "client", "instance", "rounds", "mean ± se", "turns", "errors", "regret ± se"
     );
+    // One round has no standard error (a 0 would claim certainty).
+    let se_text = |n: usize, se: f64| {
+        if n < 2 {
+            "–".to_string()
+        } else {
+            format!("{se:.4}")
+        }
+    };
     for ((client, instance), rs) in groups {
         let rewards: Vec<f64> = rs.iter().map(|r| r.reward).collect();
         let (mean, _, se) = relplan_task::sim::run::summary(&rewards);
@@ -49,7 +57,7 @@ pub fn summarize(records: &[RoundRecord]) -> String {
         let regret = match regrets {
             Some(v) if !v.is_empty() => {
                 let (m, _, se) = relplan_task::sim::run::summary(&v);
-                format!("{m:.4} ± {se:.4}")
+                format!("{m:.4} ± {}", se_text(v.len(), se))
             }
             _ => "–".to_string(),
         };
@@ -58,7 +66,7 @@ pub fn summarize(records: &[RoundRecord]) -> String {
             client,
             instance,
             rs.len(),
-            format!("{mean:.4} ± {se:.4}"),
+            format!("{mean:.4} ± {}", se_text(rs.len(), se)),
             rs.iter().map(|r| r.turns).sum::<u64>(),
             rs.iter().map(|r| r.errors).sum::<u64>(),
             regret
