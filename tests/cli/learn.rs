@@ -111,3 +111,38 @@ fn cli_learns_rddl_that_rddl_check_passes_and_refuses_bad_input() {
     assert!(err.contains("bad.rddl:3:"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `learn --eval` refuses a task the experiences were not recorded on
+/// (a distance between Tireworld rules and Elevators means nothing), and
+/// keeps the learned file it wrote.
+#[test]
+fn learn_eval_refuses_experiences_of_another_task() {
+    let dir = crate::common::tmp("learn-eval-other");
+    let exp = dir.path().join("exp.jsonl");
+    let rules = dir.path().join("y.rules");
+    let o = crate::common::relplan(&[
+        "record",
+        "domains/triangle-tireworld",
+        "--instance",
+        "triangle_tireworld_1",
+        "--steps",
+        "100",
+        "-o",
+        exp.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let o = crate::common::relplan(&[
+        "learn",
+        exp.to_str().unwrap(),
+        "-o",
+        rules.to_str().unwrap(),
+        "--eval",
+        "domains/elevators",
+        "--instance",
+        "elevators_3",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("does not belong to elevators_3"), "{err}");
+    assert!(rules.exists());
+}

@@ -78,6 +78,7 @@ fn skeleton(paths: &[PathBuf]) -> Result<relplan_learn::skeleton::Skeleton, CliE
 /// given as text) to the true one.
 fn evaluate(
     args: &LearnArgs,
+    exps: &[experience::Experience],
     rules: Option<&RuleFile>,
     rddl: Option<&str>,
 ) -> Result<(), CliError> {
@@ -86,6 +87,22 @@ fn evaluate(
     };
     let paths = std::slice::from_ref(dir);
     let truth = relplan_task::load::load(paths, args.instance.as_deref())?;
+    // A distance to a task the experiences were not recorded on means
+    // nothing: every fluent and action they name must be the task's.
+    let codec = experience::Codec::new(&truth)?;
+    for (k, e) in exps.iter().enumerate() {
+        codec
+            .state(&e.state)
+            .and_then(|_| codec.state(&e.next))
+            .and_then(|_| codec.action(&e.action))
+            .map_err(|err| {
+                CliError::usage(format!(
+                    "experience {} does not belong to {}: {err}\n  help: --eval names the task the experiences were recorded on",
+                    k + 1,
+                    truth.instance
+                ))
+            })?;
+    }
     let model = match (rules, rddl) {
         (Some(r), _) => Model::Rules(r),
         (None, Some(text)) => Model::Rddl { paths, text },
@@ -141,7 +158,7 @@ fn learn_lfit(args: LearnArgs) -> CliResult {
         learned.score,
         args.output.display()
     );
-    evaluate(&args, None, Some(&text))?;
+    evaluate(&args, &exps, None, Some(&text))?;
     Ok(0)
 }
 
@@ -202,6 +219,6 @@ fn learn_pasula(args: LearnArgs) -> CliResult {
         learned.score,
         args.output.display()
     );
-    evaluate(&args, Some(&learned.rules), None)?;
+    evaluate(&args, &exps, Some(&learned.rules), None)?;
     Ok(0)
 }
