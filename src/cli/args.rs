@@ -210,3 +210,15 @@ impl TaskArgs {
         )?)
     }
 }
+
+/// A count that must be at least 1 (`--rounds`): a plain message for 0 or
+/// a negative number, where clap would suggest `-- -1`.
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n) if n >= 1 => Ok(n as usize),
+        Ok(_) => Err("must be at least 1".into()),
+        Err(_) => Err(format!(
+            "`{s}` is not a whole number (it must be at least 1)"
+        )),
+    }
+}

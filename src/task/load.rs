@@ -127,9 +127,14 @@ pub fn load_with(
     let n_rddl = report.model.instances.len();
     let index = match instance {
         Some(n) => names.iter().position(|x| *x == n).ok_or_else(|| {
+            let hint = diag::suggest(n, names.iter().copied())
+                .map(|s| format!("did you mean `{s}`? "))
+                .unwrap_or_default();
+            let mut sorted = names.clone();
+            sorted.sort_by(|a, b| natural_order(a, b));
             usage(format!(
-                "no instance `{n}` in the files; they have: {}",
-                names.join(", ")
+                "no instance `{n}` in the files; {hint}they have: {}",
+                sorted.join(", ")
             ))
         })?,
         None => match names.len() {
@@ -378,4 +383,34 @@ pub fn convert(
         }
         Language::Ppddl => convert_to_ppddl(paths, instance),
     }
+}
+
+/// Names in natural order: runs of digits compare as numbers, so that
+/// `__2` comes before `__10`.
+pub fn natural_order(a: &str, b: &str) -> std::cmp::Ordering {
+    fn chunks(s: &str) -> Vec<(bool, &str)> {
+        let mut out = Vec::new();
+        let mut start = 0;
+        let bytes = s.as_bytes();
+        for i in 1..=bytes.len() {
+            if i == bytes.len() || bytes[i].is_ascii_digit() != bytes[start].is_ascii_digit() {
+                out.push((bytes[start].is_ascii_digit(), &s[start..i]));
+                start = i;
+            }
+        }
+        out
+    }
+    let (ca, cb) = (chunks(a), chunks(b));
+    for ((da, xa), (db, xb)) in ca.iter().zip(&cb) {
+        let o = if *da && *db {
+            let (ta, tb) = (xa.trim_start_matches('0'), xb.trim_start_matches('0'));
+            ta.len().cmp(&tb.len()).then_with(|| ta.cmp(tb))
+        } else {
+            xa.cmp(xb)
+        };
+        if o != std::cmp::Ordering::Equal {
+            return o;
+        }
+    }
+    ca.len().cmp(&cb.len()).then_with(|| a.cmp(b))
 }

@@ -1066,3 +1066,45 @@ fn experiment_outside_the_repository_says_how_to_find_its_domain() {
         "{help}"
     );
 }
+
+/// A mistyped `--instance` gets the nearest name and the instances in
+/// natural order; `--rounds` below 1 is a usage error with a plain message.
+#[test]
+fn instance_names_and_round_counts_are_checked_plainly() {
+    let d = crate::common::corpus("rddl/ippc2011/sysadmin/mdp");
+    let o = relplan(&[
+        "simulate",
+        p(&d),
+        "--instance",
+        "sysadmin_inst_mdp__l",
+        "--rounds",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("did you mean `sysadmin_inst_mdp__1`?"),
+        "{err}"
+    );
+    let i2 = err.find("sysadmin_inst_mdp__2,").expect("__2 listed");
+    let i10 = err.find("sysadmin_inst_mdp__10").expect("__10 listed");
+    assert!(i2 < i10, "natural order: {err}");
+    for bad in ["0", "-1"] {
+        for cmd in ["simulate", "plan"] {
+            let o = relplan(&[
+                cmd,
+                p(&d),
+                "--instance",
+                "sysadmin_inst_mdp__1",
+                "--rounds",
+                bad,
+            ]);
+            assert_eq!(o.status.code(), Some(3), "{cmd} --rounds {bad}");
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(
+                err.contains("must be at least 1") && !err.contains("-- -1"),
+                "{err}"
+            );
+        }
+    }
+}

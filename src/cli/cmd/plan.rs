@@ -20,7 +20,7 @@ pub struct PlanArgs {
     #[command(flatten)]
     pub search: SearchArgs,
     /// How many rounds (episodes) to play.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = crate::args::at_least_one, allow_hyphen_values = true)]
     pub rounds: usize,
     /// The random seed: the same seed gives the same run.
     #[arg(long, default_value_t = 0)]

@@ -13,7 +13,7 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value_t = PolicyKind::Noop)]
     pub policy: PolicyKind,
     /// How many rounds (episodes) to run.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = crate::args::at_least_one, allow_hyphen_values = true)]
     pub rounds: usize,
     /// The random seed: the same seed gives the same run.
     #[arg(long, default_value_t = 0)]
