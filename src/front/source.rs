@@ -106,9 +106,17 @@ impl SourceMap {
     }
 
     /// Reads a file from disk. Invalid UTF-8 is replaced rather than refused,
-    /// so that a stray byte yields a syntax error with a position.
+    /// so that a stray byte yields a syntax error with a position; a file
+    /// with NUL bytes is binary, and refused as not a text file (echoing
+    /// its bytes in a diagnostic would help no one).
     pub fn load(&mut self, path: &Path) -> std::io::Result<FileId> {
         let bytes = std::fs::read(path)?;
+        if bytes.contains(&0) {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("{}: not a text file (it holds NUL bytes)", path.display()),
+            ));
+        }
         let text = match String::from_utf8(bytes) {
             Ok(s) => s,
             Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),

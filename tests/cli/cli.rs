@@ -1108,3 +1108,21 @@ fn instance_names_and_round_counts_are_checked_plainly() {
         }
     }
 }
+
+/// A binary file is "not a text file" (exit 3) without its bytes echoed;
+/// `fmt` on a PPDDL file says it formats RDDL only.
+#[test]
+fn binary_files_and_fmt_on_ppddl_are_refused_plainly() {
+    let dir = crate::common::tmp("binary-file");
+    let f = dir.path().join("bin.rddl");
+    std::fs::write(&f, b"\x7fELF\x02\x01\x01\x00\x00\x00\x00\x00garbage").unwrap();
+    let o = rddl_check(&[p(&f)]);
+    assert_eq!(o.status.code(), Some(3));
+    let all = format!("{}{}", stdout(&o), String::from_utf8_lossy(&o.stderr));
+    assert!(all.contains("not a text file"), "{all}");
+    assert!(!all.contains("ELF"), "{all}");
+    let pddl = crate::common::corpus("ppddl/ippc2008/ex-blocksworld/domain.pddl");
+    let o = relplan(&["fmt", p(&pddl)]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("formats RDDL files only"));
+}

@@ -21,6 +21,12 @@ pub fn run(args: FmtArgs) -> CliResult {
     let mut out = stdout.lock();
     let mut status = exit::OK;
     for f in &args.files {
+        if relplan_front::ppddl::is_ppddl(f) || relplan_front::ndr::is_ndr(f) {
+            return Err(CliError::usage(format!(
+                "{}: relplan fmt formats RDDL files only (this is PPDDL or NDR rules)",
+                f.display()
+            )));
+        }
         let mut sources = relplan_front::source::SourceMap::new();
         let id = sources
             .load(f)
