@@ -107,7 +107,7 @@ fn fmt_prints_canonical_text_and_refuses_broken_files() {
     let o = relplan(&["fmt", p(&broken)]);
     assert_eq!(o.status.code(), Some(2));
     assert!(o.stdout.is_empty());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("E0001-missing-semicolon.rddl:5:9"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("E0001-missing-semicolon.rddl:4:56"));
 }
 
 #[test]

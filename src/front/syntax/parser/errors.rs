@@ -30,6 +30,24 @@ pub(super) fn syntax_error(
         .map(|_| abs + token_len(full, abs))
         .unwrap_or(abs);
     let mut d = pest_error::diagnostic((file, abs, end), expected.as_deref(), found.as_deref());
+    // A `;` missing at the end of a line: point at the end of the line
+    // that lacks it, as rustc does, not at the next line's first token.
+    if expected.as_deref().is_some_and(|e| e.contains("`;`")) {
+        let mut before = full[..abs.min(full.len())].trim_end();
+        // Past line comments (`}  // note`) and lines that are only comments.
+        loop {
+            let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+            match before[line_start..].find("//") {
+                Some(c) => before = before[..line_start + c].trim_end(),
+                None => break,
+            }
+        }
+        if !before.is_empty() && full[before.len()..abs].contains('\n') {
+            let last = before.len() - before.chars().next_back().map_or(1, char::len_utf8);
+            d.span = Span::new(file, last, before.len());
+            d.label = Some("expected `;` after this".into());
+        }
+    }
     if let Some(h) = hint(&tried.rules, &tried.tokens, full, abs) {
         d = d.with_help(h);
     }
