@@ -2,13 +2,11 @@
 //! README's one test command covers Rust and Python alike.
 //!
 //! The test makes a virtual environment in `target/python/venv` (once),
-//! installs what the package and its tests need from PyPI into it
-//! (`python/requirements-test.txt`: maturin, pytest, gymnasium, numpy, and
-//! pyRDDLGym with rddlrepository to compare against), builds the package's
-//! wheel with maturin into `target/python/wheels` (with a target directory
-//! of its own: this test runs while `cargo test` holds the workspace's;
-//! `.ci/run` builds it beforehand and names it in `RELPLAN_PYTHON_WHEELS`),
-//! installs it, and runs `pytest python/tests`. Without network or a Python 3 with `venv`, it
+//! installs what the package's tests need from PyPI into it
+//! (`python/requirements-test.txt`: pytest, gymnasium, numpy, pyRDDLGym and
+//! rddlrepository to compare against, maturin for `.ci/run`'s wheel),
+//! stages the package from `python/relplan/` and the extension module
+//! `cargo test` built, and runs `pytest python/tests` on it. Without network or a Python 3 with `venv`, it
 //! fails with what is missing; `RELPLAN_SKIP_PYTHON=1` skips it on purpose.
 
 use std::path::{Path, PathBuf};
@@ -74,52 +72,42 @@ fn python_package_tests_pass() {
         );
         std::fs::write(&stamp, wanted).expect("writing the requirements stamp");
     }
-    // `.ci/run` builds the wheel before `cargo test` (with the workspace's
-    // target folder, so the two builds share their dependencies) and names
-    // its folder here; otherwise it is built now.
-    let wheels = match std::env::var_os("RELPLAN_PYTHON_WHEELS") {
-        Some(w) => PathBuf::from(w),
-        None => {
-            let wheels = dir.join("wheels");
-            let _ = std::fs::remove_dir_all(&wheels);
-            run(
-                "building the wheel with maturin",
-                Command::new(venv.join("bin/maturin"))
-                    .args(["build", "--quiet", "--profile", "dev", "-m"])
-                    .arg(root.join("python/Cargo.toml"))
-                    .arg("-i")
-                    .arg(&python)
-                    .arg("-o")
-                    .arg(&wheels)
-                    .env("CARGO_TARGET_DIR", dir.join("build")),
-            );
-            wheels
+    // The package as `cargo test` built it: the extension module is this
+    // crate's cdylib (built beside this test binary, in `target/<profile>/`),
+    // staged with the Python sources and put first on PYTHONPATH. No second
+    // build: maturin builds the wheel from the same code (`.ci/run` does
+    // after the tests; `pip install ./python` is the user's way).
+    let profile_dir = std::env::current_exe()
+        .expect("the test binary's path")
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>/deps/<test>")
+        .to_path_buf();
+    let cdylib = ["lib_relplan.so", "lib_relplan.dylib", "_relplan.dll"]
+        .iter()
+        .map(|n| profile_dir.join(n))
+        .find(|p| p.exists())
+        .unwrap_or_else(|| panic!("no _relplan library in {}", profile_dir.display()));
+    let stage = dir.join("stage");
+    let pkg = stage.join("relplan");
+    let _ = std::fs::remove_dir_all(&stage);
+    std::fs::create_dir_all(&pkg).expect("making the staging folder");
+    for e in std::fs::read_dir(root.join("python/relplan")).expect("python/relplan") {
+        let f = e.expect("a directory entry").path();
+        let keep = f
+            .extension()
+            .is_some_and(|x| x == "py" || x == "pyi" || x == "typed");
+        if keep {
+            std::fs::copy(&f, pkg.join(f.file_name().expect("a file name")))
+                .expect("staging a source file");
         }
-    };
-    let wheel = std::fs::read_dir(&wheels)
-        .expect("the wheel folder")
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|x| x == "whl"))
-        .expect("maturin wrote a wheel");
-    run(
-        "installing the wheel",
-        Command::new(&python)
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "--disable-pip-version-check",
-                "--force-reinstall",
-                "--no-deps",
-            ])
-            .arg(&wheel),
-    );
+    }
+    std::fs::copy(&cdylib, pkg.join("_relplan.abi3.so")).expect("staging the extension module");
     let status = Command::new(&python)
         .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
         .arg(root.join("python/tests"))
         .current_dir(&root)
+        .env("PYTHONPATH", &stage)
         .env("RELPLAN_REQUIRE_PYRDDLGYM", "1")
         .status()
         .expect("running pytest");
