@@ -73,21 +73,31 @@ fn python_package_tests_pass() {
         std::fs::write(&stamp, wanted).expect("writing the requirements stamp");
     }
     // The package as `cargo test` built it: the extension module is this
-    // crate's cdylib (built beside this test binary, in `target/<profile>/`),
-    // staged with the Python sources and put first on PYTHONPATH. No second
+    // crate's cdylib, staged with the Python sources and put first on
+    // PYTHONPATH. No second
     // build: maturin builds the wheel from the same code (`.ci/run` does
     // after the tests; `pip install ./python` is the user's way).
-    let profile_dir = std::env::current_exe()
+    // Test builds leave it in `target/<profile>/deps/` (beside this test
+    // binary); `cargo build` copies it up to `target/<profile>/`. The newer
+    // of the two is this build's.
+    let deps = std::env::current_exe()
         .expect("the test binary's path")
         .parent()
-        .and_then(Path::parent)
-        .expect("target/<profile>/deps/<test>")
+        .expect("target/<profile>/deps")
         .to_path_buf();
-    let cdylib = ["lib_relplan.so", "lib_relplan.dylib", "_relplan.dll"]
-        .iter()
-        .map(|n| profile_dir.join(n))
-        .find(|p| p.exists())
-        .unwrap_or_else(|| panic!("no _relplan library in {}", profile_dir.display()));
+    let cdylib = [
+        deps.clone(),
+        deps.parent().expect("target/<profile>").to_path_buf(),
+    ]
+    .iter()
+    .flat_map(|d| {
+        ["lib_relplan.so", "lib_relplan.dylib", "_relplan.dll"]
+            .iter()
+            .map(move |n| d.join(n))
+    })
+    .filter(|p| p.exists())
+    .max_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok())
+    .unwrap_or_else(|| panic!("no _relplan library in {} or above it", deps.display()));
     let stage = dir.join("stage");
     let pkg = stage.join("relplan");
     let _ = std::fs::remove_dir_all(&stage);
