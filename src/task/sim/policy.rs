@@ -419,11 +419,7 @@ impl RandomBool {
         }
         self.order.clear();
         self.order.extend_from_slice(cands);
-        // Fisher-Yates, drawn from the policy's generator.
-        for k in (1..self.order.len()).rev() {
-            let j = rng.random_range(0..=k as u64) as usize;
-            self.order.swap(k, j);
-        }
+        shuffle(&mut self.order, rng);
         // While the set is illegal (noop is not legal in some domains:
         // every ranger must defend one area; every die must be rolled), an
         // action is kept when it does not raise the number of violated
@@ -580,6 +576,15 @@ pub struct RandomConcurrent {
     order: Vec<usize>,
 }
 
+/// A uniform permutation in place (Fisher-Yates), drawn from the policy's
+/// generator, as both random policies draw it.
+fn shuffle(v: &mut [usize], rng: &mut SimRng) {
+    for k in (1..v.len()).rev() {
+        let j = rng.random_range(0..=k as u64) as usize;
+        v.swap(k, j);
+    }
+}
+
 /// rddlsim's `RandomConcurrentPolicy.MAX_CONCURRENT_ACTIONS`.
 const CONCURRENT_MAX: usize = 20;
 /// rddlsim's `MAX_INT_VALUE` and `MAX_REAL_VALUE` for that policy.
@@ -676,10 +681,7 @@ impl Policy for RandomConcurrent {
         for g in 0..self.groups.len() {
             self.order.clear();
             self.order.extend_from_slice(&self.groups[g]);
-            for k in (1..self.order.len()).rev() {
-                let j = rng.random_range(0..=k as u64) as usize;
-                self.order.swap(k, j);
-            }
+            shuffle(&mut self.order, rng);
             for k in 0..self.order.len() {
                 if rng.random::<f64>() < 0.5 {
                     continue;
