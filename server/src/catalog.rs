@@ -15,6 +15,45 @@ pub struct Entry {
     /// The instance's exact optimum, when [`Catalog::solve_optima`] found
     /// it: every round's regret is then logged.
     pub optimum: Option<relplan_plan::vi::Optimum>,
+    /// For a PPDDL problem, its PPDDL and the names its translation gave.
+    pub ppddl: Option<relplan_task::load::PpddlOrigin>,
+    /// The task as PPDDL, for `<input-language>pddl</input-language>`:
+    /// translated on first request (RDDL instances through relplan's RDDL
+    /// → PPDDL translation), or why it cannot be.
+    ppddl_b64: std::sync::OnceLock<Result<String, String>>,
+}
+
+impl Entry {
+    /// An instance as served, from its grounded task and texts.
+    pub fn new(
+        task: GroundTask,
+        domain_text: &str,
+        instance_text: &str,
+        ppddl: Option<relplan_task::load::PpddlOrigin>,
+    ) -> Entry {
+        Entry {
+            task_b64: ptask::encode_task(domain_text, instance_text),
+            task,
+            optimum: None,
+            ppddl,
+            ppddl_b64: Default::default(),
+        }
+    }
+
+    /// The task text of session-init for a client that asked for PPDDL: a
+    /// PPDDL problem's own domain and problem, or the RDDL instance's PPDDL
+    /// translation (boolean instances without interm fluents); the reason
+    /// when there is none.
+    pub fn ppddl_task(&self) -> Result<&str, &str> {
+        let r = self.ppddl_b64.get_or_init(|| {
+            let text = match &self.ppddl {
+                Some(p) => p.text.clone(),
+                None => relplan_task::to_ppddl::translate(&self.task).map_err(|e| e.to_string())?,
+            };
+            Ok(ptask::encode_text(&text))
+        });
+        r.as_deref().map_err(String::as_str)
+    }
 }
 
 /// Why an instance's optimum was not solved.
@@ -73,11 +112,12 @@ impl Catalog {
                     ));
                     continue;
                 }
-                let entry = Entry {
-                    task_b64: ptask::encode_task(&loaded.domain_text, &loaded.instance_text),
-                    task: loaded.task,
-                    optimum: None,
-                };
+                let entry = Entry::new(
+                    loaded.task,
+                    &loaded.domain_text,
+                    &loaded.instance_text,
+                    loaded.ppddl,
+                );
                 cat.instances.insert(name, Arc::new(entry));
             }
         }

@@ -26,6 +26,10 @@ pub struct Config {
     pub max_connections: usize,
     /// A message that has started must be finished within this.
     pub message_timeout: Duration,
+    /// A new connection must send its first message (the session request)
+    /// within this, or it is told so and closed: a silent socket does not
+    /// hold a slot for the session's whole time.
+    pub first_message: Duration,
     /// Waiting for a message to start: at most the session's time left plus this.
     pub idle_grace: Duration,
     /// Messages longer than this are refused (and never stored).
@@ -46,6 +50,7 @@ impl Default for Config {
             log: None,
             max_connections: 512,
             message_timeout: Duration::from_secs(10),
+            first_message: Duration::from_secs(10),
             idle_grace: Duration::from_secs(10),
             max_message: relplan_protocol::DEFAULT_MAX_MESSAGE,
             strict: false,

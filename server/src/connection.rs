@@ -23,6 +23,16 @@ pub(crate) enum Read {
     TimedOut,
 }
 
+/// What waiting for a message gave, before decoding.
+#[derive(Debug)]
+pub(crate) enum Raw {
+    Frame(Vec<u8>),
+    /// Not a message (the reason, for the log and the peer).
+    Bad(String),
+    Closed,
+    TimedOut,
+}
+
 /// A connection to one client.
 pub(crate) struct Connection {
     stream: TcpStream,
@@ -54,22 +64,38 @@ impl Connection {
         self.stream.write_all(&bytes).await
     }
 
+    /// Sends bytes as they are (mdpsim's messages).
+    pub(crate) async fn send_bytes(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.stream.write_all(bytes).await
+    }
+
+    /// Waits for the next message of rddlsim's protocol (see
+    /// [`Self::read_raw`]).
+    pub(crate) async fn read(&mut self, idle: Duration, partial: Duration) -> Read {
+        match self.read_raw(idle, partial).await {
+            Raw::Frame(bytes) => match ClientMessage::decode(&bytes) {
+                Ok(m) => Read::Msg(m),
+                Err(e) => Read::Bad(e.to_string()),
+            },
+            Raw::Bad(why) => Read::Bad(why),
+            Raw::Closed => Read::Closed,
+            Raw::TimedOut => Read::TimedOut,
+        }
+    }
+
     /// Waits for the next message until `idle` passes (for a message to
     /// start) or, once one has started, `partial` more.
     ///
     /// Cancel-safe: dropped while waiting, it loses nothing (bytes are
     /// moved to the framer only after a read completes).
-    pub(crate) async fn read(&mut self, idle: Duration, partial: Duration) -> Read {
+    pub(crate) async fn read_raw(&mut self, idle: Duration, partial: Duration) -> Raw {
         let start = Instant::now();
         let mut partial_since: Option<Instant> = None;
         loop {
             if let Some(f) = self.ready.pop_front() {
                 return match f {
-                    Frame::Message(bytes) => match ClientMessage::decode(&bytes) {
-                        Ok(m) => Read::Msg(m),
-                        Err(e) => Read::Bad(e.to_string()),
-                    },
-                    Frame::TooLarge { bytes } => Read::Bad(format!(
+                    Frame::Message(bytes) => Raw::Frame(bytes),
+                    Frame::TooLarge { bytes } => Raw::Bad(format!(
                         "a message of {bytes} bytes is over the limit; refused"
                     )),
                 };
@@ -82,8 +108,8 @@ impl Connection {
                 None => start + idle,
             };
             let n = match tokio::time::timeout_at(deadline, self.stream.read(&mut self.buf)).await {
-                Err(_) => return Read::TimedOut,
-                Ok(Err(_)) | Ok(Ok(0)) => return Read::Closed,
+                Err(_) => return Raw::TimedOut,
+                Ok(Err(_)) | Ok(Ok(0)) => return Raw::Closed,
                 Ok(Ok(n)) => n,
             };
             let frames = self.framer.push(&self.buf[..n]);

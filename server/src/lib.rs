@@ -7,7 +7,9 @@
 //! - `connection`: one client's socket, read in whole messages through the
 //!   protocol crate's framer, with deadlines.
 //! - `session`: rddlsim's protocol as a state machine, one handler per
-//!   (state, message).
+//!   (state, message); it tells mdpsim's clients by their first message.
+//! - `mdpsim`: a session of mdpsim's protocol (IPPC 2004–2008 PPDDL
+//!   planners) on the same catalog, simulator and log.
 //! - [`results`]: the JSON-lines log of finished rounds, written by one
 //!   writer that acks.
 //! - `shutdown`: how sessions learn that the server stops.
@@ -22,6 +24,7 @@ pub mod catalog;
 pub mod config;
 mod connection;
 mod listener;
+mod mdpsim;
 pub mod results;
 mod session;
 mod shutdown;

@@ -19,8 +19,13 @@ pub enum Ended {
     Terminal,
     /// The session's time ran out during the round.
     Time,
-    /// `--strict` and a bad action, or a simulation error in the model.
+    /// `--strict` and a bad action, or a simulation error in the model
+    /// (mdpsim sessions: any bad or disabled action, as mdpsim ends them).
     Error,
+    /// An mdpsim session's round reached the problem's goal.
+    Goal,
+    /// An mdpsim client ended the round with `<done/>`.
+    Done,
 }
 
 impl std::fmt::Display for Ended {
@@ -30,6 +35,8 @@ impl std::fmt::Display for Ended {
             Ended::Terminal => "terminal",
             Ended::Time => "time",
             Ended::Error => "error",
+            Ended::Goal => "goal",
+            Ended::Done => "done",
         })
     }
 }

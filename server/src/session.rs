@@ -18,11 +18,12 @@
 //! only its own session, and an unfinished round is not a result.
 
 use crate::catalog::Entry;
-use crate::connection::{Connection, Read};
+use crate::connection::{Connection, Raw, Read};
 use crate::listener::Shared;
 use crate::results::{Ended, RoundRecord};
 use crate::shutdown::Shutdown;
 use relplan_plan::vi::Optimum;
+use relplan_protocol::mdpsim::Client as MdpsimClient;
 use relplan_protocol::task::{self as ptask, Names};
 use relplan_protocol::{ActionValue, ClientMessage, ServerMessage};
 use relplan_task::ground::GroundTask;
@@ -74,19 +75,20 @@ enum State {
 }
 
 /// The session's time, counted from the accept.
-struct Clock {
-    accepted: Instant,
-    allowed_ms: f64,
+pub(crate) struct Clock {
+    pub(crate) accepted: Instant,
+    pub(crate) allowed_ms: f64,
 }
 
 impl Clock {
     /// Milliseconds left (negative once over).
-    fn left(&self) -> f64 {
+    pub(crate) fn left(&self) -> f64 {
         self.allowed_ms - self.accepted.elapsed().as_millis() as f64
     }
 }
 
-/// Runs one session on `stream` to its end.
+/// Runs one session on `stream` to its end: rddlsim's protocol, or
+/// mdpsim's when the first message is mdpsim's session request.
 pub(crate) async fn run(
     stream: TcpStream,
     shared: &Shared,
@@ -99,6 +101,9 @@ pub(crate) async fn run(
     };
     let mut conn = Connection::new(stream, cfg.max_message);
     let idle = |clock: &Clock| Duration::from_millis(clock.left().max(0.0) as u64) + cfg.idle_grace;
+    // The first message has a deadline of its own: a silent connection
+    // does not hold its slot for the session's whole time.
+    let first_wait = idle(&clock).min(cfg.first_message);
     let first = tokio::select! {
         biased;
         _ = shutdown.recv() => {
@@ -106,9 +111,40 @@ pub(crate) async fn run(
             conn.send(&ServerMessage::Error { message }).await?;
             return Err(End::Shutdown);
         }
-        r = conn.read(idle(&clock), cfg.message_timeout) => r,
+        r = conn.read_raw(first_wait, cfg.message_timeout) => r,
     };
-    let (entry, problem, client) = handshake(&mut conn, shared, first).await?;
+    let first = match first {
+        Raw::Frame(bytes) => {
+            // mdpsim's session request names `<problem>`, rddlsim's
+            // `<problem-name>`: the first message says which protocol the
+            // client speaks.
+            if let Ok(root) = relplan_protocol::parse_xml(&bytes) {
+                if MdpsimClient::is_mdpsim_session_request(&root) {
+                    if let Ok(MdpsimClient::SessionRequest { client, problem }) =
+                        MdpsimClient::from_element(&root)
+                    {
+                        return crate::mdpsim::run(conn, shared, shutdown, clock, problem, client)
+                            .await;
+                    }
+                }
+            }
+            match ClientMessage::decode(&bytes) {
+                Ok(m) => Read::Msg(m),
+                Err(e) => Read::Bad(e.to_string()),
+            }
+        }
+        Raw::Bad(why) => Read::Bad(why),
+        Raw::Closed => Read::Closed,
+        Raw::TimedOut => {
+            let message = format!(
+                "no session-request within {} s of connecting; the connection is closed",
+                first_wait.as_secs_f64()
+            );
+            let _ = conn.send(&ServerMessage::Error { message }).await;
+            return Err(End::TimedOut);
+        }
+    };
+    let (entry, problem, client, task_text) = handshake(&mut conn, shared, first).await?;
     let index = shared.sessions.fetch_add(1, Ordering::SeqCst);
     let seed = cfg.seed.wrapping_add(index);
     let mut s = Session::new(
@@ -124,7 +160,7 @@ pub(crate) async fn run(
     tracing::info!(session_id = s.id, problem = %s.problem, client = %s.client, seed, "session starts");
     s.conn
         .send(&ServerMessage::SessionInit {
-            task: entry.task_b64.clone(),
+            task: task_text,
             session_id: s.id,
             num_rounds: cfg.rounds,
             time_allowed: s.clock.allowed_ms,
@@ -161,18 +197,18 @@ async fn handshake(
     conn: &mut Connection,
     shared: &Shared,
     first: Read,
-) -> Result<(Arc<Entry>, String, String), End> {
-    let (problem, client) = match first {
+) -> Result<(Arc<Entry>, String, String, String), End> {
+    let (problem, client, language) = match first {
         Read::Msg(ClientMessage::SessionRequest {
             problem,
             client,
             no_header,
-            ..
+            input_language,
         }) => {
             // rddlsim makes this switch global to the server (every session
             // then goes without headers); here it is the session's own.
             conn.no_header = no_header;
-            (problem, client)
+            (problem, client, input_language)
         }
         Read::Msg(other) => {
             return refuse(conn, format!("expected a session-request, got {other:?}")).await
@@ -182,7 +218,37 @@ async fn handshake(
         Read::TimedOut => return Err(End::TimedOut),
     };
     match shared.catalog.instances.get(&problem).cloned() {
-        Some(entry) => Ok((entry, problem, client)),
+        Some(entry) => {
+            // rddlsim sends the task in PPDDL to a client that asks for it
+            // (IPPC 2011 offered PPDDL planners a translation).
+            let task = match language.as_deref().map(str::trim) {
+                None | Some("") | Some("rddl") => entry.task_b64.clone(),
+                Some("pddl") | Some("ppddl") => match entry.ppddl_task() {
+                    Ok(b64) => b64.to_string(),
+                    Err(why) => {
+                        return refuse(
+                            conn,
+                            format!(
+                                "instance `{problem}` has no PPDDL form: {why}; \
+                                 ask for <input-language>rddl</input-language>"
+                            ),
+                        )
+                        .await
+                    }
+                },
+                Some(other) => {
+                    return refuse(
+                        conn,
+                        format!(
+                            "input-language `{other}` is not spoken here; \
+                             this server sends rddl or pddl"
+                        ),
+                    )
+                    .await
+                }
+            };
+            Ok((entry, problem, client, task))
+        }
         None => {
             let names: Vec<&str> = shared
                 .catalog
@@ -267,6 +333,9 @@ struct Session<'e> {
     state: Vec<f64>,
     actions: Vec<f64>,
     noop: Vec<f64>,
+    /// Per action, whether this turn's message set it (all false between
+    /// turns).
+    applied: Vec<bool>,
     round: Round,
     total: f64,
     rounds_used: u64,
@@ -305,6 +374,7 @@ impl<'e> Session<'e> {
             state: task.init.clone(),
             actions: task.noop(),
             noop: task.noop(),
+            applied: vec![false; task.actions.len()],
             round: Round::new(0, None),
             total: 0.0,
             rounds_used: 0,
@@ -330,15 +400,22 @@ impl<'e> Session<'e> {
             (State::AwaitRound, Read::Msg(ClientMessage::RoundRequest { .. })) => {
                 self.start_round().await
             }
+            // Between rounds, anything else is answered (rddlsim's clients
+            // would otherwise wait for their own timeout) and the session
+            // goes on.
             (State::AwaitRound, Read::Msg(other)) => {
-                tracing::warn!(
-                    session_id = self.id,
-                    "expected a round-request, got {other:?}; ignored"
+                let message = format!(
+                    "expected a round-request between rounds, got <{}>; ignored",
+                    other.root()
                 );
+                tracing::warn!(session_id = self.id, "{message}");
+                self.conn.send(&ServerMessage::Error { message }).await?;
                 Ok(State::AwaitRound)
             }
             (State::AwaitRound, Read::Bad(why)) => {
-                tracing::warn!(session_id = self.id, "bad message ignored: {why}");
+                let message = format!("expected a round-request between rounds: {why}; ignored");
+                tracing::warn!(session_id = self.id, "{message}");
+                self.conn.send(&ServerMessage::Error { message }).await?;
                 Ok(State::AwaitRound)
             }
             (State::AwaitActions, Read::Msg(ClientMessage::Actions(sent))) => {
@@ -406,15 +483,7 @@ impl<'e> Session<'e> {
         let task = self.task;
         self.actions.copy_from_slice(&self.noop);
         let mut fault = match sent {
-            Ok(sent) => {
-                let errs = self.names.read_actions(task, sent, &mut self.actions);
-                (!errs.is_empty()).then(|| {
-                    errs.iter()
-                        .map(|e| e.to_string())
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                })
-            }
+            Ok(sent) => self.read_actions(sent),
             Err(why) => Some(why),
         };
         if fault.is_none() {
@@ -476,6 +545,56 @@ impl<'e> Session<'e> {
             return self.finish_round(Ended::Time).await;
         }
         self.next_turn().await
+    }
+
+    /// Applies a turn's actions to `self.actions` (noop before); the faults
+    /// found, if any. rddlsim counts every non-default action sent toward
+    /// max-nondef-actions, the same action twice counting twice; `--strict`
+    /// does the same. Otherwise an action sent twice is applied once, with
+    /// its last value (logged), and the limit is checked on what is applied.
+    fn read_actions(&mut self, sent: &[ActionValue]) -> Option<String> {
+        let task = self.task;
+        let mut faults = Vec::new();
+        let mut nondefault = 0u64;
+        let mut repeated = Vec::new();
+        for r in self.names.resolve(task, sent) {
+            match r {
+                Ok((i, v)) => {
+                    if v != task.actions[i].default {
+                        nondefault += 1;
+                    }
+                    if std::mem::replace(&mut self.applied[i], true) {
+                        repeated.push(task.actions[i].name.clone());
+                    }
+                    self.actions[i] = v;
+                }
+                Err(e) => faults.push(e.to_string()),
+            }
+        }
+        self.applied.fill(false);
+        if !repeated.is_empty() {
+            if self.shared.cfg.strict {
+                if let Some(max) = task.max_nondef_actions {
+                    if nondefault > max as u64 {
+                        faults.push(format!(
+                            "{nondefault} non-default actions sent ({} sent more than once, \
+                             each time counted, as rddlsim counts them); \
+                             max-nondef-actions is {max}",
+                            repeated.join(", ")
+                        ));
+                    }
+                }
+            } else {
+                tracing::warn!(
+                    session_id = self.id,
+                    round = self.round.index,
+                    turn = self.round.turns + 1,
+                    "{} sent more than once: applied once, with the last value sent",
+                    repeated.join(", ")
+                );
+            }
+        }
+        (!faults.is_empty()).then(|| faults.join("; "))
     }
 
     /// Logs the round (on disk before the client hears of it), sends

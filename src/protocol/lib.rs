@@ -9,13 +9,17 @@
 //!
 //! - [`message`]: the messages of both directions and their XML.
 //! - [`xml`]: the XML tree, escaping and Java's number format under them.
-//! - [`frame`]: NUL-terminated framing, with a size limit.
+//! - [`frame`]: framing (a NUL, or the close of the root element), with a
+//!   size limit.
+//! - [`mdpsim`]: mdpsim's protocol (IPPC 2004–2008, PPDDL), which the
+//!   server also speaks.
 //! - [`task`]: the task text of session-init and the fluent and action
 //!   names on the wire.
 //! - [`connection`]: a blocking TCP connection for clients.
 
 pub mod connection;
 pub mod frame;
+pub mod mdpsim;
 pub mod message;
 pub mod task;
 pub mod xml;

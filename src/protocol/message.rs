@@ -98,6 +98,16 @@ pub enum ServerMessage {
 }
 
 impl ClientMessage {
+    /// The message's root element name.
+    pub fn root(&self) -> &'static str {
+        match self {
+            ClientMessage::SessionRequest { .. } => "session-request",
+            ClientMessage::RoundRequest { .. } => "round-request",
+            ClientMessage::Actions(_) => "actions",
+            ClientMessage::ResourceRequest => "resource-request",
+        }
+    }
+
     /// The XML document (without the NUL).
     pub fn to_xml(&self) -> String {
         let mut o = String::from(XML_DECL);

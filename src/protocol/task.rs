@@ -128,12 +128,59 @@ impl Names {
             Range::Bool => None,
             Range::Int => t.parse::<i64>().ok().map(|v| v as f64),
             Range::Real => t.parse::<f64>().ok().filter(|v| v.is_finite()),
-            Range::Object(_) | Range::Enum(_) => self.symbols.get(t).map(|&i| i as f64),
+            Range::Object(_) => self.symbols.get(strip_dollar(t)).map(|&i| i as f64),
+            Range::Enum(_) => self.symbols.get(t).map(|&i| i as f64),
+        }
+    }
+
+    /// Each sent action's ground index and value, or why it has none.
+    /// Object arguments and values may carry rddlsim's `$` prefix
+    /// (`<action-arg>$c1</action-arg>`), which rddlsim strips.
+    pub fn resolve(
+        &self,
+        task: &GroundTask,
+        sent: &[ActionValue],
+    ) -> Vec<Result<(usize, f64), ActionError>> {
+        sent.iter().map(|a| self.resolve_one(task, a)).collect()
+    }
+
+    fn resolve_one(&self, task: &GroundTask, a: &ActionValue) -> Result<(usize, f64), ActionError> {
+        let Some((arity, by_args)) = self.actions.get(&normalize_name(&a.name)) else {
+            return Err(ActionError::UnknownName(a.name.clone()));
+        };
+        if a.args.len() != *arity {
+            return Err(ActionError::WrongArity {
+                name: a.name.clone(),
+                expected: *arity,
+                given: a.args.len(),
+            });
+        }
+        let found = if a.args.iter().any(|x| x.starts_with('$')) {
+            let bare: Vec<String> = a.args.iter().map(|x| strip_dollar(x).to_string()).collect();
+            by_args.get(&bare)
+        } else {
+            by_args.get(&a.args)
+        };
+        let Some(&i) = found else {
+            return Err(ActionError::UnknownObject {
+                name: a.name.clone(),
+                args: a.args.join(", "),
+            });
+        };
+        let f = &task.actions[i];
+        match self.parse_value(f, &a.value) {
+            Some(v) => Ok((i, v)),
+            None => Err(ActionError::BadValue {
+                name: a.name.clone(),
+                value: a.value.clone(),
+                range: format!("{:?}", f.range).to_lowercase(),
+            }),
         }
     }
 
     /// Applies the sent actions to `out` (which starts as noop): every
-    /// problem is returned, and a problem leaves that action unapplied.
+    /// problem is returned, and a problem leaves that action unapplied. An
+    /// action sent twice takes its last value.
     pub fn read_actions(
         &self,
         task: &GroundTask,
@@ -141,34 +188,10 @@ impl Names {
         out: &mut [f64],
     ) -> Vec<ActionError> {
         let mut errors = Vec::new();
-        for a in sent {
-            let Some((arity, by_args)) = self.actions.get(&normalize_name(&a.name)) else {
-                errors.push(ActionError::UnknownName(a.name.clone()));
-                continue;
-            };
-            if a.args.len() != *arity {
-                errors.push(ActionError::WrongArity {
-                    name: a.name.clone(),
-                    expected: *arity,
-                    given: a.args.len(),
-                });
-                continue;
-            }
-            let Some(&i) = by_args.get(&a.args) else {
-                errors.push(ActionError::UnknownObject {
-                    name: a.name.clone(),
-                    args: a.args.join(", "),
-                });
-                continue;
-            };
-            let f = &task.actions[i];
-            match self.parse_value(f, &a.value) {
-                Some(v) => out[i] = v,
-                None => errors.push(ActionError::BadValue {
-                    name: a.name.clone(),
-                    value: a.value.clone(),
-                    range: format!("{:?}", f.range).to_lowercase(),
-                }),
+        for r in self.resolve(task, sent) {
+            match r {
+                Ok((i, v)) => out[i] = v,
+                Err(e) => errors.push(e),
             }
         }
         errors
@@ -205,6 +228,11 @@ impl Names {
     }
 }
 
+/// An object named as RDDL expressions name it (`$c1`) → its name (`c1`).
+fn strip_dollar(s: &str) -> &str {
+    s.strip_prefix('$').unwrap_or(s)
+}
+
 /// `reboot(c1, c2)` → (`reboot`, [`c1`, `c2`]).
 fn split_ground_name(s: &str) -> (String, Vec<String>) {
     match s.split_once('(') {
@@ -223,7 +251,11 @@ fn split_ground_name(s: &str) -> (String, Vec<String>) {
 /// The task of session-init: base64 of the domain text, two newlines, the
 /// instance text and a newline.
 pub fn encode_task(domain: &str, instance: &str) -> String {
-    let text = format!("{domain}\n\n{instance}\n");
+    encode_text(&format!("{domain}\n\n{instance}\n"))
+}
+
+/// A task text as session-init carries it (base64).
+pub fn encode_text(text: &str) -> String {
     base64::engine::general_purpose::STANDARD.encode(text.as_bytes())
 }
 

@@ -291,6 +291,23 @@ pub struct SetInstance {
     /// then the instance's file.
     pub instance_text: String,
     pub task: GroundTask,
+    /// A PPDDL problem's own PPDDL: the mdpsim protocol and rddlsim's
+    /// `<input-language>pddl` speak it. `None` for RDDL instances.
+    pub ppddl: Option<PpddlOrigin>,
+}
+
+/// How a PPDDL problem served through its RDDL translation is written in
+/// PPDDL.
+#[derive(Clone, Debug)]
+pub struct PpddlOrigin {
+    /// The domain's and the problem's `(define …)` as written.
+    pub text: String,
+    /// RDDL fluent name → the PPDDL predicate or function it translates.
+    pub predicates: std::collections::HashMap<String, String>,
+    /// RDDL action fluent name → PPDDL action name.
+    pub actions: std::collections::HashMap<String, String>,
+    /// The translation's own state fluent that marks the goal reached.
+    pub goal_fluent: Option<String>,
 }
 
 /// Every instance of the files as one set, RDDL instances then PPDDL
@@ -322,6 +339,7 @@ pub fn every_instance(
                 domain_text,
                 instance_text,
                 task,
+                ppddl: None,
             }
         });
         out.push((inst.name.clone(), loaded));
@@ -329,8 +347,27 @@ pub fn every_instance(
     for m in &report.ppddl.problems {
         let loaded =
             ppddl_to_rddl(m, &Default::default(), &report.sources).and_then(|(tr, rddl)| {
+                let written = |span: relplan_front::source::Span| {
+                    let text = &report.sources.get(span.file).text;
+                    text.get(span.lo as usize..span.hi as usize)
+                        .unwrap_or(text)
+                        .to_string()
+                };
+                let invert = |m: &std::collections::HashMap<String, String>| {
+                    m.iter().map(|(p, r)| (r.clone(), p.clone())).collect()
+                };
                 Ok(SetInstance {
                     task: ground_report(&rddl, 0)?,
+                    ppddl: Some(PpddlOrigin {
+                        text: format!(
+                            "{}\n\n{}\n",
+                            written(m.domain.span),
+                            written(m.problem.span)
+                        ),
+                        predicates: invert(&tr.predicates),
+                        actions: invert(&tr.actions),
+                        goal_fluent: tr.goal_fluent.clone(),
+                    }),
                     domain_text: tr.domain_text,
                     instance_text: tr.instance_text,
                 })

@@ -195,6 +195,53 @@ fn framing_splits_joins_and_refuses() {
     assert_eq!(frames[1], Frame::Message(a[..a.len() - 1].to_vec()));
 }
 
+/// Bare XML elements (mdpsim's framing, and rddlsim's after
+/// `<no-header/>`) end where their root closes, wherever the stream is
+/// cut; declarations, comments, CDATA and quoted `>` do not end them.
+#[test]
+fn framing_ends_bare_messages_at_their_root_close() {
+    let msgs: [&[u8]; 6] = [
+        b"<session-request><name>c</name><problem>p01</problem></session-request>",
+        b"<round-request/>",
+        b"<act><action><name>move-car</name><term>l-1-1</term></action></act>",
+        b"<?xml version=\"1.0\"?><!-- <not/> a tag --><a x=\"1>2\" y='/>'><a/><![CDATA[</a>]]></a>",
+        b"<done/>",
+        b"<turn><a><b/></a><a></a></turn>",
+    ];
+    let mut stream = Vec::new();
+    for m in msgs {
+        stream.extend_from_slice(m);
+        stream.extend_from_slice(b"\n");
+    }
+    for cut in 0..=stream.len() {
+        let mut f = Framer::new(1000);
+        let mut frames = f.push(&stream[..cut]);
+        frames.extend(f.push(&stream[cut..]));
+        let want: Vec<Frame> = msgs.iter().map(|m| Frame::Message(m.to_vec())).collect();
+        assert_eq!(frames, want, "cut at {cut}");
+        assert!(!f.pending());
+    }
+    // A NUL still ends a message whose root never closed, and NULs and
+    // white space between messages are no messages.
+    let mut f = Framer::new(1000);
+    let frames = f.push(b"\0 \n<actions>\0\0<done/>\0");
+    assert_eq!(
+        frames,
+        vec![
+            Frame::Message(b"<actions>".to_vec()),
+            Frame::Message(b"<done/>".to_vec())
+        ]
+    );
+    // An oversized bare message is counted to its close, not stored.
+    let mut f = Framer::new(64);
+    let mut big = b"<act>".to_vec();
+    big.extend(std::iter::repeat_n(b'x', 10_000));
+    big.extend_from_slice(b"</act><done/>");
+    let frames = f.push(&big);
+    assert_eq!(frames[0], Frame::TooLarge { bytes: 10_011 });
+    assert_eq!(frames[1], Frame::Message(b"<done/>".to_vec()));
+}
+
 #[test]
 fn bad_messages_are_errors_not_panics() {
     for bad in [

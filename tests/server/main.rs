@@ -3,4 +3,6 @@
 mod catalog;
 mod common;
 mod e2e;
+mod gaps;
+mod mdpsim;
 mod session;

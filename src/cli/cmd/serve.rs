@@ -36,7 +36,13 @@ pub struct ServeArgs {
     /// Seconds a started message may take to arrive in full.
     #[arg(long, default_value_t = 10.0)]
     pub message_timeout: f64,
-    /// rddlsim's behaviour: a bad action or violated constraint ends the round.
+    /// Seconds a new connection has to send its session request; a silent
+    /// connection is then closed (with an error), freeing its slot.
+    #[arg(long, default_value_t = 10.0, value_name = "SECONDS")]
+    pub first_message_timeout: f64,
+    /// rddlsim's behaviour: a bad action or violated constraint ends the
+    /// round, and an action sent twice counts twice toward
+    /// max-nondef-actions.
     #[arg(long)]
     pub strict: bool,
     /// Solve these instances (comma-separated; every instance when none is
@@ -69,10 +75,15 @@ pub fn run(args: ServeArgs) -> CliResult {
             args.dir.display()
         )));
     }
-    if !(args.message_timeout > 0.0) || !args.message_timeout.is_finite() {
-        return Err(CliError::usage(
-            "--message-timeout must be a positive number of seconds",
-        ));
+    for (flag, secs) in [
+        ("--message-timeout", args.message_timeout),
+        ("--first-message-timeout", args.first_message_timeout),
+    ] {
+        if !(secs > 0.0) || !secs.is_finite() || secs > 1e9 {
+            return Err(CliError::usage(format!(
+                "{flag} must be a positive number of seconds"
+            )));
+        }
     }
     let cfg = relplan_server::Config {
         bind: args.bind,
@@ -83,6 +94,7 @@ pub fn run(args: ServeArgs) -> CliResult {
         log: args.log.clone(),
         max_connections: args.max_connections.max(1),
         message_timeout: std::time::Duration::from_secs_f64(args.message_timeout),
+        first_message: std::time::Duration::from_secs_f64(args.first_message_timeout),
         max_message: args.max_message,
         strict: args.strict,
         ..relplan_server::Config::default()
