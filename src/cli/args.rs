@@ -204,10 +204,18 @@ impl LfitArgs {
 impl TaskArgs {
     /// Checks the files and grounds the instance.
     pub fn load(&self) -> Result<relplan_task::ground::GroundTask, CliError> {
-        Ok(relplan_task::load::load(
-            &self.files,
-            self.instance.as_deref(),
-        )?)
+        let start = std::time::Instant::now();
+        let task = relplan_task::load::load(&self.files, self.instance.as_deref())?;
+        tracing::info!(
+            "grounded {} ({}): {} state fluents, {} actions, {} interm fluents in {:.1} ms",
+            task.instance,
+            task.domain,
+            task.state.len(),
+            task.actions.len(),
+            task.interms.len(),
+            start.elapsed().as_secs_f64() * 1e3
+        );
+        Ok(task)
     }
 }
 

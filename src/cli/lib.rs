@@ -21,11 +21,11 @@ pub use error::{CliError, CliResult};
 /// exit status.
 pub fn relplan_main() -> i32 {
     use clap::Parser;
-    process::init_logging();
     let cli = match cmd::Cli::try_parse() {
         Ok(c) => c,
         Err(e) => return process::clap_exit(e),
     };
+    process::init(&cli.global);
     // Commands that only write output die quietly when their reader goes
     // away (`relplan plan ... | head`), as Unix tools do; those that use
     // sockets keep Rust's default (EPIPE as an error), or a vanished peer
@@ -42,30 +42,31 @@ pub fn relplan_main() -> i32 {
     })
 }
 
+/// Check RDDL and PPDDL (`.pddl`, `.ppddl`) files: syntax, names, types, arities and values, with
+/// every problem reported rustc-style.
+///
+/// Exit status: 0 clean, 1 warnings with --deny-warnings, 2 errors, 3 usage or I/O error.
+#[derive(clap::Parser, Debug)]
+#[command(
+    name = "rddl-check",
+    version,
+    after_help = "Examples:\n  rddl-check domains/\n  rddl-check --format json domain.rddl instance1.rddl\n  rddl-check --format github .\n  rddl-check --deny-warnings ../shared/corpus/rddl\n  rddl-check ../shared/corpus/ppddl/ippc2008/triangle-tireworld"
+)]
+pub struct RddlCheckCli {
+    #[command(flatten)]
+    check: cmd::check::CheckArgs,
+    #[command(flatten)]
+    global: process::GlobalArgs,
+}
+
 /// The `rddl-check` program.
 pub fn rddl_check_main() -> i32 {
     use clap::Parser;
-
-    /// Check RDDL and PPDDL (`.pddl`, `.ppddl`) files: syntax, names, types, arities and values, with
-    /// every problem reported rustc-style.
-    ///
-    /// Exit status: 0 clean, 1 warnings with --deny-warnings, 2 errors, 3 usage or I/O error.
-    #[derive(Parser, Debug)]
-    #[command(
-        name = "rddl-check",
-        version,
-        after_help = "Examples:\n  rddl-check domains/\n  rddl-check --format json domain.rddl instance1.rddl\n  rddl-check --deny-warnings ../shared/corpus/rddl\n  rddl-check ../shared/corpus/ppddl/ippc2008/triangle-tireworld"
-    )]
-    struct Cli {
-        #[command(flatten)]
-        check: cmd::check::CheckArgs,
-    }
-
-    process::init_logging();
-    let cli = match Cli::try_parse() {
+    let cli = match RddlCheckCli::try_parse() {
         Ok(c) => c,
         Err(e) => return process::clap_exit(e),
     };
+    process::init(&cli.global);
     process::restore_sigpipe();
     process::with_big_stack(move || {
         let stdout = std::io::stdout();

@@ -1,16 +1,77 @@
-//! Process plumbing shared by the binaries: logging, the worker thread's
-//! stack, and SIGPIPE.
+//! Process plumbing shared by the binaries: the flags every command takes
+//! (`-v`, `-q`, `--color`), logging, the worker thread's stack, and
+//! SIGPIPE.
 
-/// Sends `tracing` output to standard error, filtered by `RUST_LOG` (for
-/// example `RUST_LOG=debug`, or `RUST_LOG=relplan_learn=trace` for one
-/// crate; `RELPLAN_LOG` is read when `RUST_LOG` is not set); warnings only
-/// by default.
-pub fn init_logging() {
+use std::io::IsTerminal;
+use std::sync::OnceLock;
+
+/// When to colour output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Color {
+    /// When the stream is a terminal and `NO_COLOR` is not set
+    Auto,
+    Always,
+    Never,
+}
+
+impl Color {
+    /// Whether a stream that is (or is not) a terminal gets colour.
+    pub fn enabled(self, terminal: bool) -> bool {
+        match self {
+            Color::Always => true,
+            Color::Never => false,
+            Color::Auto => terminal && std::env::var_os("NO_COLOR").is_none(),
+        }
+    }
+}
+
+/// The flags of every command (global: they go before or after the
+/// subcommand).
+#[derive(Clone, Debug, clap::Args)]
+pub struct GlobalArgs {
+    /// More log output on standard error: -v info, -vv debug, -vvv trace
+    /// (RUST_LOG, when set, decides instead).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    /// Errors only: no warnings in the log and no progress bars.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// When to colour diagnostics and log lines.
+    #[arg(long, value_enum, default_value_t = Color::Auto, global = true, value_name = "WHEN")]
+    pub color: Color,
+}
+
+static GLOBAL: OnceLock<GlobalArgs> = OnceLock::new();
+
+/// The global flags of this run (the defaults before they are parsed).
+pub fn global() -> GlobalArgs {
+    GLOBAL.get().cloned().unwrap_or(GlobalArgs {
+        verbose: 0,
+        quiet: false,
+        color: Color::Auto,
+    })
+}
+
+/// Records the global flags and sends `tracing` output to standard error:
+/// filtered by `RUST_LOG` when it is set (for example `RUST_LOG=debug`, or
+/// `RUST_LOG=relplan_learn=trace` for one crate; `RELPLAN_LOG` is read
+/// when `RUST_LOG` is not set), else by `-q`/`-v` (warnings by default);
+/// colour only on a terminal unless `--color` says otherwise.
+pub fn init(g: &GlobalArgs) {
+    let _ = GLOBAL.set(g.clone());
+    let level = match (g.quiet, g.verbose) {
+        (true, _) => "error",
+        (false, 0) => "warn",
+        (false, 1) => "info",
+        (false, 2) => "debug",
+        (false, _) => "trace",
+    };
     let filter = tracing_subscriber::EnvFilter::try_from_env("RUST_LOG")
         .or_else(|_| tracing_subscriber::EnvFilter::try_from_env("RELPLAN_LOG"))
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
+        .with_ansi(g.color.enabled(std::io::stderr().is_terminal()))
         .with_writer(std::io::stderr)
         .try_init();
 }

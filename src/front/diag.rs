@@ -91,6 +91,8 @@ codes! {
         RepeatedValue = "W0006": "The same value given twice to one ground fluent (rddlsim keeps the last; the IPPC 2014 triangle-tireworld files do this).",
         AggregationExtent = "W0007": "`sum_{?x : t} [a] + b` sums `[a] + b`: quantifiers and aggregations take the longest expression after them, brackets notwithstanding. Reported when what follows does not use the bound variables, so the long body is unlikely to be meant. Bracket the whole aggregation to end it: `[sum_{?x : t} a] + b`.",
         UnusedPredicate = "W0008": "(PPDDL) A predicate that no action's precondition or effect mentions: it can never change and no action depends on it.",
+        /// A file with nothing to check.
+        EmptyFile = "W0009": "A file holds no domain, non-fluents block or instance (it is empty, or only comments): often a path that points at the wrong file, or a file not yet written.",
 }
 
 impl Code {

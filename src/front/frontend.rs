@@ -113,7 +113,17 @@ fn check_loaded(
         .partition(|&&id| crate::ppddl::is_ppddl(Path::new(&sources.get(id).name)));
     let files: Vec<_> = rddl_ids
         .iter()
-        .map(|&id| syntax::parse_file(id, &sources.get(id).text, &mut diags))
+        .map(|&id| {
+            let f = syntax::parse_file(id, &sources.get(id).text, &mut diags);
+            if f.blocks.is_empty() && f.unparsed.is_empty() && !diags.items.iter().any(|d| d.span.file == id) {
+                diags.push(crate::diag::Diagnostic::new(
+                    crate::diag::Code::EmptyFile,
+                    crate::source::Span { file: id, lo: 0, hi: 0 },
+                    "this file holds no domain, non-fluents block or instance",
+                ).with_help("check the path; an RDDL file holds `domain`, `non-fluents` or `instance` blocks"));
+            }
+            f
+        })
         .collect();
     let ppddl_files: Vec<_> = pddl_ids
         .iter()

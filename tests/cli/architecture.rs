@@ -131,3 +131,89 @@ fn every_source_file_is_on_the_map() {
         "source files ARCHITECTURE.md does not name in their crate's section: {missing:?}"
     );
 }
+
+/// The workspace's `rust-version` is the true minimum, by cargo-msrv's
+/// reasoning: no lower than the highest `rust-version` any locked
+/// dependency declares (their sources are in cargo's registry after a
+/// build), and every member inherits it. (The code itself was checked
+/// with that toolchain: `cargo +1.88 check --workspace --all-targets
+/// --locked`, README.)
+#[test]
+fn rust_version_is_the_locked_dependencies_minimum() {
+    let manifest = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let ours = manifest
+        .lines()
+        .find_map(|l| l.strip_prefix("rust-version = \""))
+        .and_then(|v| v.strip_suffix('"'))
+        .expect("a workspace rust-version");
+    let parse = |v: &str| -> Vec<u32> { v.split('.').map(|x| x.parse().unwrap()).collect() };
+    let lock = std::fs::read_to_string(root().join("Cargo.lock")).unwrap();
+    let home = std::env::var_os("CARGO_HOME")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| Path::new(&std::env::var_os("HOME").unwrap()).join(".cargo"));
+    let registries: Vec<_> = std::fs::read_dir(home.join("registry/src"))
+        .map(|d| d.map(|e| e.unwrap().path()).collect())
+        .unwrap_or_default();
+    let mut highest: Option<(Vec<u32>, String)> = None;
+    let mut read = 0;
+    for block in lock.split("[[package]]").skip(1) {
+        let field = |k: &str| {
+            block
+                .lines()
+                .find_map(|l| l.strip_prefix(&format!("{k} = \"")))
+                .map(|v| v.trim_end_matches('"').to_string())
+        };
+        if !field("source").is_some_and(|s| s.starts_with("registry")) {
+            continue;
+        }
+        let (name, version) = (field("name").unwrap(), field("version").unwrap());
+        let Some(text) = registries.iter().find_map(|r| {
+            std::fs::read_to_string(r.join(format!("{name}-{version}/Cargo.toml"))).ok()
+        }) else {
+            continue;
+        };
+        read += 1;
+        if let Some(v) = text
+            .lines()
+            .find_map(|l| l.strip_prefix("rust-version = \""))
+            .map(|v| v.trim_end_matches('"'))
+        {
+            let v = parse(v);
+            if highest.as_ref().is_none_or(|(h, _)| v > *h) {
+                highest = Some((v, format!("{name} {version}")));
+            }
+        }
+    }
+    if read == 0 {
+        eprintln!("no registry sources found; nothing to compare");
+        return;
+    }
+    let (needed, by) = highest.unwrap();
+    let mut ours_v = parse(ours);
+    ours_v.resize(needed.len().max(ours_v.len()), 0);
+    let mut needed_v = needed.clone();
+    needed_v.resize(ours_v.len(), 0);
+    assert_eq!(
+        ours_v, needed_v,
+        "rust-version {ours}: the locked dependencies need {needed:?} ({by})"
+    );
+    // Every member inherits it.
+    for m in [
+        "src/front",
+        "src/task",
+        "src/plan",
+        "src/protocol",
+        "src/learn",
+        "src/domains",
+        "src/experiment",
+        "server",
+        "client",
+        "benches",
+        "python",
+        "tests/support",
+    ] {
+        let t = std::fs::read_to_string(root().join(m).join("Cargo.toml")).unwrap();
+        assert!(t.contains("rust-version.workspace = true"), "{m}");
+    }
+    assert!(manifest.contains("rust-version.workspace = true"));
+}

@@ -933,6 +933,26 @@ fn a_folder_with_nothing_to_check_is_an_error() {
     assert_eq!(relplan(&["check", p(dir.path())]).status.code(), Some(3));
 }
 
+/// An empty `.rddl` file (no bytes at all) is a warning, not "no problems".
+#[test]
+fn an_empty_rddl_file_is_a_warning() {
+    let dir = crate::common::tmp("empty-file");
+    let f = dir.path().join("empty.rddl");
+    std::fs::write(&f, "").unwrap();
+    let o = rddl_check(&["--color", "never", p(&f)]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = stdout(&o);
+    assert!(
+        out.contains("W0009") && out.contains("empty.rddl:1:1"),
+        "{out}"
+    );
+    assert!(out.contains("0 errors, 1 warning"), "{out}");
+    assert_eq!(
+        rddl_check(&["--deny-warnings", p(&f)]).status.code(),
+        Some(1)
+    );
+}
+
 /// `convert --to ppddl` without `-o` writes each file's name in a PPDDL
 /// comment, so the output reads back as PPDDL.
 #[test]

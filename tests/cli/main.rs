@@ -5,6 +5,7 @@ mod bench;
 mod cli;
 mod common;
 mod figures;
+mod formats;
 mod generate;
 mod learn;
 mod results;

@@ -19,6 +19,7 @@ pub mod record;
 pub mod results;
 pub mod rl;
 pub mod serve;
+pub mod shell;
 pub mod simulate;
 
 /// relplan: relational probabilistic planning, and learning planning models
@@ -26,6 +27,8 @@ pub mod simulate;
 #[derive(Parser, Debug)]
 #[command(name = "relplan", version, propagate_version = true)]
 pub struct Cli {
+    #[command(flatten)]
+    pub global: crate::process::GlobalArgs,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -126,6 +129,16 @@ pub enum Command {
         after_help = "Examples:\n  relplan rl --algo rex-d --domain domains/exploding-blocksworld --problem exploding_blocksworld_5_s1 --episodes 10 --runs 5 -o results/rexd\n  relplan rl --algo v-min --vmin 85 --zeta 3 --domain domains/triangle-tireworld --problem triangle_tireworld_vmin_1 --episodes 10 -o results/vmin\n  relplan rl --algo rex-d --dead-ends --domain domains/triangle-tireworld --problem triangle_tireworld_1 -o results/dead-ends\n  relplan rl --algo rex-d --teacher human --runs 1 --domain domains/cranfield --problem cranfield_det -o results/human"
     )]
     Rl(rl::RlArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    #[command(
+        after_help = "Examples:\n  relplan completions bash > ~/.local/share/bash-completion/completions/relplan\n  relplan completions zsh --for rddl-check > ~/.zfunc/_rddl-check\n  relplan completions fish > ~/.config/fish/completions/relplan.fish"
+    )]
+    Completions(shell::CompletionsArgs),
+    /// Write man pages for relplan, each of its commands and rddl-check.
+    #[command(
+        after_help = "Examples:\n  relplan man -o target/man && man -l target/man/relplan-plan.1"
+    )]
+    Man(shell::ManArgs),
 }
 
 impl Command {
@@ -162,6 +175,8 @@ impl Command {
             Command::LearnEval(a) => learn_eval::run(a),
             Command::Experiment(a) => experiment::run(a),
             Command::Rl(a) => rl::run(a),
+            Command::Completions(a) => shell::completions(a),
+            Command::Man(a) => shell::man(a),
         }
     }
 }
