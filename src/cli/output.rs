@@ -2,25 +2,18 @@
 //! beside it, then a rename), so a crash or Ctrl-C never leaves half a
 //! result; standard output is written as it comes.
 
-use anyhow::Context;
 use std::io::Write;
 use std::path::Path;
 
-/// Writes `text` to `path` atomically, creating nothing but the file.
+/// Writes `text` to `path` atomically, creating nothing but the file (the
+/// experiments' writer: one way to write a file whole).
 pub fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)
-        .with_context(|| format!("writing {}", path.display()))?;
-    tmp.write_all(text.as_bytes())
-        .and_then(|_| tmp.flush())
-        .with_context(|| format!("writing {}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    relplan_experiment::harness::write_atomic(path, text.as_bytes()).map_err(|e| match e {
+        relplan_experiment::ExperimentError::Io(p, e) => {
+            anyhow::anyhow!("writing {}: {e}", p.display())
+        }
+        e => anyhow::anyhow!("writing {}: {e}", path.display()),
+    })
 }
 
 /// Writes a finished result to `path`, or to standard output (with a

@@ -123,7 +123,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io(path))?;
+    // tempfile's error names its own temporary file, which the user never
+    // asked for: say what is wrong with the folder instead.
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| {
+        let why = match e.kind() {
+            std::io::ErrorKind::NotFound => format!("the folder {} does not exist", dir.display()),
+            std::io::ErrorKind::PermissionDenied => {
+                format!("permission denied in {}", dir.display())
+            }
+            kind => kind.to_string(),
+        };
+        io(path)(std::io::Error::new(e.kind(), why))
+    })?;
     tmp.write_all(bytes)
         .and_then(|_| tmp.flush())
         .map_err(io(path))?;

@@ -42,7 +42,9 @@ pub fn or_list(names: &[&str]) -> String {
 /// }
 /// ```
 ///
-/// The enum derives `Clone, Copy, Debug, PartialEq, Eq, Hash`; further
+/// The enum derives `Clone, Copy, Debug, PartialEq, Eq, Hash`, and
+/// serializes as its printed name (JSON written by a command reads as the
+/// command line spells it); further
 /// attributes before `pub enum` are kept. The first name is the one
 /// printed; the others are accepted too. The string after the colon says
 /// what is chosen, in error messages.
@@ -94,6 +96,13 @@ macro_rules! choices {
                         expected: $crate::choice::or_list(Self::NAMES),
                     }),
                 }
+            }
+        }
+
+        /// Serialized as its printed name, as the command line spells it.
+        impl $crate::serde::Serialize for $name {
+            fn serialize<S: $crate::serde::Serializer>(&self, s: S) -> ::std::result::Result<S::Ok, S::Error> {
+                s.serialize_str(self.name())
             }
         }
 

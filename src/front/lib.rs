@@ -14,6 +14,8 @@
 //! the front end never panics on input and reports every problem of a run.
 
 pub mod choice;
+/// For [`choices!`]'s `Serialize`, so that its users need no serde of their own.
+pub use serde;
 pub mod diag;
 pub mod frontend;
 pub mod model;

@@ -65,7 +65,9 @@ pub struct Params {
     pub max_nodes: usize,
     /// At most this many sets expanded by one run of Alg. 8.
     pub max_rounds: usize,
-    /// Stop the selection (anytime) when this much time has passed.
+    /// Stop the selection (anytime) when this much time has passed; in
+    /// JSON, seconds.
+    #[serde(serialize_with = "relplan_plan::thts::config::seconds")]
     pub time_limit: Option<std::time::Duration>,
 }
 

@@ -53,8 +53,6 @@ pub enum PlanError {
 relplan_front::choices! {
     /// The planners, by the names the command line, the client and the
     /// Python package use.
-    #[derive(serde::Serialize)]
-    #[serde(rename_all = "kebab-case")]
     pub enum PlannerKind: "planner" {
         /// DP-UCT as PROST ran it at IPPC 2014 (UCB1, partial Bellman
         /// backups, IDS initialization, best-value recommendation).

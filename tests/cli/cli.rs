@@ -1146,3 +1146,198 @@ fn binary_files_and_fmt_on_ppddl_are_refused_plainly() {
     assert_eq!(o.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&o.stderr).contains("formats RDDL files only"));
 }
+
+/// Messages name what the user named: a write into a folder that does not
+/// exist names the file asked for (not a temporary file beside it), and
+/// `serve --dir` names its path once.
+#[test]
+fn errors_name_the_users_paths_once() {
+    let o = relplan(&[
+        "ground",
+        "domains/triangle-tireworld",
+        "--instance",
+        "triangle_tireworld_1",
+        "-o",
+        "/nonexistent/dir/task.json",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(
+            "writing /nonexistent/dir/task.json: the folder /nonexistent/dir does not exist"
+        ),
+        "{err}"
+    );
+    assert!(!err.contains(".tmp"), "{err}");
+    let o = relplan(&["serve", "--dir", "/nonexistent"]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("/nonexistent").count(), 1, "{err}");
+}
+
+/// `plan --json` writes durations as seconds, as `--time-per-decision`
+/// takes them.
+#[test]
+fn plan_json_writes_durations_in_seconds() {
+    let o = relplan(&[
+        "plan",
+        "domains/triangle-tireworld",
+        "--instance",
+        "triangle_tireworld_1",
+        "--rounds",
+        "1",
+        "--time-per-decision",
+        "0.01",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["search"]["config"]["time_per_decision"], 0.01);
+    // Choices as `--backup` takes them.
+    let backup = v["search"]["config"]["backup"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let help = stdout(&relplan(&["plan", "--help"]));
+    assert!(
+        help.contains(&format!("- {backup}:")),
+        "`{backup}` is not a --backup value"
+    );
+}
+
+/// Every example in every `--help` (relplan's commands, their
+/// subcommands, rddl-check) is one the command line accepts, and the
+/// inputs it names exist: each file or folder under `domains/` or
+/// `../shared/`, and each `--instance`/`--problem` among the instances of
+/// the files the example names. (Running them all would take minutes:
+/// convert's are run above, the others are run by their own tests.)
+#[test]
+fn every_help_example_parses_and_names_existing_inputs() {
+    use clap::{CommandFactory, Parser};
+    fn examples(cmd: &clap::Command, out: &mut Vec<String>) {
+        let mut c = cmd.clone();
+        if let Some(h) = c.get_after_help() {
+            for line in h.to_string().lines() {
+                let l = line.trim();
+                if l.starts_with("relplan ") || l.starts_with("rddl-check ") {
+                    // Up to a pipe, a redirection or a second command.
+                    let end = l.find(['|', '>', '&']).unwrap_or(l.len());
+                    out.push(l[..end].trim().to_string());
+                }
+            }
+        }
+        for sub in c.get_subcommands_mut() {
+            examples(sub, out);
+        }
+    }
+    let mut all = Vec::new();
+    examples(&relplan_cli::cmd::Cli::command(), &mut all);
+    examples(&relplan_cli::RddlCheckCli::command(), &mut all);
+    assert!(all.len() > 40, "{}", all.len());
+    let mut problems = Vec::new();
+    for e in &all {
+        let words: Vec<&str> = e.split_whitespace().collect();
+        let parsed = if words[0] == "relplan" {
+            relplan_cli::cmd::Cli::try_parse_from(&words).map(|_| ())
+        } else {
+            relplan_cli::RddlCheckCli::try_parse_from(&words).map(|_| ())
+        };
+        if let Err(err) = parsed {
+            problems.push(format!("{e}: {}", err.kind()));
+            continue;
+        }
+        let mut inputs = Vec::new();
+        let mut instance = None;
+        for (i, w) in words.iter().enumerate() {
+            let prev = if i > 0 { words[i - 1] } else { "" };
+            if ["-o", "--output", "--bundled"].contains(&prev) {
+                continue;
+            }
+            if ["--instance", "--problem"].contains(&prev) {
+                instance = Some(*w);
+            } else if (w.starts_with("domains/") || w.starts_with("../shared/")) && !w.contains('*')
+            {
+                let path = crate::common::root().join(w);
+                if !path.exists() {
+                    problems.push(format!("{e}: `{w}` does not exist"));
+                }
+                // A skeleton is not where the instance is.
+                if prev != "--skeleton" && !inputs.contains(&path) {
+                    inputs.push(path);
+                }
+            }
+        }
+        if let (Some(name), false) = (instance, inputs.is_empty()) {
+            match relplan_task::load::instance_names(&inputs) {
+                Ok(names) if names.iter().any(|n| n == name) => {}
+                Ok(names) => problems.push(format!("{e}: no instance `{name}` in {names:?}")),
+                Err(err) => problems.push(format!("{e}: {err}")),
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// `rl` names its inputs as every command does (FILES, `--instance`), and
+/// still as it used to (`--domain`, `--problem`), not both at once.
+#[test]
+fn rl_takes_files_and_instance_like_every_command() {
+    let dir = crate::common::tmp("rl-inputs");
+    let run = |args: &[&str], out: &str| {
+        let out = dir.path().join(out);
+        let mut a = vec![
+            "rl",
+            "--algo",
+            "rex",
+            "--episodes",
+            "1",
+            "--runs",
+            "1",
+            "--samples",
+            "50",
+        ];
+        a.extend_from_slice(args);
+        a.extend(["-o", p(&out)]);
+        (relplan(&a), out)
+    };
+    for (args, name) in [
+        (
+            &[
+                "domains/triangle-tireworld",
+                "--instance",
+                "triangle_tireworld_2",
+            ][..],
+            "new",
+        ),
+        (
+            &[
+                "--domain",
+                "domains/triangle-tireworld",
+                "--problem",
+                "triangle_tireworld_2",
+            ][..],
+            "old",
+        ),
+    ] {
+        let (o, out) = run(args, name);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let c: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("config.json")).unwrap())
+                .unwrap();
+        assert_eq!(c["tasks"][0]["instance"], "triangle_tireworld_2");
+    }
+    let (o, _) = run(
+        &[
+            "domains/triangle-tireworld",
+            "--domain",
+            "domains/cranfield",
+        ],
+        "both",
+    );
+    assert_eq!(o.status.code(), Some(3));
+}

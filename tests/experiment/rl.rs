@@ -48,7 +48,10 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     assert_eq!(c["seed"], 8);
     assert_eq!(c["samples"], 300);
     assert_eq!(c["episodes"], 4);
+    // Choices as the command line spells them (`--planner auto`).
     assert_eq!(c["algo"], "rex-d");
+    assert_eq!(c["planner"], "auto");
+    assert_eq!(c["learner"], "pasula");
     assert_eq!(c["constant_cost"], cfg.constant_cost);
     assert_eq!(c["dead_end_tries"], cfg.dead_end_tries);
     assert_eq!(c["give_up"], cfg.give_up);

@@ -361,3 +361,30 @@ fn the_grammar_and_the_distribution_table_name_the_same_distributions() {
         assert!(s.usage.contains(d.name()), "{}: {}", d.name(), s.usage);
     }
 }
+
+relplan_front::choices! {
+    /// A choice whose printed names are not its variants' names in any case.
+    pub enum Spelled: "spelling" {
+        /// One.
+        DpUct = "dp-uct",
+        /// Two, with an alias.
+        RexE3 = "rex" | "rex-e3",
+        /// Three.
+        Vi = "vi",
+    }
+}
+
+/// Choices serialize as the command line spells them (the first name), so
+/// a `config.json` reads back on the command line.
+#[test]
+fn choices_serialize_as_their_printed_names() {
+    for (c, want) in [
+        (Spelled::DpUct, "dp-uct"),
+        (Spelled::RexE3, "rex"),
+        (Spelled::Vi, "vi"),
+    ] {
+        let json = serde_json::to_string(&c).unwrap();
+        assert_eq!(json, format!("\"{want}\""));
+        assert_eq!(want.parse::<Spelled>().unwrap(), c);
+    }
+}

@@ -126,7 +126,7 @@ pub enum Command {
     /// Learn by acting with a teacher in the loop (REX, REX-D, V-MIN):
     /// per-episode CSV and an SVG plot.
     #[command(
-        after_help = "Examples:\n  relplan rl --algo rex-d --domain domains/exploding-blocksworld --problem exploding_blocksworld_5_s1 --episodes 10 --runs 5 -o results/rexd\n  relplan rl --algo v-min --vmin 85 --zeta 3 --domain domains/triangle-tireworld --problem triangle_tireworld_vmin_1 --episodes 10 -o results/vmin\n  relplan rl --algo rex-d --dead-ends --domain domains/triangle-tireworld --problem triangle_tireworld_1 -o results/dead-ends\n  relplan rl --algo rex-d --teacher human --runs 1 --domain domains/cranfield --problem cranfield_det -o results/human"
+        after_help = "Examples:\n  relplan rl domains/exploding-blocksworld --instance exploding_blocksworld_5_s1 --algo rex-d --episodes 10 --runs 5 -o results/rexd\n  relplan rl domains/triangle-tireworld --instance triangle_tireworld_vmin_1 --algo v-min --vmin 85 --zeta 3 --episodes 10 -o results/vmin\n  relplan rl domains/triangle-tireworld --instance triangle_tireworld_1 --algo rex-d --dead-ends -o results/dead-ends\n  relplan rl domains/cranfield --instance cranfield_det --algo rex-d --teacher human --runs 1 -o results/human\n  (--domain DIR --problem NAME, the older spelling, is the same as DIR --instance NAME)"
     )]
     Rl(rl::RlArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).

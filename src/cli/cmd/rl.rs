@@ -55,11 +55,15 @@ pub struct RlArgs {
     /// Who answers the agent's requests.
     #[arg(long, value_enum, default_value_t = TeacherKind::Auto)]
     pub teacher: TeacherKind,
-    /// The domain: RDDL files or a folder.
-    #[arg(long, value_name = "FILES", num_args = 1.., required = true)]
+    /// RDDL (or translated PPDDL) files or a folder: the domain and its
+    /// instances, as every command takes them.
+    #[arg(value_name = "FILES", required_unless_present = "domain")]
+    pub files: Vec<PathBuf>,
+    /// The files, named as earlier versions took them (the same as FILES).
+    #[arg(long, value_name = "FILES", num_args = 1.., conflicts_with = "files")]
     pub domain: Vec<PathBuf>,
-    /// The instance (default: the domain's first).
-    #[arg(long)]
+    /// The instance (default: the files' first); `--problem` is the same.
+    #[arg(long = "instance", visible_alias = "problem", value_name = "NAME")]
     pub problem: Option<String>,
     #[arg(long, default_value_t = 10)]
     pub episodes: usize,
@@ -106,22 +110,27 @@ pub struct RlArgs {
     /// Runs in parallel (default: every core).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Write config.json, the per-episode CSV, the plots and each run's
+    /// experiences and model into this directory (created if needed).
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
 }
 
-pub fn run(args: RlArgs) -> CliResult {
+pub fn run(mut args: RlArgs) -> CliResult {
+    if args.files.is_empty() {
+        args.files = std::mem::take(&mut args.domain);
+    }
     let mut vmin_at: Vec<(usize, f64)> = args.vmin_at.iter().map(|c| (c.episode, c.vmin)).collect();
     vmin_at.sort_by_key(|p| p.0);
     let human = args.teacher == TeacherKind::Human;
     let problem = match &args.problem {
         Some(p) => p.clone(),
-        None => relplan_task::load::instance_names(&args.domain)?
+        None => relplan_task::load::instance_names(&args.files)?
             .into_iter()
             .next()
             .ok_or_else(|| CliError::usage("the domain has no instance"))?,
     };
-    let task = relplan_task::load::load(&args.domain, Some(&problem))?;
+    let task = relplan_task::load::load(&args.files, Some(&problem))?;
     let mut changes: Vec<(usize, GroundTask)> = Vec::new();
     for c in &args.change_at {
         if c.episode > args.episodes {
@@ -138,7 +147,7 @@ pub fn run(args: RlArgs) -> CliResult {
         }
         changes.push((
             c.episode,
-            relplan_task::load::load(&args.domain, Some(&c.problem))?,
+            relplan_task::load::load(&args.files, Some(&c.problem))?,
         ));
     }
     if !(args.constant_cost.is_finite() && args.constant_cost >= 0.0) {
@@ -157,7 +166,7 @@ pub fn run(args: RlArgs) -> CliResult {
             let alpha = args
                 .alpha
                 .unwrap_or(relplan_learn::lfit::Params::default().alpha);
-            let setup = rl::thesis::Setup::from_files(&args.domain, alpha)?;
+            let setup = rl::thesis::Setup::from_files(&args.files, alpha)?;
             rl::Learner::Thesis(std::sync::Arc::new(setup))
         }
     };

@@ -56,8 +56,9 @@ pub struct ServeArgs {
 }
 
 pub fn run(args: ServeArgs) -> CliResult {
+    // The error names the path already (`DIR: No such file or directory`).
     let (mut catalog, problems) = relplan_server::Catalog::load(&args.dir)
-        .with_context(|| format!("loading {}", args.dir.display()))?;
+        .map_err(|e| anyhow::anyhow!("cannot serve {e}"))?;
     for p in &problems {
         eprintln!("warning: {p}");
     }

@@ -168,17 +168,35 @@ pub fn parse_file(file: FileId, text: &str, diags: &mut Diagnostics) -> RuleFile
                 1 => expected[0].to_string(),
                 n => format!("{} or {}", expected[..n - 1].join(", "), expected[n - 1]),
             };
-            diags.push(
-                Diagnostic::new(
-                    Code::Syntax,
-                    Span::new(file, pos, end.max(pos)),
-                    format!("expected {expected}, found {found}"),
-                )
-                .with_label(format!("expected {expected}"))
-                .with_help(
-                    "a rule is `ACTION:` an atom, `CONTEXT:` literals (or `--`), `OUTCOMES:` lines of a probability and literals, `<no-change>` or `<noise>`",
-                ),
-            );
+            if let Some(open) = unclosed_paren(&text[..pos]) {
+                // The parser read on past the line (arguments may be
+                // separated by spaces): the cause is the open bracket.
+                diags.push(
+                    Diagnostic::new(
+                        Code::Syntax,
+                        Span::new(file, open, open + 1),
+                        "unclosed `(`",
+                    )
+                    .with_label("this `(` is never closed")
+                    .with_secondary(
+                        Span::new(file, pos, end.max(pos)),
+                        format!("the parser gave up here, expecting {expected}"),
+                    )
+                    .with_help("close the atom's arguments with `)`: `wipe(X)`"),
+                );
+            } else {
+                diags.push(
+                    Diagnostic::new(
+                        Code::Syntax,
+                        Span::new(file, pos, end.max(pos)),
+                        format!("expected {expected}, found {found}"),
+                    )
+                    .with_label(format!("expected {expected}"))
+                    .with_help(
+                        "a rule is `ACTION:` an atom, `CONTEXT:` literals (or `--`), `OUTCOMES:` lines of a probability and literals, `<no-change>` or `<noise>`",
+                    ),
+                );
+            }
             // Keep the rules that parse before the error.
             let mut out = RuleFile::default();
             if let Some(cut) = text[..pos].rfind("ACTION:") {
@@ -194,6 +212,26 @@ pub fn parse_file(file: FileId, text: &str, diags: &mut Diagnostics) -> RuleFile
             out
         }
     }
+}
+
+/// The offset of the last `(` of `text` that no `)` closes (comments, from
+/// `#` to the end of the line, skipped).
+fn unclosed_paren(text: &str) -> Option<usize> {
+    let mut open: Vec<usize> = Vec::new();
+    let mut comment = false;
+    for (i, c) in text.char_indices() {
+        match c {
+            '\n' => comment = false,
+            _ if comment => {}
+            '#' => comment = true,
+            '(' => open.push(i),
+            ')' => {
+                open.pop();
+            }
+            _ => {}
+        }
+    }
+    open.pop()
 }
 
 fn words(r: Rule) -> Option<&'static str> {

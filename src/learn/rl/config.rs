@@ -5,7 +5,6 @@ use super::*;
 
 relplan_front::choices! {
     /// The learning agents.
-    #[derive(serde::Serialize)]
     pub enum Algo: "algorithm" {
         /// REX, E³ variant: explore the least known action, else plan (no teacher).
         Rex = "rex" | "rex-e3",
@@ -77,7 +76,6 @@ impl Algo {
 
 relplan_front::choices! {
     /// The agent's planner on its learned rules.
-    #[derive(serde::Serialize)]
     pub enum Planner: "planner" {
         /// Value iteration when the states within the horizon are few enough
         /// ([`vi::RuleVi::max_states`]), PRADA otherwise; where PRADA finds no
@@ -95,8 +93,6 @@ relplan_front::choices! {
 
 relplan_front::choices! {
     /// The learners, by name.
-    #[derive(serde::Serialize)]
-    #[serde(rename_all = "lowercase")]
     pub enum LearnerKind: "learner" {
         /// Pasula et al.'s NDR rules.
         Pasula = "pasula",

@@ -5,8 +5,6 @@ use std::time::Duration;
 
 relplan_front::choices! {
     /// How a chance node's value is updated from its outcomes.
-    #[derive(serde::Serialize)]
-    #[serde(rename_all = "kebab-case")]
     pub enum Backup: "backup" {
         /// The running mean of the returns of the trials through the node (UCT).
         MonteCarlo = "mc",
@@ -21,8 +19,6 @@ relplan_front::choices! {
 
 relplan_front::choices! {
     /// How a new decision node's actions get their first values.
-    #[derive(serde::Serialize)]
-    #[serde(rename_all = "kebab-case")]
     pub enum Initializer: "initializer" {
         /// No heuristic: every action is tried once before any is tried twice.
         None = "none",
@@ -37,8 +33,6 @@ relplan_front::choices! {
 
 relplan_front::choices! {
     /// What IDS assumes about the steps beyond the depth it searched.
-    #[derive(serde::Serialize)]
-    #[serde(rename_all = "kebab-case")]
     pub enum IdsLeaf: "IDS leaf" {
         /// The reward of the last searched step goes on for every step left.
         Persist = "persist",
@@ -51,13 +45,20 @@ relplan_front::choices! {
 
 relplan_front::choices! {
     /// Which root action is recommended when the search stops.
-    #[derive(serde::Serialize)]
-    #[serde(rename_all = "kebab-case")]
     pub enum Recommendation: "recommendation" {
         /// The root action tried most often.
         MostVisited = "most-visited",
         /// The root action of the highest value.
         BestValue = "best-value",
+    }
+}
+
+/// A duration in JSON as a number of seconds (`null` for none), as the
+/// command line takes it (`#[serde(serialize_with = "...::seconds")]`).
+pub fn seconds<S: serde::Serializer>(d: &Option<Duration>, s: S) -> Result<S::Ok, S::Error> {
+    match d {
+        Some(d) => s.serialize_f64(d.as_secs_f64()),
+        None => s.serialize_none(),
     }
 }
 
@@ -79,7 +80,8 @@ pub struct Config {
     /// The factor on IDS's values when they initialize a node (PROST's
     /// heuristic weight).
     pub heuristic_weight: f64,
-    /// Search time per decision (`None`: no time limit).
+    /// Search time per decision (`None`: no time limit); in JSON, seconds.
+    #[serde(serialize_with = "seconds")]
     pub time_per_decision: Option<Duration>,
     /// Trials per decision (`None`: no limit). With no time limit the search
     /// is deterministic for a given seed.

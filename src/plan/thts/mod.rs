@@ -20,7 +20,7 @@
 
 mod action_selection;
 mod backup;
-mod config;
+pub mod config;
 mod initializer;
 mod model;
 mod outcome_selection;
