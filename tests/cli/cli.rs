@@ -1341,3 +1341,133 @@ fn rl_takes_files_and_instance_like_every_command() {
     );
     assert_eq!(o.status.code(), Some(3));
 }
+
+/// Every command with a bad argument exits with the code
+/// docs/exit-codes.md gives it: an unknown flag, a missing input, a bad
+/// choice are usage or I/O errors (3); an input with errors is 2.
+#[test]
+fn every_command_exits_with_its_documented_code_on_bad_arguments() {
+    let help = stdout(&relplan(&["--help"]));
+    let commands: Vec<String> = help
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .filter(|c| c != "help")
+        .collect();
+    let mut wrong = Vec::new();
+    // An unknown flag, on every command (new ones included).
+    for c in &commands {
+        let code = relplan(&[c, "--no-such-flag"]).status.code();
+        if code != Some(3) {
+            wrong.push(format!("{c} --no-such-flag: {code:?}"));
+        }
+    }
+    let err = data("err/E0101-undefined-type.rddl");
+    let err = p(&err);
+    let syntax_err = data("err/E0001-missing-semicolon.rddl");
+    let syntax_err = p(&syntax_err);
+    let dir = crate::common::tmp("bad-arguments");
+    let out = dir.path().join("out");
+    let out = p(&out);
+    let cases: Vec<(Vec<&str>, i32)> = vec![
+        (vec!["check", "nosuch.rddl"], 3),
+        (vec!["check", err], 2),
+        (vec!["fmt", "nosuch.rddl"], 3),
+        // fmt reads syntax only (as rustfmt formats code that does not
+        // type-check): a syntax error is its 2.
+        (vec!["fmt", syntax_err], 2),
+        (vec!["ground", "nosuch.rddl"], 3),
+        (vec!["ground", err], 2),
+        (vec!["dbn", "nosuch.rddl", "--dot"], 3),
+        (vec!["simulate", "nosuch.rddl", "--policy", "noop"], 3),
+        (
+            vec![
+                "simulate",
+                "domains/triangle-tireworld",
+                "--policy",
+                "nosuch",
+            ],
+            3,
+        ),
+        (vec!["simulate", err, "--policy", "noop"], 2),
+        (vec!["plan", "nosuch.rddl"], 3),
+        (
+            vec!["plan", "domains/triangle-tireworld", "--planner", "nosuch"],
+            3,
+        ),
+        (
+            vec!["plan", "domains/triangle-tireworld", "--instance", "nosuch"],
+            3,
+        ),
+        (vec!["plan", err], 2),
+        (vec!["serve", "--dir", "nosuch"], 3),
+        (vec!["connect", "--instance", "x", "--planner", "nosuch"], 3),
+        (vec!["results", "nosuch.jsonl"], 3),
+        (vec!["bench", "nosuch"], 3),
+        (vec!["convert", "nosuch.pddl", "--to", "rddl"], 3),
+        (
+            vec!["convert", "domains/triangle-tireworld", "--to", "klingon"],
+            3,
+        ),
+        (vec!["generate", "nosuch-domain"], 3),
+        (
+            vec![
+                "record",
+                "nosuch.rddl",
+                "--policy",
+                "random",
+                "--steps",
+                "1",
+                "-o",
+                out,
+            ],
+            3,
+        ),
+        (vec!["learn", "nosuch.jsonl", "-o", out], 3),
+        (vec!["learn-eval", "--domain", "nosuch", "-o", out], 3),
+        (vec!["experiment", "nosuch"], 3),
+        (vec!["rl", "nosuch", "--algo", "rex", "-o", out], 3),
+        (
+            vec![
+                "rl",
+                "domains/triangle-tireworld",
+                "--algo",
+                "nosuch",
+                "-o",
+                out,
+            ],
+            3,
+        ),
+        (
+            vec![
+                "rl",
+                "domains/triangle-tireworld",
+                "--algo",
+                "rex",
+                "--episodes",
+                "0",
+                "-o",
+                out,
+            ],
+            3,
+        ),
+        (vec!["completions", "tcsh"], 3),
+        (vec!["man", "-o"], 3),
+    ];
+    // Every command is tried with a bad input of its own too.
+    for c in &commands {
+        assert!(
+            cases.iter().any(|(a, _)| a[0] == c.as_str()),
+            "no bad-input case for `{c}`"
+        );
+    }
+    for (args, want) in &cases {
+        let code = relplan(args).status.code();
+        if code != Some(*want) {
+            wrong.push(format!("{}: {code:?}, documented {want}", args.join(" ")));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
