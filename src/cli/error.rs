@@ -36,6 +36,10 @@ pub enum CliError {
     /// The competition session could not be played (exit 12).
     #[error("error: {0}")]
     Session(String),
+    /// Ctrl-C stopped the command; the message says what was kept (exit
+    /// 130).
+    #[error("{0}")]
+    Interrupted(String),
     /// What we wrote does not read back as written: a bug (exit 70).
     #[error("internal error: {0}; please report it")]
     Internal(String),
@@ -52,6 +56,7 @@ impl CliError {
             CliError::Planner(_) => exit::PLANNER,
             CliError::Session(_) => exit::SESSION,
             CliError::Internal(_) => exit::INTERNAL,
+            CliError::Interrupted(_) => exit::INTERRUPTED,
         }
     }
 
@@ -140,6 +145,7 @@ impl From<relplan_experiment::ExperimentError> for CliError {
             X::Input(m) => CliError::Usage(m),
             X::Io(..) | X::Plot(..) => CliError::Io(anyhow::Error::new(e)),
             X::Run(m) => CliError::Sim(m),
+            X::Interrupted { .. } => CliError::Interrupted(e.to_string()),
             X::Load(e) => CliError::Load(e),
             X::Learn(e) => e.into(),
             X::Rl(e) => e.into(),

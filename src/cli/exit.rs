@@ -15,5 +15,8 @@ pub const SIM: i32 = 10;
 pub const PLANNER: i32 = 11;
 /// The session could not be played.
 pub const SESSION: i32 = 12;
+/// Ctrl-C: the command stopped early, keeping what it had finished (128 +
+/// SIGINT, as shells report it).
+pub const INTERRUPTED: i32 = 130;
 /// A bug: what relplan wrote does not read back as written.
 pub const INTERNAL: i32 = 70;

@@ -76,6 +76,22 @@ pub fn init(g: &GlobalArgs) {
         .try_init();
 }
 
+/// For commands that keep their finished runs: the first Ctrl-C asks them
+/// to start nothing new ([`relplan_experiment::harness::interrupt`]), so
+/// that what finished is kept and they say so; a second one stops at once.
+pub fn keep_finished_on_ctrl_c() {
+    let _ = ctrlc::set_handler(|| {
+        if relplan_experiment::harness::interrupted() {
+            eprintln!("\nstopped");
+            std::process::exit(crate::exit::INTERRUPTED);
+        }
+        relplan_experiment::harness::interrupt();
+        eprintln!(
+            "\nCtrl-C: finishing the runs in progress and keeping every finished one (Ctrl-C again stops at once)"
+        );
+    });
+}
+
 pub use relplan_front::frontend::with_big_stack;
 
 /// Restores the default SIGPIPE disposition, so that a command whose reader

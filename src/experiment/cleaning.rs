@@ -54,10 +54,14 @@ pub struct CleaningConfig {
     pub jobs: usize,
     #[serde(skip)]
     pub out: PathBuf,
+    /// Continue the experiment already in `out` (see
+    /// [`crate::harness::Harness::start_with`]).
+    #[serde(skip)]
+    pub resume: bool,
 }
 
 /// One run.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Run {
     pub areas: usize,
     pub strategy: String,
@@ -344,10 +348,12 @@ pub fn cleaning(
     }
     // The biggest layouts first, so the pool does not end on one long job.
     jobs.sort_by_key(|&(li, si, r)| (std::cmp::Reverse(layouts[li].areas), si, r));
-    let h = Harness::start(&cfg.out, cfg.jobs, cfg, progress)?;
-    let results = h.run(&jobs, |&(li, si, r)| {
-        run_one(&layouts[li], &strategies[si], &rules, cfg, r)
-    })?;
+    let h = Harness::start_with(&cfg.out, cfg.jobs, cfg, progress, cfg.resume)?;
+    let results = h.run(
+        &jobs,
+        |&(li, si, r)| format!("{}-{}-{r}", layouts[li].areas, strategies[si]),
+        |&(li, si, r)| run_one(&layouts[li], &strategies[si], &rules, cfg, r),
+    )?;
     let mut runs: Vec<Run> = results;
     runs.sort_by(|a, b| (a.areas, &a.strategy, a.run).cmp(&(b.areas, &b.strategy, b.run)));
     let summaries = summarize(&runs, &cfg.sizes, &strategies);

@@ -35,9 +35,13 @@ pub struct CurveConfig {
     pub jobs: usize,
     #[serde(skip)]
     pub out: PathBuf,
+    /// Continue the experiment already in `out` (see
+    /// [`crate::harness::Harness::start_with`]).
+    #[serde(skip)]
+    pub resume: bool,
 }
 
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct CurveRun {
     pub learner: String,
     pub size: usize,
@@ -116,12 +120,13 @@ pub fn learning_curve(
         }
     }
     jobs.sort_by_key(|&(li, n, r)| (std::cmp::Reverse(n), li, r));
-    let h = Harness::start(&cfg.out, cfg.jobs, cfg, progress)?;
+    let h = Harness::start_with(&cfg.out, cfg.jobs, cfg, progress, cfg.resume)?;
     let params = relplan_learn::pasula::Params {
         alpha: cfg.alpha,
         ..Default::default()
     };
-    let mut runs: Vec<CurveRun> = h.run(&jobs, |&(li, n, r)| {
+    let key = |&(li, n, r): &(usize, usize, usize)| format!("{}-{n}-{r}", cfg.learners[li].name());
+    let mut runs: Vec<CurveRun> = h.run(&jobs, key, |&(li, n, r)| {
         let start = std::time::Instant::now();
         let seed = cfg
             .seed

@@ -4,31 +4,72 @@
 //! results (CSV through the `csv` crate, JSON, SVG), each file written
 //! whole through a temporary file and a rename.
 //!
+//! Each finished job's result is written at once to `runs/<key>.json`; a
+//! harness started with `resume` reads those back instead of running their
+//! jobs again (refusing a folder whose `config.json` says another
+//! experiment), and [`interrupt`] (the command line calls it on Ctrl-C)
+//! stops starting jobs, so what finished is kept and `--resume` continues.
+//!
 //! Invariant: a job's result does not depend on the pool's size or on the
 //! order jobs are scheduled in (each job seeds its own generator); results
-//! come back in the order of the jobs.
+//! come back in the order of the jobs, the same whether they were run now
+//! or read back.
 
 use crate::{io, ExperimentError, Progress};
 use rayon::prelude::*;
+use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Asks every harness to start no more jobs (the jobs running finish and
+/// are kept); safe from a signal handler's thread.
+pub fn interrupt() {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
+/// Whether [`interrupt`] was called.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+/// The folder of the finished jobs' results.
+const RUNS: &str = "runs";
 
 /// An experiment's folder and worker pool.
 pub struct Harness<'p> {
     out: PathBuf,
     pool: rayon::ThreadPool,
     progress: &'p dyn Progress,
+    resume: bool,
 }
 
 impl<'p> Harness<'p> {
     /// Creates `out` (and its parents) and writes `config` to
-    /// `out/config.json`; jobs run on `jobs` threads.
+    /// `out/config.json`; jobs run on `jobs` threads. Results of an
+    /// earlier start in `out/runs/` are removed.
     pub fn start(
         out: &Path,
         jobs: usize,
         config: &impl Serialize,
         progress: &'p dyn Progress,
+    ) -> Result<Harness<'p>, ExperimentError> {
+        Self::start_with(out, jobs, config, progress, false)
+    }
+
+    /// [`Harness::start`], or with `resume`, continuing the experiment
+    /// already in `out`: its `config.json` must say the same experiment
+    /// (else an error names the first setting that differs), and the jobs
+    /// whose results are in `out/runs/` are not run again.
+    pub fn start_with(
+        out: &Path,
+        jobs: usize,
+        config: &impl Serialize,
+        progress: &'p dyn Progress,
+        resume: bool,
     ) -> Result<Harness<'p>, ExperimentError> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(jobs.max(1))
@@ -39,8 +80,31 @@ impl<'p> Harness<'p> {
             out: out.to_path_buf(),
             pool,
             progress,
+            resume,
         };
+        let wanted = serde_json::to_value(config)
+            .map_err(|e| ExperimentError::Run(format!("config.json: {e}")))?;
+        let earlier = h.path("config.json");
+        if resume && earlier.exists() {
+            let text = std::fs::read_to_string(&earlier).map_err(io(&earlier))?;
+            let had: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+                ExperimentError::Input(format!("--resume: {}: {e}", earlier.display()))
+            })?;
+            if let Some(why) = config_difference(&had, &wanted) {
+                return Err(ExperimentError::Input(format!(
+                    "--resume: {} holds another experiment ({why}); give the same settings, or another -o",
+                    out.display()
+                )));
+            }
+        } else {
+            let runs = h.path(RUNS);
+            if runs.exists() {
+                std::fs::remove_dir_all(&runs).map_err(io(&runs))?;
+            }
+        }
         h.write_json("config.json", config)?;
+        let runs = h.path(RUNS);
+        std::fs::create_dir_all(&runs).map_err(io(&runs))?;
         Ok(h)
     }
 
@@ -50,23 +114,59 @@ impl<'p> Harness<'p> {
     }
 
     /// Runs `f` on every job, in parallel; the results in the jobs' order,
-    /// or the first error (in that order). Progress counts finished jobs.
-    pub fn run<J: Sync, R: Send>(
+    /// or the first error (in that order). Each result is written to
+    /// `runs/<key>.json` as its job finishes; when resuming, a job whose
+    /// file is there is read back instead of run. After [`interrupt`], jobs
+    /// not yet started are not started, and the run ends with
+    /// [`ExperimentError::Interrupted`] once those running have finished.
+    /// Progress counts finished jobs (read-back ones at once).
+    pub fn run<J: Sync, R: Send + Serialize + DeserializeOwned>(
         &self,
         jobs: &[J],
+        key: impl Fn(&J) -> String + Sync,
         f: impl Fn(&J) -> Result<R, ExperimentError> + Sync,
     ) -> Result<Vec<R>, ExperimentError> {
         self.progress.start(jobs.len() as u64);
-        let results: Vec<Result<R, ExperimentError>> = self.pool.install(|| {
+        let file = |j: &J| self.path(RUNS).join(format!("{}.json", key(j)));
+        let results: Vec<Option<Result<R, ExperimentError>>> = self.pool.install(|| {
             jobs.par_iter()
                 .map(|j| {
-                    let r = f(j);
+                    let path = file(j);
+                    if self.resume {
+                        if let Ok(text) = std::fs::read_to_string(&path) {
+                            if let Ok(r) = serde_json::from_str::<R>(&text) {
+                                self.progress.step();
+                                return Some(Ok(r));
+                            }
+                        }
+                    }
+                    if interrupted() {
+                        return None;
+                    }
+                    let r = f(j).and_then(|r| {
+                        let text = serde_json::to_string(&r).map_err(|e| {
+                            ExperimentError::Run(format!("{}: {e}", path.display()))
+                        })?;
+                        write_atomic(&path, text.as_bytes())?;
+                        Ok(r)
+                    });
                     self.progress.step();
-                    r
+                    Some(r)
                 })
                 .collect()
         });
-        results.into_iter().collect()
+        let finished = results.iter().filter(|r| matches!(r, Some(Ok(_)))).count();
+        if results.iter().any(Option::is_none) {
+            return Err(ExperimentError::Interrupted {
+                kept: finished,
+                total: jobs.len(),
+                dir: self.path(RUNS),
+            });
+        }
+        results
+            .into_iter()
+            .map(|r| r.expect("every job ran"))
+            .collect()
     }
 
     /// Writes `bytes` to `name` whole, or not at all.
@@ -113,6 +213,38 @@ impl<'p> Harness<'p> {
         let p = self.path(name);
         crate::plot::lines(&p, title, x_desc, y_desc, series, legend_left)
             .map_err(|e| ExperimentError::Plot(p.clone(), e.to_string()))
+    }
+}
+
+/// The first setting in which two `config.json` documents differ, as
+/// `name: was → now` (the version of relplan that wrote them is not a
+/// setting).
+fn config_difference(had: &serde_json::Value, now: &serde_json::Value) -> Option<String> {
+    use serde_json::Value;
+    match (had, now) {
+        (Value::Object(a), Value::Object(b)) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter()
+                .filter(|k| k.as_str() != "relplan")
+                .find_map(|k| match (a.get(k), b.get(k)) {
+                    (Some(x), Some(y)) => config_difference(x, y).map(|d| {
+                        if d.contains(':') {
+                            format!("{k}.{d}")
+                        } else {
+                            format!("{k}: {d}")
+                        }
+                    }),
+                    (x, y) => Some(format!(
+                        "{k}: {} → {}",
+                        x.map_or("(none)".into(), Value::to_string),
+                        y.map_or("(none)".into(), Value::to_string)
+                    )),
+                })
+        }
+        (a, b) if a == b => None,
+        (a, b) => Some(format!("{a} → {b}")),
     }
 }
 

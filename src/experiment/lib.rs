@@ -26,6 +26,14 @@ pub enum ExperimentError {
     /// A run failed in the simulator or planner.
     #[error("run failed: {0}")]
     Run(String),
+    /// [`harness::interrupt`] stopped the experiment: `kept` of `total`
+    /// jobs finished, their results in `dir`.
+    #[error("interrupted: {kept} of {total} runs finished and are kept in {}; the same command with --resume continues", dir.display())]
+    Interrupted {
+        kept: usize,
+        total: usize,
+        dir: PathBuf,
+    },
     /// The plot could not be drawn.
     #[error("{0}: {1}")]
     Plot(PathBuf, String),

@@ -35,7 +35,7 @@ pub fn experiment(
     out: &std::path::Path,
     progress: &dyn crate::Progress,
 ) -> Result<Vec<EpisodeMean>, ExperimentError> {
-    experiment_with(&[(1, task)], cfg, runs, jobs, out, progress, &|t| {
+    experiment_with(&[(1, task)], cfg, runs, jobs, out, false, progress, &|t| {
         Ok(Box::new(AutoTeacher::new(t)?))
     })
 }
@@ -104,13 +104,16 @@ struct MeanRow<'a> {
 }
 
 /// [`experiment`] on tasks that change during each run (see
-/// [`run_changing`]), with the teachers `make_teacher` builds.
+/// [`run_changing`]), with the teachers `make_teacher` builds; with
+/// `resume`, the runs already finished in `out` are read back, not run.
+#[allow(clippy::too_many_arguments)]
 pub fn experiment_with<'t>(
     tasks: &[(usize, &'t GroundTask)],
     cfg: &Config,
     runs: usize,
     jobs: usize,
     out: &std::path::Path,
+    resume: bool,
     progress: &dyn crate::Progress,
     make_teacher: &MakeTeacher<'t>,
 ) -> Result<Vec<EpisodeMean>, ExperimentError> {
@@ -119,29 +122,33 @@ pub fn experiment_with<'t>(
             "give at least one run and one episode".into(),
         ));
     }
-    let h = Harness::start(out, jobs, &cfg.record(tasks, runs), progress)?;
+    let h = Harness::start_with(out, jobs, &cfg.record(tasks, runs), progress, resume)?;
     let run_ids: Vec<usize> = (0..runs).collect();
-    let results: Vec<Vec<Episode>> = h.run(&run_ids, |&r| {
-        let mut teachers: Vec<Box<dyn Teacher + 't>> = tasks
-            .iter()
-            .map(|(_, t)| make_teacher(t))
-            .collect::<Result<_, _>>()?;
-        let mut refs: Vec<&mut dyn Teacher> = teachers
-            .iter_mut()
-            .map(|t| &mut **t as &mut dyn Teacher)
-            .collect();
-        let res = run_changing(tasks, cfg, r, &mut refs)?;
-        // What each run saw and learned, for a closer look.
-        experience::write(&h.path(&format!("run-{r}.jsonl")), &res.experiences)?;
-        match &res.rddl {
-            Some(rddl) => h.write(&format!("run-{r}.rddl"), rddl.as_bytes())?,
-            None => h.write(
-                &format!("run-{r}.rules"),
-                relplan_front::ndr::print(&res.rules).as_bytes(),
-            )?,
-        }
-        Ok(res.episodes)
-    })?;
+    let results: Vec<Vec<Episode>> = h.run(
+        &run_ids,
+        |r| format!("run-{r}"),
+        |&r| {
+            let mut teachers: Vec<Box<dyn Teacher + 't>> = tasks
+                .iter()
+                .map(|(_, t)| make_teacher(t))
+                .collect::<Result<_, _>>()?;
+            let mut refs: Vec<&mut dyn Teacher> = teachers
+                .iter_mut()
+                .map(|t| &mut **t as &mut dyn Teacher)
+                .collect();
+            let res = run_changing(tasks, cfg, r, &mut refs)?;
+            // What each run saw and learned, for a closer look.
+            experience::write(&h.path(&format!("run-{r}.jsonl")), &res.experiences)?;
+            match &res.rddl {
+                Some(rddl) => h.write(&format!("run-{r}.rddl"), rddl.as_bytes())?,
+                None => h.write(
+                    &format!("run-{r}.rules"),
+                    relplan_front::ndr::print(&res.rules).as_bytes(),
+                )?,
+            }
+            Ok(res.episodes)
+        },
+    )?;
     let all: Vec<Episode> = results.into_iter().flatten().collect();
     let means: Vec<EpisodeMean> = (1..=cfg.episodes)
         .map(|ep| {

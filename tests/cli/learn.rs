@@ -146,3 +146,111 @@ fn learn_eval_refuses_experiences_of_another_task() {
     assert!(err.contains("does not belong to elevators_3"), "{err}");
     assert!(rules.exists());
 }
+
+/// Ctrl-C keeps finished work: `learn-eval` interrupted by SIGINT exits
+/// 130, says what it kept, and `--resume` finishes the same folder with
+/// the results an uninterrupted run gives (timings aside), without
+/// redoing the kept runs; `--resume` with other settings is refused.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_keeps_finished_runs_and_resume_continues_them() {
+    let dir = crate::common::tmp("resume");
+    let args = |out: &std::path::Path| -> Vec<String> {
+        [
+            "learn-eval",
+            "--domain",
+            "domains/triangle-tireworld",
+            "--instance",
+            "triangle_tireworld_1",
+            "--sizes",
+            "100,200,400,800",
+            "--runs",
+            "3",
+            "--jobs",
+            "1",
+            "-o",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.to_string_lossy().into_owned()])
+        .collect()
+    };
+    let cmd = |a: &[String]| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_relplan"));
+        c.args(a).current_dir(crate::common::root());
+        c
+    };
+    // Without the seconds column: the results proper.
+    let results = |out: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(out.join("curve.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    };
+    let whole = dir.path().join("whole");
+    let o = cmd(&args(&whole)).output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Interrupted once the first run is on disk.
+    let part = dir.path().join("part");
+    let mut child = cmd(&args(&part))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let runs = part.join("runs");
+    let started = std::time::Instant::now();
+    while std::fs::read_dir(&runs).map_or(0, |d| d.count()) == 0 {
+        assert!(started.elapsed().as_secs() < 60, "no run finished in 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    let kept = std::fs::read_dir(&runs).unwrap().count();
+    assert!(kept >= 1 && kept < 12, "{kept}");
+    assert!(
+        err.contains(&format!("interrupted: {kept} of 12 runs finished")),
+        "{err}"
+    );
+    assert!(err.contains("--resume"), "{err}");
+    assert!(!part.join("curve.csv").exists());
+    let kept_times: Vec<_> = std::fs::read_dir(&runs)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (e.file_name(), e.metadata().unwrap().modified().unwrap())
+        })
+        .collect();
+    // Other settings: refused, by name.
+    let mut other = args(&part);
+    let i = other.iter().position(|a| a == "--runs").unwrap();
+    other[i + 1] = "4".into();
+    other.push("--resume".into());
+    let o = cmd(&other).output().unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("runs: 3 → 4"));
+    // The same settings: continued, the kept runs untouched.
+    let mut again = args(&part);
+    again.push("--resume".into());
+    let o = cmd(&again).output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(results(&part), results(&whole));
+    for (name, t) in kept_times {
+        let now = runs.join(&name).metadata().unwrap().modified().unwrap();
+        assert_eq!(now, t, "{name:?} was run again");
+    }
+}

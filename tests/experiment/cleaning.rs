@@ -23,6 +23,7 @@ fn planning_beats_the_strategies_that_do_not_plan_on_a_hard_layout() {
         max_actions: None,
         jobs: 2,
         out: dir.clone(),
+        resume: false,
     };
     let sums = relplan_experiment::cleaning::cleaning(&cfg, &()).unwrap();
     let get = |s: &str| sums.iter().find(|x| x.strategy == s).unwrap().clone();

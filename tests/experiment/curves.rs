@@ -18,6 +18,7 @@ fn learning_curve_writes_its_files_and_falls() {
         alpha: 0.5,
         jobs: 2,
         out: dir.clone(),
+        resume: false,
     };
     let pts = relplan_experiment::curves::learning_curve(&t, &cfg, &()).unwrap();
     assert_eq!(pts.len(), 2);

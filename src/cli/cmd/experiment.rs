@@ -51,6 +51,10 @@ pub struct CleaningArgs {
     /// The folder to write runs.csv, summary.csv, summary.json and cleaning.svg to.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
+    /// Continue the experiment in the output folder: its finished runs
+    /// (`runs/`) are kept, the others run (the settings must be the same).
+    #[arg(long)]
+    pub resume: bool,
 }
 
 pub fn run(what: ExperimentWhat) -> CliResult {
@@ -81,7 +85,9 @@ fn cleaning(args: CleaningArgs) -> CliResult {
         max_actions: args.max_actions,
         jobs: crate::cmd::learn_eval::jobs(args.jobs),
         out: args.output.clone(),
+        resume: args.resume,
     };
+    crate::process::keep_finished_on_ctrl_c();
     let bar = progress::Bar(progress::bar(0, "cleaning", "runs"));
     let sums = relplan_experiment::cleaning::cleaning(&cfg, &bar);
     bar.0.finish_and_clear();

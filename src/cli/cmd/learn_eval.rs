@@ -41,6 +41,10 @@ pub struct LearnEvalArgs {
     /// The folder for curve.csv, summary.csv and curve.svg.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
+    /// Continue the experiment in the output folder: its finished runs
+    /// (`runs/`) are kept, the others run (the settings must be the same).
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// `--jobs`, or every core.
@@ -61,7 +65,9 @@ pub fn run(args: LearnEvalArgs) -> CliResult {
         alpha: args.alpha,
         jobs: jobs(args.jobs),
         out: args.output.clone(),
+        resume: args.resume,
     };
+    crate::process::keep_finished_on_ctrl_c();
     let bar = progress::Bar(progress::bar(0, "learning curve", "runs"));
     let points = relplan_experiment::curves::learning_curve(&task, &cfg, &bar);
     bar.0.finish_and_clear();

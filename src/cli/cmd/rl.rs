@@ -114,6 +114,10 @@ pub struct RlArgs {
     /// experiences and model into this directory (created if needed).
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
+    /// Continue the experiment in the output folder: its finished runs
+    /// (`runs/`) are kept, the others run (the settings must be the same).
+    #[arg(long)]
+    pub resume: bool,
 }
 
 pub fn run(mut args: RlArgs) -> CliResult {
@@ -202,6 +206,10 @@ pub fn run(mut args: RlArgs) -> CliResult {
     } else {
         progress::bar(0, &format!("{} on {}", args.algo, task.instance), "runs")
     });
+    if !human {
+        // (A human teacher's terminal keeps Ctrl-C's usual meaning.)
+        crate::process::keep_finished_on_ctrl_c();
+    }
     let means = if human {
         // One run at a time, all on this terminal.
         relplan_experiment::rl::experiment_with(
@@ -210,6 +218,7 @@ pub fn run(mut args: RlArgs) -> CliResult {
             args.runs,
             1,
             &args.output,
+            args.resume,
             &bar,
             &|t| {
                 let t = rl::TerminalTeacher::new(t, SharedStdin::default(), std::io::stdout())?;
@@ -223,6 +232,7 @@ pub fn run(mut args: RlArgs) -> CliResult {
             args.runs,
             crate::cmd::learn_eval::jobs(args.jobs),
             &args.output,
+            args.resume,
             &bar,
             &|t| Ok(Box::new(rl::AutoTeacher::new(t)?)),
         )

@@ -373,7 +373,7 @@ impl Default for Config {
 }
 
 /// What happened in one episode.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Episode {
     /// The instance of the episode (a run's task may change).
     pub instance: String,
@@ -396,10 +396,8 @@ pub struct Episode {
     /// V_min during the episode (V-MIN).
     pub vmin: f64,
     /// The guidance the agent gave with its requests.
-    #[serde(skip)]
     pub guidance: Vec<String>,
     /// Dead-end avoidance's library after the episode: each dangerous
     /// literal (`-not-flattire`) with the risk the agent accepts.
-    #[serde(skip)]
     pub dangerous: Vec<(String, f64)>,
 }
