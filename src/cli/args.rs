@@ -230,3 +230,57 @@ pub fn at_least_one(s: &str) -> Result<usize, String> {
         )),
     }
 }
+
+/// `--planner`: a planner's name, or a PROST planner string
+/// (`"[PROST -s 1 -se [IPC2014 -t 0.5]]"`), which runs relplan's THTS with
+/// the settings the string gives (`relplan_plan::prost`).
+#[derive(Clone, Debug)]
+pub enum PlannerArg {
+    Named(relplan_plan::PlannerKind),
+    Prost(String),
+}
+
+impl std::str::FromStr for PlannerArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<PlannerArg, String> {
+        if relplan_plan::prost::is_prost_string(s) {
+            // Checked now, so a bad string is a usage error before any work.
+            relplan_plan::prost::settings(s, &relplan_plan::Config::default())
+                .map_err(|e| e.to_string())?;
+            return Ok(PlannerArg::Prost(s.trim().to_string()));
+        }
+        s.parse().map(PlannerArg::Named).map_err(|_| {
+            format!(
+                "no planner `{s}`; planners: {}, or a PROST planner string such as \"[PROST -se [IPC2014 -t 0.5]]\"",
+                relplan_plan::PLANNERS.join(", ")
+            )
+        })
+    }
+}
+
+impl std::fmt::Display for PlannerArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlannerArg::Named(k) => write!(f, "{k}"),
+            PlannerArg::Prost(s) => f.write_str(s),
+        }
+    }
+}
+
+impl PlannerArg {
+    /// The planner to build and its configuration (a PROST string's
+    /// settings over `config`), and the seed a PROST string's `-s` gives.
+    pub fn resolve(
+        &self,
+        config: relplan_plan::Config,
+    ) -> Result<(relplan_plan::PlannerKind, relplan_plan::Config, Option<u64>), CliError> {
+        match self {
+            PlannerArg::Named(k) => Ok((*k, config, None)),
+            PlannerArg::Prost(s) => {
+                let st = relplan_plan::prost::settings(s, &config)
+                    .map_err(|e| CliError::usage(e.to_string()))?;
+                Ok((relplan_plan::PlannerKind::Uct, st.config, st.seed))
+            }
+        }
+    }
+}

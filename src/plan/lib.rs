@@ -19,6 +19,7 @@
 pub mod actions;
 pub mod mdp;
 pub mod prada;
+pub mod prost;
 pub mod report;
 pub mod thts;
 pub mod vi;
@@ -71,6 +72,12 @@ relplan_front::choices! {
         Noop = "noop",
         /// rddlsim's RandomBoolPolicy.
         Random = "random",
+        /// PROST's IPC 2011 configuration (`[IPC2011]`: UCT with IDS
+        /// initialization, Monte-Carlo backups, whole-path trials to depth 15).
+        Ipc2011 = "ipc2011",
+        /// PROST's IPC 2014 configuration (`[IPC2014]`: DP-UCT with IDS
+        /// initialization).
+        Ipc2014 = "ipc2014",
     }
 }
 
@@ -107,6 +114,17 @@ pub fn build<'t>(
             kind == PlannerKind::APrada,
         )?),
         PlannerKind::Uct => Planner::Thts(Thts::new(task, config.clone())?),
+        PlannerKind::Ipc2011 | PlannerKind::Ipc2014 => {
+            let spec = if kind == PlannerKind::Ipc2011 {
+                "[IPC2011]"
+            } else {
+                "[IPC2014]"
+            };
+            let c = prost::settings(spec, config)
+                .map_err(|e| PlanError::Unsupported(e.to_string()))?
+                .config;
+            Planner::Thts(Thts::new(task, c)?)
+        }
         PlannerKind::McUct => {
             let c = Config {
                 backup: Backup::MonteCarlo,

@@ -73,7 +73,8 @@ pub struct RegretReport {
 pub struct RunReport {
     pub instance: String,
     pub mean: f64,
-    pub planner: crate::PlannerKind,
+    /// The planner's name, or the PROST planner string it was given.
+    pub planner: String,
     pub policy: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub regret: Option<RegretReport>,
@@ -91,7 +92,7 @@ pub struct RunReport {
 
 impl RunReport {
     pub fn new(
-        planner: crate::PlannerKind,
+        planner: impl std::fmt::Display,
         stats: relplan_task::sim::run::RunStats,
         search: Option<SearchReport>,
         regret: Option<RegretReport>,
@@ -99,7 +100,7 @@ impl RunReport {
         RunReport {
             instance: stats.instance,
             mean: stats.mean,
-            planner,
+            planner: planner.to_string(),
             policy: stats.policy,
             regret,
             returns: stats.returns,

@@ -1471,3 +1471,42 @@ fn every_command_exits_with_its_documented_code_on_bad_arguments() {
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
+
+/// `--planner` takes PROST's planner strings and its presets by name; a
+/// part relplan does not implement is a usage error that names it.
+#[test]
+fn planner_takes_prost_strings_and_presets() {
+    let run = |planner: &str| {
+        relplan(&[
+            "plan",
+            "domains/triangle-tireworld",
+            "--instance",
+            "triangle_tireworld_1",
+            "--planner",
+            planner,
+            "--rounds",
+            "2",
+            "--time-per-decision",
+            "0.02",
+            "--json",
+        ])
+    };
+    for planner in ["[PROST -s 1 -se [IPC2014 -t 0.02]]", "ipc2011", "ipc2014"] {
+        let o = run(planner);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{planner}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["planner"], planner);
+    }
+    let o = run("[PROST -se [IPC2011 -t 0.02]]");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["search"]["config"]["backup"], "mc");
+    assert_eq!(v["search"]["config"]["max_search_depth"], 15);
+    let o = run("[PROST -se [MaxUCT]]");
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("MaxUCT"));
+}

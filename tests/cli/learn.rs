@@ -198,7 +198,7 @@ fn ctrl_c_keeps_finished_runs_and_resume_continues_them() {
     );
     // Interrupted once the first run is on disk.
     let part = dir.path().join("part");
-    let mut child = cmd(&args(&part))
+    let child = cmd(&args(&part))
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()

@@ -3,3 +3,4 @@
 mod common;
 mod plan;
 mod prada;
+mod prost;

@@ -649,3 +649,28 @@ fn linked_preconditions_do_not_hide_action_sets() {
         assert_eq!(on, vec!["a", "b"], "declared {order:?}");
     }
 }
+
+/// PROST's `-ndn` and THTS's `-sd`: a trial that may expand every node of
+/// its path builds more of the tree in as many trials than one that
+/// expands one node per trial; cut at depth 1, less.
+#[test]
+fn new_nodes_per_trial_and_search_depth_shape_the_tree() {
+    let task = sysadmin4();
+    let trials = 60;
+    let nodes = |ndn: Option<u32>, sd: Option<u32>| {
+        let cfg = Config {
+            new_nodes_per_trial: ndn,
+            max_search_depth: sd,
+            ..iterations(trials)
+        };
+        decide(&task, cfg, 3).0.last().decision_nodes
+    };
+    let one = nodes(Some(1), None);
+    let whole = nodes(None, None);
+    // One new node per trial (and the root): never more than trials + 1.
+    assert!(one <= trials as usize + 1, "{one}");
+    assert!(whole > one, "-ndn H {whole} against -ndn 1 {one}");
+    // Cut at depth 1, whole-path trials stop one step below the root.
+    let shallow = nodes(None, Some(1));
+    assert!(shallow < whole, "-sd 1 {shallow} against none {whole}");
+}

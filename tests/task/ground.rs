@@ -138,6 +138,50 @@ fn dbn_parents_are_what_the_cpfs_read() {
     let dot = dbn.to_dot(&t);
     assert!(dot.starts_with("digraph dbn {"));
     assert!(dot.contains("label=\"at(b)'\""));
+    // The two-slice drawing: one column per layer in the order state at t,
+    // actions, state at t+1, reward (no interm fluents here), each column
+    // a rank=same group (held inside clusters by newrank), chained in that
+    // order by invisible edges; every node in exactly one column.
+    assert!(dot.contains("newrank=true"));
+    let titles: Vec<&str> = dot
+        .lines()
+        .filter_map(|l| {
+            l.split("label=\"")
+                .nth(1)
+                .filter(|_| l.contains("subgraph cluster_"))
+        })
+        .map(|r| r.split('"').next().unwrap())
+        .collect();
+    assert_eq!(
+        titles,
+        ["state at t", "actions at t", "state at t+1", "reward"]
+    );
+    let columns: Vec<Vec<String>> = dot
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("{ rank=same;"))
+        .map(|r| {
+            r.trim_end_matches('}')
+                .split(';')
+                .map(|n| n.trim().to_string())
+                .filter(|n| !n.is_empty())
+                .collect()
+        })
+        .collect();
+    assert_eq!(columns.len(), 4);
+    assert_eq!(columns[0].len(), t.state.len());
+    assert_eq!(columns[1].len(), t.actions.len());
+    assert_eq!(columns[2].len(), t.state.len());
+    let all: usize = columns.iter().map(Vec::len).sum();
+    assert_eq!(all, dbn.graph.node_count());
+    for w in columns.windows(2) {
+        assert!(
+            dot.contains(&format!(
+                "{} -> {} [style=invis, weight=100];",
+                w[0][0], w[1][0]
+            )),
+            "{dot}"
+        );
+    }
 }
 
 #[test]

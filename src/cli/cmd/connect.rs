@@ -3,7 +3,6 @@
 use crate::args::SearchArgs;
 use crate::error::{CliError, CliResult};
 use anyhow::Context;
-use relplan_plan::PlannerKind;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -14,9 +13,13 @@ pub struct ConnectArgs {
     pub port: u16,
     #[arg(long)]
     pub instance: String,
-    /// The planner.
-    #[arg(long, value_enum, default_value_t = PlannerKind::Uct)]
-    pub planner: PlannerKind,
+    /// The planner: uct, mc-uct, vi, prada, a-prada, noop, random, ipc2011,
+    /// ipc2014 (PROST's competition configurations), or a PROST planner
+    /// string such as "[PROST -s 1 -se [IPC2014 -t 0.5]]" or "[PROST -se
+    /// [THTS -act [UCB1] -out [UMC] -backup [PB] -init [Expand -h [IDS]]]]"
+    /// (docs/planners.md says what each part maps to).
+    #[arg(long, default_value = "uct", value_name = "PLANNER")]
+    pub planner: crate::args::PlannerArg,
     /// Read the task from these RDDL files instead of the server's session-init.
     #[arg(long, num_args = 1..)]
     pub files: Option<Vec<PathBuf>>,
@@ -32,7 +35,7 @@ pub struct ConnectArgs {
 }
 
 pub fn run(args: ConnectArgs) -> CliResult {
-    let search = args.search.config()?;
+    let (planner, search, prost_seed) = args.planner.resolve(args.search.config()?)?;
     let files = match &args.files {
         Some(f) => Some(relplan_task::load::files(f).map_err(|e| CliError::usage(e.message()))?),
         None => None,
@@ -42,10 +45,10 @@ pub fn run(args: ConnectArgs) -> CliResult {
         port: args.port,
         instance: args.instance.clone(),
         client_name: args.client_name.clone(),
-        planner: args.planner,
+        planner,
         search,
         files,
-        seed: args.seed,
+        seed: prost_seed.unwrap_or(args.seed),
         ..relplan_client::Config::default()
     };
     let r = relplan_client::play(&cfg, &mut |round, reward| {

@@ -6,7 +6,6 @@ use crate::error::{CliError, CliResult};
 use crate::progress;
 use anyhow::Context;
 use relplan_plan::report::{RunReport, SearchReport};
-use relplan_plan::PlannerKind;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -14,9 +13,13 @@ use std::path::PathBuf;
 pub struct PlanArgs {
     #[command(flatten)]
     pub task: TaskArgs,
-    /// The planner.
-    #[arg(long, value_enum, default_value_t = PlannerKind::Uct)]
-    pub planner: PlannerKind,
+    /// The planner: uct, mc-uct, vi, prada, a-prada, noop, random, ipc2011,
+    /// ipc2014 (PROST's competition configurations), or a PROST planner
+    /// string such as "[PROST -s 1 -se [IPC2014 -t 0.5]]" or "[PROST -se
+    /// [THTS -act [UCB1] -out [UMC] -backup [PB] -init [Expand -h [IDS]]]]"
+    /// (docs/planners.md says what each part maps to).
+    #[arg(long, default_value = "uct", value_name = "PLANNER")]
+    pub planner: crate::args::PlannerArg,
     #[command(flatten)]
     pub search: SearchArgs,
     /// How many rounds (episodes) to play.
@@ -42,7 +45,8 @@ pub struct PlanArgs {
 }
 
 pub fn run(args: PlanArgs) -> CliResult {
-    let config = args.search.config()?;
+    let (planner, config, prost_seed) = args.planner.resolve(args.search.config()?)?;
+    let seed = prost_seed.unwrap_or(args.seed);
     let task = args.task.load()?;
     if !task.observs.is_empty() {
         // The planners read the state, which a POMDP hides: planning on it
@@ -52,7 +56,7 @@ pub fn run(args: PlanArgs) -> CliResult {
             task.instance
         )));
     }
-    let mut policy = relplan_plan::build(args.planner, &task, &config)?;
+    let mut policy = relplan_plan::build(planner, &task, &config)?;
     let mut regret = if args.regret {
         let vi =
             relplan_plan::ValueIteration::solve(&task, &relplan_plan::vi::Limits::default())
@@ -88,7 +92,7 @@ pub fn run(args: PlanArgs) -> CliResult {
         &task,
         &mut policy,
         args.rounds,
-        args.seed,
+        seed,
         &mut |_, _| bar.inc(1),
         if args.trace.is_some() || args.regret {
             Some(&mut on_step)
@@ -106,7 +110,7 @@ pub fn run(args: PlanArgs) -> CliResult {
         }
     }
     let stats = run?;
-    let report = RunReport::new(args.planner, stats, policy.report(), regret);
+    let report = RunReport::new(&args.planner, stats, policy.report(), regret);
     if args.json {
         println!(
             "{}",

@@ -99,6 +99,12 @@ pub struct Config {
     /// once is not searched again, its values per step of the horizon are
     /// scaled to the steps left.
     pub ids_cache: bool,
+    /// Decision nodes a trial expands before it backs up (PROST's `-ndn`;
+    /// `None`: every node of the path it walks, PROST's `-ndn H`).
+    pub new_nodes_per_trial: Option<u32>,
+    /// The deepest a trial goes from the root (THTS's `-sd`; `None`: to the
+    /// horizon); the node it stops at gives its value.
+    pub max_search_depth: Option<u32>,
     /// Recognise states from which the reward can no longer change and
     /// solve them at once (see `Simulator::reward_lock`).
     pub reward_locks: bool,
@@ -123,6 +129,8 @@ impl Default for Config {
             ids_max_depth: 15,
             ids_leaf: IdsLeaf::Average,
             ids_cache: true,
+            new_nodes_per_trial: Some(1),
+            max_search_depth: None,
             reward_locks: true,
             prada: crate::prada::Params::default(),
         }

@@ -150,6 +150,10 @@ impl Search {
         let mut path = std::mem::take(&mut self.path);
         path.clear();
         let mut d = 0u32;
+        // PROST's -ndn (new decision nodes per trial; `None`: the whole
+        // path) and THTS's -sd (the deepest a trial goes; its last node's
+        // value is the leaf's).
+        let mut new_nodes = 0u32;
         let leaf = loop {
             let node = &self.tree.d[d as usize];
             if node.solved {
@@ -157,6 +161,17 @@ impl Search {
             }
             if !node.expanded {
                 self.expand(m, rng, d)?;
+                new_nodes += 1;
+                let node = &self.tree.d[d as usize];
+                if node.solved || self.cfg.new_nodes_per_trial.is_some_and(|n| new_nodes >= n) {
+                    break node.value;
+                }
+            }
+            if self
+                .cfg
+                .max_search_depth
+                .is_some_and(|sd| path.len() as u32 >= sd)
+            {
                 break self.tree.d[d as usize].value;
             }
             let c = self.select(d, rng);

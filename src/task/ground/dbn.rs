@@ -98,31 +98,55 @@ impl Dbn {
             esc(&task.instance)
         );
         let _ = writeln!(s, "  node [fontname=\"Helvetica\", fontsize=10];");
-        let layers: [(&str, &str, fn(&Node) -> bool); 5] = [
-            ("state", "ellipse", |n| matches!(n, Node::State(_))),
-            ("actions", "box", |n| matches!(n, Node::Action(_))),
-            ("interm", "ellipse", |n| matches!(n, Node::Interm(_))),
-            ("next", "ellipse", |n| {
+        // The usual two-slice drawing: one column per layer, the state at t
+        // on the left and at t+1 on the right, actions and interm fluents
+        // between (newrank lets rank=same hold inside the clusters;
+        // invisible edges between the columns keep them in order).
+        let _ = writeln!(s, "  newrank=true; ranksep=1.2; nodesep=0.15;");
+        let layers: [(&str, &str, &str, fn(&Node) -> bool); 5] = [
+            ("state", "state at t", "ellipse", |n| {
+                matches!(n, Node::State(_))
+            }),
+            ("actions", "actions at t", "box", |n| {
+                matches!(n, Node::Action(_))
+            }),
+            ("interm", "interm at t", "ellipse", |n| {
+                matches!(n, Node::Interm(_))
+            }),
+            ("next", "state at t+1", "ellipse", |n| {
                 matches!(n, Node::Next(_) | Node::Observ(_))
             }),
-            ("reward", "diamond", |n| matches!(n, Node::Reward)),
+            ("reward", "reward", "diamond", |n| matches!(n, Node::Reward)),
         ];
-        for (name, shape, pred) in layers {
+        let mut anchors = Vec::new();
+        for (name, title, shape, pred) in layers {
+            let members: Vec<usize> = self
+                .graph
+                .node_indices()
+                .filter(|&i| pred(&self.graph[i]))
+                .map(|i| i.index())
+                .collect();
+            if members.is_empty() {
+                continue;
+            }
             let _ = writeln!(
                 s,
-                "  subgraph cluster_{name} {{ label=\"{name}\"; rank=same; node [shape={shape}];"
+                "  subgraph cluster_{name} {{ label=\"{title}\"; style=rounded; color=gray70; node [shape={shape}];"
             );
-            for i in self.graph.node_indices() {
-                if pred(&self.graph[i]) {
-                    let _ = writeln!(
-                        s,
-                        "    n{} [label=\"{}\"];",
-                        i.index(),
-                        esc(&label(&self.graph[i]))
-                    );
-                }
+            let _ = write!(s, "    {{ rank=same;");
+            for &i in &members {
+                let _ = write!(s, " n{i};");
+            }
+            let _ = writeln!(s, " }}");
+            for &i in &members {
+                let n = NodeIndex::new(i);
+                let _ = writeln!(s, "    n{i} [label=\"{}\"];", esc(&label(&self.graph[n])));
             }
             let _ = writeln!(s, "  }}");
+            anchors.push(members[0]);
+        }
+        for w in anchors.windows(2) {
+            let _ = writeln!(s, "  n{} -> n{} [style=invis, weight=100];", w[0], w[1]);
         }
         for e in self.graph.edge_indices() {
             if let Some((a, b)) = self.graph.edge_endpoints(e) {
