@@ -76,20 +76,33 @@ pub fn init(g: &GlobalArgs) {
         .try_init();
 }
 
-/// For commands that keep their finished runs: the first Ctrl-C asks them
-/// to start nothing new ([`relplan_experiment::harness::interrupt`]), so
-/// that what finished is kept and they say so; a second one stops at once.
+/// For commands that keep their finished work (runs, rounds): the first
+/// Ctrl-C asks them to start nothing new ([`relplan_task::interrupt`]),
+/// so that what finished is kept and they say so; a second one stops at
+/// once.
 pub fn keep_finished_on_ctrl_c() {
     let _ = ctrlc::set_handler(|| {
-        if relplan_experiment::harness::interrupted() {
+        if relplan_task::interrupt::interrupted() {
             eprintln!("\nstopped");
             std::process::exit(crate::exit::INTERRUPTED);
         }
-        relplan_experiment::harness::interrupt();
+        relplan_task::interrupt::interrupt();
         eprintln!(
-            "\nCtrl-C: finishing the runs in progress and keeping every finished one (Ctrl-C again stops at once)"
+            "\nCtrl-C: finishing the work in progress and keeping what is finished (Ctrl-C again stops at once)"
         );
     });
+}
+
+/// The end of a command that plays rounds: success, or after Ctrl-C the
+/// note that only `played` of `asked` rounds were played (their results
+/// were printed) and exit 130.
+pub fn rounds_kept(played: usize, asked: usize) -> crate::CliResult {
+    if played < asked && relplan_task::interrupt::interrupted() {
+        return Err(crate::CliError::Interrupted(format!(
+            "interrupted: {played} of {asked} rounds played; their results are above"
+        )));
+    }
+    Ok(0)
 }
 
 pub use relplan_front::frontend::with_big_stack;

@@ -21,20 +21,10 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Asks every harness to start no more jobs (the jobs running finish and
-/// are kept); safe from a signal handler's thread.
-pub fn interrupt() {
-    INTERRUPTED.store(true, Ordering::SeqCst);
-}
-
-/// Whether [`interrupt`] was called.
-pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::SeqCst)
-}
+/// are kept): the process-wide flag of [`relplan_task::interrupt`].
+pub use relplan_task::interrupt::{interrupt, interrupted};
 
 /// The folder of the finished jobs' results.
 const RUNS: &str = "runs";

@@ -9,6 +9,7 @@
 //! Invariants: grounding is deterministic; the simulator does no I/O.
 
 pub mod ground;
+pub mod interrupt;
 pub mod load;
 pub mod sim;
 pub mod stats;

@@ -254,3 +254,42 @@ fn ctrl_c_keeps_finished_runs_and_resume_continues_them() {
         assert_eq!(now, t, "{name:?} was run again");
     }
 }
+
+/// Ctrl-C during `plan` with many rounds: the rounds played are reported
+/// (here as JSON), with a note of how many, and the exit status is 130.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_during_plan_reports_the_rounds_played() {
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args([
+            "plan",
+            "domains/triangle-tireworld",
+            "--instance",
+            "triangle_tireworld_1",
+            "--planner",
+            "random",
+            "--rounds",
+            "100000000",
+            "--json",
+        ])
+        .current_dir(crate::common::root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let played = v["rounds"].as_u64().unwrap();
+    assert_eq!(v["returns"].as_array().unwrap().len() as u64, played);
+    assert!(played > 0 && played < 100_000_000, "{played}");
+    assert!(
+        err.contains(&format!("interrupted: {played} of 100000000 rounds played")),
+        "{err}"
+    );
+}

@@ -65,6 +65,7 @@ pub fn run(args: PlanArgs) -> CliResult {
     } else {
         None
     };
+    crate::process::keep_finished_on_ctrl_c();
     let bar = progress::bar(
         args.rounds as u64,
         &format!("{} on {}", args.planner, task.instance),
@@ -116,7 +117,7 @@ pub fn run(args: PlanArgs) -> CliResult {
             "{}",
             serde_json::to_string_pretty(&report).context("writing the report")?
         );
-        return Ok(0);
+        return crate::process::rounds_kept(report.rounds, args.rounds);
     }
     for (i, r) in report.returns.iter().enumerate() {
         println!("round {:>4}  {r:.4}", i + 1);
@@ -152,5 +153,5 @@ pub fn run(args: PlanArgs) -> CliResult {
             println!("note: {n}");
         }
     }
-    Ok(0)
+    crate::process::rounds_kept(report.rounds, args.rounds)
 }

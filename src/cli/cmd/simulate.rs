@@ -43,6 +43,7 @@ struct Report<'a> {
 pub fn run(args: SimulateArgs) -> CliResult {
     let task = args.task.load()?;
     let mut policy = args.policy.build();
+    crate::process::keep_finished_on_ctrl_c();
     let stats = relplan_task::sim::run::run(&task, policy.as_mut(), args.rounds, args.seed)?;
     if args.json {
         let r = Report {
@@ -77,5 +78,5 @@ pub fn run(args: SimulateArgs) -> CliResult {
             stats.steps_per_second
         );
     }
-    Ok(0)
+    crate::process::rounds_kept(stats.rounds, args.rounds)
 }

@@ -13,6 +13,7 @@ pub const UNBOUNDED_ROUND_CAP: u64 = 10_000;
 pub struct RunStats {
     pub instance: String,
     pub policy: String,
+    /// Rounds played (fewer than asked only after Ctrl-C).
     pub rounds: usize,
     pub seed: u64,
     /// Discounted return of each round.
@@ -109,13 +110,17 @@ pub fn run_traced(
 ) -> Result<RunStats, SimError> {
     // Precomputing the tables is not part of the timed run.
     let mut sim = Simulator::new(task);
-    let mut returns = Vec::with_capacity(rounds);
+    let mut returns = Vec::with_capacity(rounds.min(1 << 16));
     let mut steps = 0u64;
     let start = std::time::Instant::now();
     let horizon = task.horizon.unwrap_or(UNBOUNDED_ROUND_CAP);
     let mut state = task.init.clone();
     let mut actions = task.noop();
     for r in 0..rounds {
+        // Ctrl-C: the rounds played so far are the run.
+        if crate::interrupt::interrupted() {
+            break;
+        }
         let mut sim_rng = rng(seed
             .wrapping_mul(0x9E37_79B9_7F4A_7C15)
             .wrapping_add(2 * r as u64));
@@ -158,7 +163,7 @@ pub fn run_traced(
     Ok(RunStats {
         instance: task.instance.clone(),
         policy: policy.name().to_string(),
-        rounds,
+        rounds: returns.len(),
         seed,
         returns,
         mean,
