@@ -471,13 +471,20 @@ fn write_files(
             "summary": sums,
         }),
     )?;
+    let series = series(sums);
+    let xs: Vec<f64> = sums.iter().map(|s| s.areas as f64).collect();
     h.plot(
         "cleaning.svg",
         "Cleaning: actions until the table is clean",
-        "dirty areas",
-        "actions (mean ± se)",
-        &series(sums),
-        true,
+        crate::plot::XAxis {
+            desc: "dirty areas",
+            integer: true,
+            log: crate::plot::doubling(&xs),
+        },
+        &[crate::plot::Panel {
+            y_desc: "actions (mean ± se)",
+            series: &series,
+        }],
     )
 }
 

@@ -222,16 +222,22 @@ pub fn learning_curve(
                 .collect(),
         })
         .collect();
+    let xs: Vec<f64> = points.iter().map(|p| p.size as f64).collect();
     h.plot(
         "curve.svg",
         &format!(
             "{}: variational distance of the learned model",
             task.instance
         ),
-        "training experiences",
-        "distance (mean ± se)",
-        &series,
-        false,
+        crate::plot::XAxis {
+            desc: "training experiences",
+            integer: true,
+            log: crate::plot::doubling(&xs),
+        },
+        &[crate::plot::Panel {
+            y_desc: "distance (mean ± se)",
+            series: &series,
+        }],
     )?;
     Ok(points)
 }

@@ -190,18 +190,16 @@ impl<'p> Harness<'p> {
         self.write(name, &bytes)
     }
 
-    /// An SVG of lines with error bars ([`crate::plot::lines`]).
+    /// An SVG of panels of lines with error bars ([`crate::plot::lines`]).
     pub fn plot(
         &self,
         name: &str,
         title: &str,
-        x_desc: &str,
-        y_desc: &str,
-        series: &[crate::plot::Series],
-        legend_left: bool,
+        x: crate::plot::XAxis,
+        panels: &[crate::plot::Panel],
     ) -> Result<(), ExperimentError> {
         let p = self.path(name);
-        crate::plot::lines(&p, title, x_desc, y_desc, series, legend_left)
+        crate::plot::lines(&p, title, x, panels)
             .map_err(|e| ExperimentError::Plot(p.clone(), e.to_string()))
     }
 }

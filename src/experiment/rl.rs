@@ -251,28 +251,55 @@ pub fn experiment_with<'t>(
             .collect::<Vec<_>>()
             .join(", then ")
     );
+    let per_episode = |f: &dyn Fn(&EpisodeMean) -> (f64, f64)| -> Vec<(f64, f64, f64)> {
+        means
+            .iter()
+            .map(|m| {
+                let (y, se) = f(m);
+                (m.episode as f64, y, se)
+            })
+            .collect()
+    };
+    let counts = [
+        crate::plot::Series {
+            label: "exploratory actions".into(),
+            points: per_episode(&|m| (m.exploratory, m.exploratory_se)),
+        },
+        crate::plot::Series {
+            label: "demonstrations".into(),
+            points: per_episode(&|m| (m.demonstrations, m.demonstrations_se)),
+        },
+    ];
+    let reward = [crate::plot::Series {
+        label: "reward".into(),
+        points: per_episode(&|m| (m.reward, m.reward_se)),
+    }];
+    let success = [crate::plot::Series {
+        label: "success rate".into(),
+        points: per_episode(&|m| (m.success, 0.0)),
+    }];
     h.plot(
         "rl.svg",
         &title,
-        "episode",
-        "count",
+        crate::plot::XAxis {
+            desc: "episode",
+            integer: true,
+            log: false,
+        },
         &[
-            crate::plot::Series {
-                label: "exploratory actions".into(),
-                points: means
-                    .iter()
-                    .map(|m| (m.episode as f64, m.exploratory, m.exploratory_se))
-                    .collect(),
+            crate::plot::Panel {
+                y_desc: "count (mean ± se)",
+                series: &counts,
             },
-            crate::plot::Series {
-                label: "demonstrations".into(),
-                points: means
-                    .iter()
-                    .map(|m| (m.episode as f64, m.demonstrations, m.demonstrations_se))
-                    .collect(),
+            crate::plot::Panel {
+                y_desc: "reward (mean ± se)",
+                series: &reward,
+            },
+            crate::plot::Panel {
+                y_desc: "success rate",
+                series: &success,
             },
         ],
-        false,
     )?;
     Ok(means)
 }

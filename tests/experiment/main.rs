@@ -4,4 +4,5 @@ mod cleaning;
 mod common;
 mod curves;
 mod domains;
+mod plot;
 mod rl;

@@ -20,9 +20,17 @@ fn runs_are_reproducible_and_the_experiment_writes_its_files() {
     let a = rl::experiment(&task, &cfg, 2, 2, &dir, &()).unwrap();
     let csv = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 4);
-    assert!(std::fs::read_to_string(dir.join("rl.svg"))
-        .unwrap()
-        .starts_with("<svg"));
+    let svg = std::fs::read_to_string(dir.join("rl.svg")).unwrap();
+    assert!(svg.starts_with("<svg"));
+    // Reward and success per episode beside exploration and demonstrations.
+    for panel in [
+        "count (mean ± se)",
+        "reward (mean ± se)",
+        "success rate",
+        "demonstrations",
+    ] {
+        assert!(svg.contains(panel), "rl.svg lacks {panel}");
+    }
     assert!(std::fs::read_to_string(dir.join("guidance.csv"))
         .unwrap()
         .starts_with("instance,algo,run,episode,guidance\n"));
