@@ -6,7 +6,6 @@ use relplan_front::source::SourceMap;
 use relplan_front::syntax;
 use std::fmt::Write;
 use std::path::Path;
-use std::time::Instant;
 
 /// rddlsim's warm parse of one instance (domain + instance), in ms
 /// (anchors.md: "parse ≈ 31–38 ms per instance"; the issue quotes ≈ 35 ms).
@@ -42,10 +41,8 @@ pub fn frontend(corpus: &Path, repeat: usize) -> std::io::Result<String> {
             format!("no .rddl files under {}", corpus.display()),
         ));
     }
-    let mut passes = Vec::new();
     let mut errors = 0;
-    for _ in 0..repeat {
-        let start = Instant::now();
+    let (timing, ()) = super::timing::Timing::measure(repeat, || {
         errors = 0;
         for sm in &loaded {
             let mut diags = relplan_front::diag::Diagnostics::new();
@@ -57,10 +54,8 @@ pub fn frontend(corpus: &Path, repeat: usize) -> std::io::Result<String> {
             std::hint::black_box(&m);
             errors += diags.error_count();
         }
-        passes.push(start.elapsed().as_secs_f64());
-    }
-    passes.sort_by(f64::total_cmp);
-    let median = passes[passes.len() / 2];
+    });
+    let median = timing.median();
     let per_file_ms = median * 1000.0 / nfiles as f64;
     let per_inst_ms = median * 1000.0 / ninstances.max(1) as f64;
     let mut out = String::new();
@@ -72,19 +67,20 @@ pub fn frontend(corpus: &Path, repeat: usize) -> std::io::Result<String> {
     );
     let _ = writeln!(
         out,
-        "  whole corpus      {:>9.1} ms   (goal: under 500 ms)",
-        median * 1000.0
+        "  whole corpus      {}   (goal: under 500 ms: {})",
+        timing.describe(1e-3, "ms"),
+        timing.verdict(0.5)
     );
     let _ = writeln!(out, "  per file          {:>9.3} ms", per_file_ms);
     let _ = writeln!(out, "  per instance      {:>9.3} ms", per_inst_ms);
     let _ = writeln!(
         out,
-        "  vs rddlsim        {:>9.0}x faster   (warm parse ≈ {RDDLSIM_PARSE_MS} ms per instance)",
+        "  vs rddlsim        {:>9.0}x faster   (warm parse ≈ {RDDLSIM_PARSE_MS} ms per instance, anchors.md)",
         RDDLSIM_PARSE_MS / per_inst_ms
     );
     let _ = writeln!(
         out,
-        "  vs pyRDDLGym      {:>4.0}x–{:.0}x faster   (make() {}–{} ms per instance)",
+        "  vs pyRDDLGym      {:>4.0}x–{:.0}x faster   (make() {}–{} ms per instance, anchors.md)",
         PYRDDLGYM_MAKE_MS.0 / per_inst_ms,
         PYRDDLGYM_MAKE_MS.1 / per_inst_ms,
         PYRDDLGYM_MAKE_MS.0,

@@ -3,7 +3,6 @@
 use super::peak_rss;
 use std::fmt::Write;
 use std::path::Path;
-use std::time::Instant;
 
 /// The thesis's operator-selection time on Elevators with 25 experiences
 /// per action (anchors.md: "over 3 minutes"), in seconds.
@@ -34,28 +33,21 @@ pub fn learn(
         let n = per_action * task.actions.len();
         let exps = experience::record_random(&task, n, 0xBE7C, &mut || {})?;
         let params = lfit::Params::default();
-        let mut times = Vec::new();
-        let mut last = None;
-        for _ in 0..repeat.max(1) {
-            let start = Instant::now();
-            let r = lfit::learn(&exps, &skel, &params, &mut |_, _| {})?;
-            times.push(start.elapsed().as_secs_f64());
-            last = Some(r);
-        }
-        times.sort_by(f64::total_cmp);
-        let t = times[times.len() / 2];
-        let Some((learned, ground)) = last else {
-            continue;
-        };
+        let (timing, r) = super::timing::Timing::measure(repeat, || {
+            lfit::learn(&exps, &skel, &params, &mut |_, _| {})
+        });
+        let (learned, ground) = r?;
+        let t = timing.median();
         let text = operators::to_rddl(&skel, &ground, &learned.operators, "")?;
         let test = experience::record_random(&task, 500, 0x7E57, &mut || {})?;
         let d = relplan_learn::learned_distance(&[domain.to_path_buf()], &text, &task, &test)?;
         let _ = writeln!(
             out,
-            "  {instance:<16} {n:>5} experiences {:>8.2} s   {:>6.1}x faster than the thesis's {THESIS_LEARN_SECONDS:.0} s, {:.2}x the goal of {LEARN_GOAL_SECONDS:.0} s   ({} candidates, {} operators, distance {d:.3})",
-            t,
+            "  {instance:<16} {n:>5} experiences {}   {:>6.1}x faster than the thesis's {THESIS_LEARN_SECONDS:.0} s (anchors.md), {:.2}x the goal of {LEARN_GOAL_SECONDS:.0} s: {}   ({} candidates, {} operators, distance {d:.3})",
+            timing.describe(1.0, "s"),
             THESIS_LEARN_SECONDS / t,
             t / LEARN_GOAL_SECONDS,
+            timing.verdict(LEARN_GOAL_SECONDS),
             learned.candidates,
             learned.operators.len()
         );

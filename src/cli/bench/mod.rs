@@ -12,6 +12,7 @@ mod prada;
 pub mod serve;
 mod sim;
 mod survey;
+pub mod timing;
 
 pub use frontend::frontend;
 pub use ground::ground;

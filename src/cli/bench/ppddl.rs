@@ -27,11 +27,9 @@ pub fn ppddl(corpus: &Path, repeat: usize, ground: bool) -> std::io::Result<Stri
         }
         loaded.push(sm);
     }
-    let mut passes = Vec::new();
     let mut errors = 0;
     let mut problems = 0;
-    for _ in 0..repeat.max(1) {
-        let start = Instant::now();
+    let (timing, ()) = super::timing::Timing::measure(repeat, || {
         errors = 0;
         problems = 0;
         for sm in &loaded {
@@ -50,10 +48,8 @@ pub fn ppddl(corpus: &Path, repeat: usize, ground: bool) -> std::io::Result<Stri
             std::hint::black_box(&m);
             errors += diags.error_count();
         }
-        passes.push(start.elapsed().as_secs_f64());
-    }
-    passes.sort_by(f64::total_cmp);
-    let median = passes[passes.len() / 2];
+    });
+    let median = timing.median();
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -63,8 +59,9 @@ pub fn ppddl(corpus: &Path, repeat: usize, ground: bool) -> std::io::Result<Stri
     );
     let _ = writeln!(
         out,
-        "  whole corpus      {:>9.1} ms   (goal: under 500 ms)",
-        median * 1000.0
+        "  whole corpus      {}   (goal: under 500 ms: {})",
+        timing.describe(1e-3, "ms"),
+        timing.verdict(0.5)
     );
     let _ = writeln!(
         out,

@@ -35,16 +35,18 @@ pub fn prada(
         task.actions.len(),
         repeat.max(1)
     );
-    let time = |model: &mut dyn BeliefModel, n: usize| -> Result<(f64, f64), crate::CliError> {
+    let time = |model: &mut dyn BeliefModel,
+                n: usize|
+     -> Result<(super::timing::Timing, f64), crate::CliError> {
         let b = model.belief_of(&task.init);
         let params = Params {
             samples: n,
             ..Params::default()
         };
-        let mut times = Vec::new();
+        let mut timing = super::timing::Timing::default();
         let mut value = 0.0;
         for k in 0..repeat.max(1) {
-            let start = Instant::now();
+            let (w, c) = (Instant::now(), super::timing::cpu_seconds());
             let p = prada(
                 model,
                 &b,
@@ -52,30 +54,32 @@ pub fn prada(
                 &params,
                 &mut relplan_task::sim::rng(k as u64),
             )?;
-            times.push(start.elapsed().as_secs_f64());
+            timing.push(w.elapsed().as_secs_f64(), super::timing::cpu_seconds() - c);
             value = p.value;
         }
-        times.sort_by(f64::total_cmp);
-        Ok((times[times.len() / 2], value))
+        Ok((timing, value))
     };
     let mut rm = RuleModel::new(&task, &rules)?;
-    let (t, v) = time(&mut rm, samples)?;
+    let (timing, v) = time(&mut rm, samples)?;
+    let t = timing.median();
     let _ = writeln!(
         out,
-        "  NDR rules  {samples:>6} samples {:>9.1} ms   {:>6.1}x faster than the thesis's {THESIS_PRADA_SECONDS} s, {:.2}x the goal of {PRADA_GOAL_SECONDS} s   ({} ground rules; plan value {v:.3}; {:.0} sampled steps/s)",
-        t * 1e3,
+        "  NDR rules  {samples:>6} samples {}   {:>6.1}x faster than the thesis's {THESIS_PRADA_SECONDS} s (anchors.md), {:.2}x the goal of {PRADA_GOAL_SECONDS} s: {}   ({} ground rules; plan value {v:.3}; {:.0} sampled steps/s)",
+        timing.describe(1e-3, "ms"),
         THESIS_PRADA_SECONDS / t,
         t / PRADA_GOAL_SECONDS,
+        timing.verdict(PRADA_GOAL_SECONDS),
         rm.ground_rules().len(),
         (samples * horizon) as f64 / t
     );
     let mut dm = DbnModel::new(&task)?;
-    let (t, v) = time(&mut dm, dbn_samples)?;
+    let (timing, v) = time(&mut dm, dbn_samples)?;
+    let t = timing.median();
     let scaled = t * samples as f64 / dbn_samples.max(1) as f64;
     let _ = writeln!(
         out,
-        "  DBN        {dbn_samples:>6} samples {:>9.1} ms   ({:.2} s per {samples} samples, scaled; {:.1}x the thesis's time; plan value {v:.3})",
-        t * 1e3,
+        "  DBN        {dbn_samples:>6} samples {}   ({:.2} s per {samples} samples, scaled; {:.1}x the thesis's time; plan value {v:.3})",
+        timing.describe(1e-3, "ms"),
         scaled,
         scaled / THESIS_PRADA_SECONDS
     );
