@@ -265,7 +265,8 @@ pub fn record_policy(
     let mut out = Vec::with_capacity(steps);
     let mut round = 0u64;
     let mut acts = task.noop();
-    while out.len() < steps {
+    // Ctrl-C (relplan_task::interrupt): what was recorded is the result.
+    while out.len() < steps && !relplan_task::interrupt::interrupted() {
         let mut world = rng(seed
             .wrapping_mul(0x9E37_79B9_7F4A_7C15)
             .wrapping_add(2 * round));
@@ -345,7 +346,7 @@ pub fn record_random(
         a
     };
     let mut tries = 0;
-    while out.len() < steps {
+    while out.len() < steps && !relplan_task::interrupt::interrupted() {
         // Whether this experience must change the state (half of them).
         let want_change = r.random_bool(0.5);
         // A state: a random walk of 0..horizon steps.

@@ -293,3 +293,48 @@ fn ctrl_c_during_plan_reports_the_rounds_played() {
         "{err}"
     );
 }
+
+/// Ctrl-C during `record`: the experiences recorded so far are written
+/// (and read back), the message says how many, and the exit status is 130.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_during_record_writes_what_was_recorded() {
+    let dir = crate::common::tmp("record-interrupted");
+    let out = dir.path().join("exp.jsonl");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_relplan"))
+        .args([
+            "record",
+            "domains/triangle-tireworld",
+            "--instance",
+            "triangle_tireworld_1",
+            "--policy",
+            "uct",
+            "--time-per-decision",
+            "0.005",
+            "--steps",
+            "1000000",
+            "-o",
+        ])
+        .arg(&out)
+        .current_dir(crate::common::root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    let exps = relplan_learn::experience::read(&out).unwrap();
+    assert!(!exps.is_empty() && exps.len() < 1_000_000);
+    assert!(
+        err.contains(&format!(
+            "interrupted: {} of 1000000 experiences recorded",
+            exps.len()
+        )),
+        "{err}"
+    );
+}

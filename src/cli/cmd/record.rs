@@ -33,6 +33,7 @@ pub struct RecordArgs {
 
 pub fn run(args: RecordArgs) -> CliResult {
     let task = args.task.load()?;
+    crate::process::keep_finished_on_ctrl_c();
     let bar = progress::bar(args.steps as u64, "recording", "experiences");
     let mut tick = || bar.inc(1);
     let exps = if args.random_experiences {
@@ -52,5 +53,13 @@ pub fn run(args: RecordArgs) -> CliResult {
         task.instance,
         args.output.display()
     );
+    if exps.len() < args.steps && relplan_task::interrupt::interrupted() {
+        return Err(CliError::Interrupted(format!(
+            "interrupted: {} of {} experiences recorded and written to {}",
+            exps.len(),
+            args.steps,
+            args.output.display()
+        )));
+    }
     Ok(0)
 }
