@@ -266,7 +266,7 @@ pub fn record_policy(
     let mut round = 0u64;
     let mut acts = task.noop();
     // Ctrl-C (relplan_task::interrupt): what was recorded is the result.
-    while out.len() < steps && !relplan_task::interrupt::interrupted() {
+    while out.len() < steps && !relplan_task::interrupt::stop_here() {
         let mut world = rng(seed
             .wrapping_mul(0x9E37_79B9_7F4A_7C15)
             .wrapping_add(2 * round));
@@ -346,7 +346,7 @@ pub fn record_random(
         a
     };
     let mut tries = 0;
-    while out.len() < steps && !relplan_task::interrupt::interrupted() {
+    while out.len() < steps && !relplan_task::interrupt::stop_here() {
         // Whether this experience must change the state (half of them).
         let want_change = r.random_bool(0.5);
         // A state: a random walk of 0..horizon steps.

@@ -66,6 +66,8 @@ pub fn run(args: PlanArgs) -> CliResult {
         None
     };
     crate::process::keep_finished_on_ctrl_c();
+    // Its rounds (experiences) run on this thread and may stop between two.
+    relplan_task::interrupt::stop_on_this_thread();
     let bar = progress::bar(
         args.rounds as u64,
         &format!("{} on {}", args.planner, task.instance),

@@ -34,6 +34,8 @@ pub struct RecordArgs {
 pub fn run(args: RecordArgs) -> CliResult {
     let task = args.task.load()?;
     crate::process::keep_finished_on_ctrl_c();
+    // Its rounds (experiences) run on this thread and may stop between two.
+    relplan_task::interrupt::stop_on_this_thread();
     let bar = progress::bar(args.steps as u64, "recording", "experiences");
     let mut tick = || bar.inc(1);
     let exps = if args.random_experiences {

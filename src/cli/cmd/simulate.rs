@@ -44,6 +44,8 @@ pub fn run(args: SimulateArgs) -> CliResult {
     let task = args.task.load()?;
     let mut policy = args.policy.build();
     crate::process::keep_finished_on_ctrl_c();
+    // Its rounds (experiences) run on this thread and may stop between two.
+    relplan_task::interrupt::stop_on_this_thread();
     let stats = relplan_task::sim::run::run(&task, policy.as_mut(), args.rounds, args.seed)?;
     if args.json {
         let r = Report {

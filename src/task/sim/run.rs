@@ -118,7 +118,7 @@ pub fn run_traced(
     let mut actions = task.noop();
     for r in 0..rounds {
         // Ctrl-C: the rounds played so far are the run.
-        if crate::interrupt::interrupted() {
+        if crate::interrupt::stop_here() {
             break;
         }
         let mut sim_rng = rng(seed
