@@ -13,9 +13,10 @@
 //! Each (state, message) pair has one handler in [`Session::handle`];
 //! `<resource-request>` is answered the same way in every state after the
 //! handshake. A session's faults stay in it: a bad message in a turn is a
-//! noop turn (or, with `--strict`, the end of the round); stray messages
-//! between rounds are logged and ignored; a closed or stalled peer ends
-//! only its own session, and an unfinished round is not a result.
+//! noop turn (or, with `--strict`, the end of the round); a stray message
+//! between rounds gets an `<error>` and the session goes on; a closed or
+//! stalled peer ends only its own session, and an unfinished round is not
+//! a result.
 
 use crate::catalog::Entry;
 use crate::connection::{Connection, Raw, Read};
