@@ -56,8 +56,14 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
                 let _ = writeln!(out, "table index: {how}");
                 let _ = writeln!(
                     out,
-                    "{:<34} {:>7} {:>12} {:>14} {:>16}",
-                    "instance", "policy", "steps/s", "vs rddlsim", "vs pyRDDLGym"
+                    "{:<34} {:>7} {:>12} {:>21} {:>12} {:>14} {:>16}",
+                    "instance",
+                    "policy",
+                    "median",
+                    "range of 5 runs",
+                    "CPU median",
+                    "vs rddlsim",
+                    "vs pyRDDLGym"
                 );
             }
             let anchor = anchors
@@ -71,17 +77,12 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
             .into_iter()
             .enumerate()
             {
-                // Grow the run until it takes long enough to time.
-                let mut rounds = 10;
-                let stats = loop {
-                    let s = relplan_task::sim::run::run(&task, policy.as_mut(), rounds, 1)
-                        .map_err(|e| std::io::Error::other(e.to_string()))?;
-                    if s.seconds >= seconds || rounds >= 1 << 22 {
-                        break s;
-                    }
-                    rounds *= 4;
-                };
-                let rate = stats.steps_per_second;
+                let Rates {
+                    median: rate,
+                    lo,
+                    hi,
+                    cpu,
+                } = rates(&task, policy.as_mut(), seconds)?;
                 let theirs = anchor.and_then(|a| if pi == 0 { a[0] } else { a[1] });
                 let py = anchor.and_then(|a| if pi == 1 { a[2] } else { None });
                 let fmt_ratio = |t: Option<f64>| match t {
@@ -96,10 +97,12 @@ pub fn sim(shared: &Path, seconds: f64) -> std::io::Result<String> {
                 }
                 let _ = writeln!(
                     out,
-                    "{:<34} {:>7} {:>12.0} {:>14} {:>16}",
+                    "{:<34} {:>7} {:>12.0} {:>21} {:>12.0} {:>14} {:>16}",
                     task.instance,
                     policy.name(),
                     rate,
+                    format!("{lo:.0}-{hi:.0}"),
+                    cpu,
                     fmt_ratio(theirs),
                     fmt_ratio(py)
                 );
@@ -129,8 +132,8 @@ pub fn sim_newer(shared: &Path, reference: &Path, seconds: f64) -> std::io::Resu
     );
     let _ = writeln!(
         out,
-        "{:<60} {:>12} {:>21} {:>12} {:>8}",
-        "instance", "median", "range of 5 runs", "theirs", "ratio"
+        "{:<60} {:>12} {:>21} {:>12} {:>12} {:>8}",
+        "instance", "median", "range of 5 runs", "CPU median", "theirs", "ratio"
     );
     let mut worst: Option<(f64, String)> = None;
     for line in text.lines().filter(|l| l.starts_with("| 20")) {
@@ -150,7 +153,12 @@ pub fn sim_newer(shared: &Path, reference: &Path, seconds: f64) -> std::io::Resu
         let Ok(task) = relplan_task::ground::ground(&report.model, 0) else {
             continue;
         };
-        let (median, lo, hi) = median_rate(&task, seconds)?;
+        let Rates {
+            median,
+            lo,
+            hi,
+            cpu,
+        } = rates(&task, &mut relplan_task::sim::policy::Noop, seconds)?;
         let r = median / theirs;
         let name = format!("{} ({} {})", task.instance, c[0], c[3]);
         if worst.as_ref().is_none_or(|(w, _)| r < *w) {
@@ -158,7 +166,7 @@ pub fn sim_newer(shared: &Path, reference: &Path, seconds: f64) -> std::io::Resu
         }
         let _ = writeln!(
             out,
-            "{name:<60} {median:>12.0} {:>21} {theirs:>12.0} {r:>7.0}x",
+            "{name:<60} {median:>12.0} {:>21} {cpu:>12.0} {theirs:>12.0} {r:>7.0}x",
             format!("{lo:.0}-{hi:.0}")
         );
     }
@@ -168,20 +176,29 @@ pub fn sim_newer(shared: &Path, reference: &Path, seconds: f64) -> std::io::Resu
     Ok(out)
 }
 
-/// How many timed runs [`median_rate`] takes.
+/// How many timed runs [`rates`] takes.
 const MEDIAN_RUNS: usize = 5;
 
-/// Noop steps per second on `task`: the median and the range of
-/// [`MEDIAN_RUNS`] runs of the same number of rounds, sized first so that
-/// each takes about `seconds / MEDIAN_RUNS`.
-fn median_rate(
+/// Steps per second of a policy on a task: over [`MEDIAN_RUNS`] runs of the
+/// same number of rounds, the median and range on the wall clock and the
+/// median on the process's CPU clock.
+struct Rates {
+    median: f64,
+    lo: f64,
+    hi: f64,
+    cpu: f64,
+}
+
+/// [`Rates`] of `policy` on `task`, the rounds sized first so that each
+/// run takes about `seconds / MEDIAN_RUNS`.
+fn rates(
     task: &relplan_task::ground::GroundTask,
+    policy: &mut dyn relplan_task::sim::policy::Policy,
     seconds: f64,
-) -> std::io::Result<(f64, f64, f64)> {
-    use relplan_task::sim::policy::Noop;
+) -> std::io::Result<Rates> {
     let each = seconds / MEDIAN_RUNS as f64;
-    let once = |rounds: usize| {
-        relplan_task::sim::run::run(task, &mut Noop, rounds, 1)
+    let mut once = |rounds: usize| {
+        relplan_task::sim::run::run(task, &mut *policy, rounds, 1)
             .map_err(|e| std::io::Error::other(e.to_string()))
     };
     let mut rounds = 1;
@@ -197,9 +214,25 @@ fn median_rate(
             rounds * 4
         };
     }
-    let mut rates = (0..MEDIAN_RUNS)
-        .map(|_| once(rounds).map(|s| s.steps_per_second))
-        .collect::<std::io::Result<Vec<f64>>>()?;
-    rates.sort_by(f64::total_cmp);
-    Ok((rates[MEDIAN_RUNS / 2], rates[0], rates[MEDIAN_RUNS - 1]))
+    let mut wall = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..MEDIAN_RUNS {
+        let c = super::timing::cpu_seconds();
+        let s = once(rounds)?;
+        let c = super::timing::cpu_seconds() - c;
+        wall.push(s.steps_per_second);
+        cpu.push(if c > 0.0 {
+            s.steps as f64 / c
+        } else {
+            f64::INFINITY
+        });
+    }
+    wall.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    Ok(Rates {
+        median: wall[MEDIAN_RUNS / 2],
+        lo: wall[0],
+        hi: wall[MEDIAN_RUNS - 1],
+        cpu: cpu[MEDIAN_RUNS / 2],
+    })
 }
