@@ -74,6 +74,16 @@ pub struct Catalog {
 }
 
 impl Catalog {
+    /// The instances' names, comma-separated (for the message that names
+    /// what a server has).
+    pub fn names(&self) -> String {
+        self.instances
+            .keys()
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// Loads every RDDL and PPDDL file under `dir` (each folder a set of its
     /// own, as `rddl-check` forms sets) and grounds every instance, PPDDL
     /// problems through their RDDL translation (the text clients are sent

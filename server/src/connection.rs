@@ -64,9 +64,12 @@ impl Connection {
         self.stream.write_all(&bytes).await
     }
 
-    /// Sends bytes as they are (mdpsim's messages).
-    pub(crate) async fn send_bytes(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        self.stream.write_all(bytes).await
+    /// Sends one of mdpsim's messages (bare, with its newline).
+    pub(crate) async fn send_mdpsim(
+        &mut self,
+        m: &relplan_protocol::mdpsim::Server,
+    ) -> std::io::Result<()> {
+        self.stream.write_all(&m.encode()).await
     }
 
     /// Waits for the next message of rddlsim's protocol (see

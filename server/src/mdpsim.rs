@@ -29,7 +29,6 @@ use relplan_task::ground::{GroundTask, Range};
 use relplan_task::sim::{rng, Simulator};
 use std::collections::HashMap;
 use std::sync::atomic::Ordering;
-use std::time::Duration;
 use tokio::time::Instant;
 
 /// The task's state fluents and actions under the names the client uses.
@@ -81,13 +80,7 @@ impl Wire {
             .pruned_actions
             .iter()
             .map(|p| {
-                let (name, rest) = p.split_once('(').unwrap_or((p, ""));
-                let terms = rest
-                    .trim_end_matches(')')
-                    .split(',')
-                    .map(|t| t.trim().to_string())
-                    .filter(|t| !t.is_empty())
-                    .collect();
+                let (name, terms) = relplan_protocol::task::split_ground_name(p);
                 let name = rename(name.trim(), origin.map(|o| &o.actions));
                 (normalize_name(&name), terms)
             })
@@ -149,20 +142,12 @@ pub(crate) async fn run(
     client: String,
 ) -> Result<(), End> {
     let cfg = &shared.cfg;
-    let send = |m: Server| m.encode();
     let Some(entry) = shared.catalog.instances.get(&problem).cloned() else {
-        let names: Vec<&str> = shared
-            .catalog
-            .instances
-            .keys()
-            .map(String::as_str)
-            .collect();
         let message = format!(
             "bad problem \"{problem}\" (this server has: {})",
-            names.join(", ")
+            shared.catalog.names()
         );
-        conn.send_bytes(&send(Server::Error(message.clone())))
-            .await?;
+        conn.send_mdpsim(&Server::Error(message.clone())).await?;
         return Err(End::Protocol(message));
     };
     let task = &entry.task;
@@ -174,19 +159,18 @@ pub(crate) async fn run(
         .horizon
         .unwrap_or(relplan_task::sim::run::UNBOUNDED_ROUND_CAP);
     tracing::info!(session_id = id, %problem, %client, seed, "mdpsim session starts");
-    conn.send_bytes(&send(Server::SessionInit {
+    conn.send_mdpsim(&Server::SessionInit {
         session_id: id,
         rounds: cfg.rounds,
         allowed_time: cfg.time_limit_ms,
         allowed_turns: horizon,
-    }))
+    })
     .await?;
     let mut sim = Simulator::new(task);
     let mut rng = rng(seed);
     let mut state = task.init.clone();
     let mut actions = task.noop();
     let noop = task.noop();
-    let idle = |clock: &Clock| Duration::from_millis(clock.left().max(0.0) as u64) + cfg.idle_grace;
     let mut played: Vec<Played> = Vec::new();
     let mut out_of_time = false;
     while (played.len() as u64) < cfg.rounds && !out_of_time {
@@ -197,7 +181,7 @@ pub(crate) async fn run(
                 tracing::info!(session_id = id, "the server is stopping: the session ends");
                 break;
             }
-            r = conn.read_raw(idle(&clock), cfg.message_timeout) => r,
+            r = conn.read_raw(clock.idle(cfg.idle_grace), cfg.message_timeout) => r,
         };
         match decode(raw)? {
             Ok(Client::RoundRequest) => {}
@@ -210,17 +194,17 @@ pub(crate) async fn run(
                     Err(why) => format!("expected a round-request between rounds: {why}; ignored"),
                 };
                 tracing::warn!(session_id = id, "{message}");
-                conn.send_bytes(&send(Server::Error(message))).await?;
+                conn.send_mdpsim(&Server::Error(message)).await?;
                 continue;
             }
         }
         let round = played.len() as u64;
-        conn.send_bytes(&send(Server::RoundInit {
+        conn.send_mdpsim(&Server::RoundInit {
             session_id: id,
             round: round + 1,
             time_left: clock.left().floor() as i64,
             rounds_left: cfg.rounds - round - 1,
-        }))
+        })
         .await?;
         state.copy_from_slice(&task.init);
         let started = Instant::now();
@@ -239,20 +223,22 @@ pub(crate) async fn run(
                     break Ended::Terminal;
                 }
             }
-            conn.send_bytes(&send(Server::State(wire_state))).await?;
-            let raw = conn.read_raw(idle(&clock), cfg.message_timeout).await;
+            conn.send_mdpsim(&Server::State(wire_state)).await?;
+            let raw = conn
+                .read_raw(clock.idle(cfg.idle_grace), cfg.message_timeout)
+                .await;
             let act = match decode(raw)? {
                 Ok(Client::Done) => break Ended::Done,
                 Ok(Client::Act(a)) => a,
                 Ok(other) => {
                     errors += 1;
                     let message = format!("expected <act> or <done/>, got <{}>", other.root());
-                    conn.send_bytes(&send(Server::Error(message))).await?;
+                    conn.send_mdpsim(&Server::Error(message)).await?;
                     break Ended::Error;
                 }
                 Err(why) => {
                     errors += 1;
-                    conn.send_bytes(&send(Server::Error(why))).await?;
+                    conn.send_mdpsim(&Server::Error(why)).await?;
                     break Ended::Error;
                 }
             };
@@ -270,7 +256,7 @@ pub(crate) async fn run(
                         };
                         let message = format!("{word} action \"{a}\"");
                         tracing::warn!(session_id = id, round, "{message}; the round ends");
-                        conn.send_bytes(&send(Server::Error(message))).await?;
+                        conn.send_mdpsim(&Server::Error(message)).await?;
                         break Ended::Error;
                     }
                 }
@@ -282,7 +268,7 @@ pub(crate) async fn run(
                     None => format!("doing nothing is not allowed here: {v}"),
                 };
                 tracing::warn!(session_id = id, round, "{message} ({v}); the round ends");
-                conn.send_bytes(&send(Server::Error(message))).await?;
+                conn.send_mdpsim(&Server::Error(message)).await?;
                 break Ended::Error;
             }
             let r = match sim.step_checked(&state, &actions, &mut rng) {
@@ -324,14 +310,14 @@ pub(crate) async fn run(
         if let Err(e) = shared.log.append(record).await {
             tracing::error!("cannot write the results log: {e}");
         }
-        conn.send_bytes(&send(Server::EndRound {
+        conn.send_mdpsim(&Server::EndRound {
             session_id: id,
             round: round + 1,
             state: wire.state(task, &state, reward),
             goal_reached: ended == Ended::Goal,
             time_spent: ms,
             turns_used: turns,
-        }))
+        })
         .await?;
         played.push(Played {
             ended,
@@ -341,7 +327,7 @@ pub(crate) async fn run(
             discounted,
         });
     }
-    conn.send_bytes(&send(end_session(id, &played))).await?;
+    conn.send_mdpsim(&end_session(id, &played)).await?;
     tracing::info!(
         session_id = id,
         total = played.iter().map(|p| p.discounted).sum::<f64>(),

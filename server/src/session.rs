@@ -86,6 +86,12 @@ impl Clock {
     pub(crate) fn left(&self) -> f64 {
         self.allowed_ms - self.accepted.elapsed().as_millis() as f64
     }
+
+    /// How long to wait for a message to start: the session's time left
+    /// plus `grace`.
+    pub(crate) fn idle(&self, grace: Duration) -> Duration {
+        Duration::from_millis(self.left().max(0.0) as u64) + grace
+    }
 }
 
 /// Runs one session on `stream` to its end: rddlsim's protocol, or
@@ -101,10 +107,9 @@ pub(crate) async fn run(
         allowed_ms: cfg.time_limit_ms as f64,
     };
     let mut conn = Connection::new(stream, cfg.max_message);
-    let idle = |clock: &Clock| Duration::from_millis(clock.left().max(0.0) as u64) + cfg.idle_grace;
     // The first message has a deadline of its own: a silent connection
     // does not hold its slot for the session's whole time.
-    let first_wait = idle(&clock).min(cfg.first_message);
+    let first_wait = clock.idle(cfg.idle_grace).min(cfg.first_message);
     let first = tokio::select! {
         biased;
         _ = shutdown.recv() => {
@@ -182,10 +187,12 @@ pub(crate) async fn run(
                     state = s.end_session().await?;
                     continue;
                 }
-                r = s.conn.read(idle(&s.clock), cfg.message_timeout) => r,
+                r = s.conn.read(s.clock.idle(cfg.idle_grace), cfg.message_timeout) => r,
             }
         } else {
-            s.conn.read(idle(&s.clock), cfg.message_timeout).await
+            s.conn
+                .read(s.clock.idle(cfg.idle_grace), cfg.message_timeout)
+                .await
         };
         state = s.handle(state, read).await?;
     }
@@ -251,17 +258,11 @@ async fn handshake(
             Ok((entry, problem, client, task))
         }
         None => {
-            let names: Vec<&str> = shared
-                .catalog
-                .instances
-                .keys()
-                .map(String::as_str)
-                .collect();
             refuse(
                 conn,
                 format!(
                     "no instance `{problem}` on this server; it has: {}",
-                    names.join(", ")
+                    shared.catalog.names()
                 ),
             )
             .await

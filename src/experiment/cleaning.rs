@@ -55,7 +55,7 @@ pub struct CleaningConfig {
     #[serde(skip)]
     pub out: PathBuf,
     /// Continue the experiment already in `out` (see
-    /// [`crate::harness::Harness::start_with`]).
+    /// [`crate::harness::Harness::start`]).
     #[serde(skip)]
     pub resume: bool,
 }
@@ -348,7 +348,7 @@ pub fn cleaning(
     }
     // The biggest layouts first, so the pool does not end on one long job.
     jobs.sort_by_key(|&(li, si, r)| (std::cmp::Reverse(layouts[li].areas), si, r));
-    let h = Harness::start_with(&cfg.out, cfg.jobs, cfg, progress, cfg.resume)?;
+    let h = Harness::start(&cfg.out, cfg.jobs, cfg, progress, cfg.resume)?;
     let results = h.run(
         &jobs,
         |&(li, si, r)| format!("{}-{}-{r}", layouts[li].areas, strategies[si]),

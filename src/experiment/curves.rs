@@ -36,7 +36,7 @@ pub struct CurveConfig {
     #[serde(skip)]
     pub out: PathBuf,
     /// Continue the experiment already in `out` (see
-    /// [`crate::harness::Harness::start_with`]).
+    /// [`crate::harness::Harness::start`]).
     #[serde(skip)]
     pub resume: bool,
 }
@@ -120,7 +120,7 @@ pub fn learning_curve(
         }
     }
     jobs.sort_by_key(|&(li, n, r)| (std::cmp::Reverse(n), li, r));
-    let h = Harness::start_with(&cfg.out, cfg.jobs, cfg, progress, cfg.resume)?;
+    let h = Harness::start(&cfg.out, cfg.jobs, cfg, progress, cfg.resume)?;
     let params = relplan_learn::pasula::Params {
         alpha: cfg.alpha,
         ..Default::default()

@@ -40,21 +40,12 @@ pub struct Harness<'p> {
 impl<'p> Harness<'p> {
     /// Creates `out` (and its parents) and writes `config` to
     /// `out/config.json`; jobs run on `jobs` threads. Results of an
-    /// earlier start in `out/runs/` are removed.
+    /// earlier start in `out/runs/` are removed, unless `resume`: then the
+    /// experiment already in `out` continues, its `config.json` must say
+    /// the same experiment (else an error names the first setting that
+    /// differs), and the jobs whose results are in `out/runs/` are not run
+    /// again.
     pub fn start(
-        out: &Path,
-        jobs: usize,
-        config: &impl Serialize,
-        progress: &'p dyn Progress,
-    ) -> Result<Harness<'p>, ExperimentError> {
-        Self::start_with(out, jobs, config, progress, false)
-    }
-
-    /// [`Harness::start`], or with `resume`, continuing the experiment
-    /// already in `out`: its `config.json` must say the same experiment
-    /// (else an error names the first setting that differs), and the jobs
-    /// whose results are in `out/runs/` are not run again.
-    pub fn start_with(
         out: &Path,
         jobs: usize,
         config: &impl Serialize,

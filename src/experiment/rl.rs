@@ -122,7 +122,7 @@ pub fn experiment_with<'t>(
             "give at least one run and one episode".into(),
         ));
     }
-    let h = Harness::start_with(out, jobs, &cfg.record(tasks, runs), progress, resume)?;
+    let h = Harness::start(out, jobs, &cfg.record(tasks, runs), progress, resume)?;
     let run_ids: Vec<usize> = (0..runs).collect();
     let results: Vec<Vec<Episode>> = h.run(
         &run_ids,

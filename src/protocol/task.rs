@@ -234,7 +234,7 @@ fn strip_dollar(s: &str) -> &str {
 }
 
 /// `reboot(c1, c2)` → (`reboot`, [`c1`, `c2`]).
-fn split_ground_name(s: &str) -> (String, Vec<String>) {
+pub fn split_ground_name(s: &str) -> (String, Vec<String>) {
     match s.split_once('(') {
         Some((n, rest)) => (
             n.to_string(),

@@ -1347,15 +1347,7 @@ fn rl_takes_files_and_instance_like_every_command() {
 /// choice are usage or I/O errors (3); an input with errors is 2.
 #[test]
 fn every_command_exits_with_its_documented_code_on_bad_arguments() {
-    let help = stdout(&relplan(&["--help"]));
-    let commands: Vec<String> = help
-        .lines()
-        .skip_while(|l| !l.starts_with("Commands:"))
-        .skip(1)
-        .take_while(|l| l.starts_with("  "))
-        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
-        .filter(|c| c != "help")
-        .collect();
+    let commands = crate::common::commands();
     let mut wrong = Vec::new();
     // An unknown flag, on every command (new ones included).
     for c in &commands {

@@ -20,3 +20,16 @@ pub fn rddl_check(args: &[&str]) -> std::process::Output {
         .output()
         .unwrap()
 }
+
+/// The commands `relplan --help` lists (without `help`).
+pub fn commands() -> Vec<String> {
+    let help = relplan(&["--help"]);
+    String::from_utf8_lossy(&help.stdout)
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .filter(|c| c != "help")
+        .collect()
+}

@@ -3,7 +3,7 @@
 //! missing path in every machine format, the pre-commit hook as defined;
 //! and the flags every command takes (-v, -q, --color).
 
-use crate::common::{data, rddl_check, relplan, root};
+use crate::common::{commands, data, rddl_check, relplan, root};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -236,7 +236,7 @@ fn the_pre_commit_hook_checks_a_repository_and_fails_on_an_error() {
 #[test]
 fn every_command_takes_verbose_quiet_and_color() {
     let tire = root().join("domains/triangle-tireworld");
-    let sim = |flags: &[&str]| {
+    let sim = |flags: &[&str], rust_log: Option<&str>| {
         let mut args: Vec<&str> = flags.to_vec();
         args.extend([
             "simulate",
@@ -248,44 +248,32 @@ fn every_command_takes_verbose_quiet_and_color() {
             "--rounds",
             "1",
         ]);
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_relplan"))
-            .args(&args)
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_relplan"));
+        c.args(&args)
             .current_dir(root())
             .env_remove("RUST_LOG")
             .env_remove("RELPLAN_LOG")
-            .env_remove("NO_COLOR")
-            .output()
-            .unwrap();
+            .env_remove("NO_COLOR");
+        if let Some(l) = rust_log {
+            c.env("RUST_LOG", l);
+        }
+        let o = c.output().unwrap();
         assert_eq!(o.status.code(), Some(0), "{flags:?}");
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
     // Warnings only by default; -v adds info lines, without colour codes
     // on a pipe unless asked for.
-    assert!(!sim(&[]).contains("grounded"));
-    let v = sim(&["-v"]);
+    assert!(!sim(&[], None).contains("grounded"));
+    let v = sim(&["-v"], None);
     assert!(
         v.contains("INFO") && v.contains("grounded triangle_tireworld_1"),
         "{v}"
     );
     assert!(!v.contains('\u{1b}'), "{v}");
-    assert!(sim(&["-v", "--color", "always"]).contains('\u{1b}'));
-    assert!(!sim(&["-q"]).contains("grounded"));
+    assert!(sim(&["-v", "--color", "always"], None).contains('\u{1b}'));
+    assert!(!sim(&["-q"], None).contains("grounded"));
     // RUST_LOG decides when it is set.
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_relplan"))
-        .args([
-            "simulate",
-            p(&tire),
-            "--instance",
-            "triangle_tireworld_1",
-            "--policy",
-            "noop",
-            "--rounds",
-            "1",
-        ])
-        .env("RUST_LOG", "info")
-        .output()
-        .unwrap();
-    assert!(String::from_utf8_lossy(&o.stderr).contains("grounded"));
+    assert!(sim(&[], Some("info")).contains("grounded"));
     // Every subcommand accepts the three after its name too (its --help
     // lists them).
     let commands = commands();
@@ -304,19 +292,6 @@ fn every_command_takes_verbose_quiet_and_color() {
         p(&data("ok/enums-switch-discrete.rddl")),
     ]);
     assert_eq!(o.status.code(), Some(0));
-}
-
-/// The commands `relplan --help` lists (without `help`).
-fn commands() -> Vec<String> {
-    let help = relplan(&["--help"]);
-    String::from_utf8_lossy(&help.stdout)
-        .lines()
-        .skip_while(|l| !l.starts_with("Commands:"))
-        .skip(1)
-        .take_while(|l| l.starts_with("  "))
-        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
-        .filter(|c| c != "help")
-        .collect()
 }
 
 #[test]

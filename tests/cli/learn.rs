@@ -209,10 +209,7 @@ fn ctrl_c_keeps_finished_runs_and_resume_continues_them() {
         assert!(started.elapsed().as_secs() < 60, "no run finished in 60 s");
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGINT);
-    }
-    let o = child.wait_with_output().unwrap();
+    let o = interrupt(child);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(130), "{err}");
     let kept = std::fs::read_dir(&runs).unwrap().count();
@@ -278,10 +275,7 @@ fn ctrl_c_during_plan_reports_the_rounds_played() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(700));
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGINT);
-    }
-    let o = child.wait_with_output().unwrap();
+    let o = interrupt(child);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(130), "{err}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -322,10 +316,7 @@ fn ctrl_c_during_record_writes_what_was_recorded() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(800));
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGINT);
-    }
-    let o = child.wait_with_output().unwrap();
+    let o = interrupt(child);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(130), "{err}");
     let exps = relplan_learn::experience::read(&out).unwrap();
@@ -337,4 +328,14 @@ fn ctrl_c_during_record_writes_what_was_recorded() {
         )),
         "{err}"
     );
+}
+
+/// Sends SIGINT (Ctrl-C) to a running command and waits for its output.
+#[cfg(unix)]
+fn interrupt(child: std::process::Child) -> std::process::Output {
+    // SAFETY: a signal to a child process this test started and still owns.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    child.wait_with_output().unwrap()
 }
